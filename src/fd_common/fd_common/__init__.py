@@ -1,0 +1,1 @@
+"""Shared schema and ROS helpers of the fd graph."""

@@ -1,0 +1,319 @@
+"""Comparison report of several runs: ``report.md``, ``metrics.json`` and PNG plots.
+
+A run is a dict of numpy arrays plus metadata; every key is optional::
+
+    {'t': (N,) [s], 'cg_acc': (N,) [m/s^2], 'working_space': (N,4) [m],
+     'working_space_rate': (N,4) [m/s], 'tyre_force': (N,4) [N], 'normal_force': (N,4) [N],
+     'friction_force': (N,4) [N], 'pitch': (N,) [rad], 'roll': (N,) [rad],
+     'hydraulic_power': (N,4) [W], 'meta': {...}}
+
+Without ``t`` a run gets no metrics and no plots (it is listed in the report as such).
+The first run is the baseline for the percentage changes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import metrics as mt
+from . import plots
+from .iso2631 import AnalysisError
+
+__all__ = ['write_report', 'comparison_table', 'metric_unit']
+
+_UNITS_EXACT = {
+    'duration': 's', 'fs': 'Hz', 'rms_jerk_cg': 'm/s^3', 'vdv_cg_acc': 'm/s^1.75',
+    'mean_hydraulic_power': 'W',
+}
+
+
+def metric_unit(key: str) -> str:
+    """SI unit of a metric key produced by :func:`metrics.comfort_metrics` ('' if unknown)."""
+    if key in _UNITS_EXACT:
+        return _UNITS_EXACT[key]
+    if 'crest' in key or 'ratio' in key:
+        return '-'
+    if key.endswith('cg_acc'):
+        return 'm/s^2'
+    if '_ws' in key:
+        return 'm'
+    if 'tyre_force' in key:
+        return 'N'
+    if key.endswith(('pitch', 'roll')):
+        return 'rad'
+    if key.startswith('hydraulic_energy'):
+        return 'J'
+    return ''
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+        v = float(v)
+        if math.isnan(v):
+            return 'n/a'
+        return f'{v:.4g}'
+    return '–' if v is None else str(v)
+
+
+def _fmt_pct(v: float | None) -> str:
+    if v is None or not math.isfinite(v):
+        return 'n/a'
+    return f'{v:+.1f} %'
+
+
+def _table_rows(metrics_by_run: Mapping[str, Mapping[str, float]], baseline: str | None
+                ) -> tuple[list[str], list[list[str]]]:
+    names = list(metrics_by_run)
+    pct = mt.compare_runs(metrics_by_run, baseline) if names else {}
+    base = names[0] if baseline is None and names else baseline
+    keys: list[str] = []
+    for n in names:
+        for k in metrics_by_run[n]:
+            if k not in keys:
+                keys.append(k)
+    header = ['metric', 'unit'] + names + [f'Δ {n} vs {base}' for n in names if n != base]
+    rows = []
+    for k in keys:
+        row = [k, metric_unit(k)] + [_fmt(metrics_by_run[n].get(k)) for n in names]
+        row += [_fmt_pct(pct.get(n, {}).get(k)) for n in names if n != base]
+        rows.append(row)
+    return header, rows
+
+
+def comparison_table(metrics_by_run: Mapping[str, Mapping[str, float]], *,
+                     baseline: str | None = None) -> str:
+    """Plain-text table of metrics side by side, with the % change against the baseline.
+
+    Parameters
+    ----------
+    metrics_by_run : mapping run name -> {metric: value}
+        E.g. the output of :func:`metrics.comfort_metrics` per run.
+    baseline : str, optional
+        Reference run; the first run by default.
+
+    Returns
+    -------
+    str
+        Aligned columns, one metric per line, ending with a newline.
+    """
+    header, rows = _table_rows(metrics_by_run, baseline)
+    widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
+    lines = ['  '.join(h.ljust(w) if i < 2 else h.rjust(w)
+                       for i, (h, w) in enumerate(zip(header, widths)))]
+    lines.append('  '.join('-' * w for w in widths))
+    for r in rows:
+        lines.append('  '.join(c.ljust(w) if i < 2 else c.rjust(w)
+                               for i, (c, w) in enumerate(zip(r, widths))))
+    return '\n'.join(lines) + '\n'
+
+
+def _markdown_table(metrics_by_run: Mapping[str, Mapping[str, float]],
+                    baseline: str | None) -> str:
+    header, rows = _table_rows(metrics_by_run, baseline)
+    out = ['| ' + ' | '.join(header) + ' |',
+           '|' + '|'.join(['---', '---'] + ['---:'] * (len(header) - 2)) + '|']
+    out += ['| ' + ' | '.join(r) + ' |' for r in rows]
+    return '\n'.join(out) + '\n'
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        return v if math.isfinite(v) else None
+    if v is None or isinstance(v, str):
+        return v
+    return str(v)
+
+
+def _slug(name: str) -> str:
+    return re.sub(r'[^A-Za-z0-9_.-]+', '_', name).strip('_') or 'run'
+
+
+def _ks_of(run: Mapping[str, Any], ks: float | Sequence[float] | None):
+    if ks is not None:
+        return ks
+    meta = run.get('meta') or {}
+    return meta.get('ks')
+
+
+def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any]], *,
+                 baseline: str | None = None, ks: float | Sequence[float] | None = None,
+                 t_start: float | None = None, t_end: float | None = None,
+                 title: str = 'fd run comparison') -> dict[str, Any]:
+    """Write ``report.md``, ``metrics.json`` and PNG plots comparing runs.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created if needed).
+    runs : mapping run name -> run dict
+        See the module docstring; insertion order is the column order.
+    baseline : str, optional
+        Reference run for the % changes (default: the first run).
+    ks : float or 4 floats, optional
+        Spring rates [N/m] for the spring/normal-force plot; otherwise ``meta['ks']`` of each
+        run is used, and the plot is skipped if neither exists.
+    t_start, t_end : float, optional
+        Analysis window for the metrics [s] (plots show the whole record).
+    title : str
+        Report heading.
+
+    Returns
+    -------
+    dict
+        ``{'report_md': path, 'metrics_json': path, 'plots': {name: path},
+        'metrics': {run: {metric: value}}, 'percent_change': {run: {metric: %}},
+        'notes': [str]}``.
+    """
+    out_dir = os.fspath(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    names = list(runs)
+    if baseline is not None and baseline not in runs:
+        raise AnalysisError(f'baseline run {baseline!r} not among {names}')
+    notes: list[str] = []
+    metrics_by_run: dict[str, dict[str, float]] = {}
+    for name in names:
+        run = runs[name]
+        if run.get('t') is None:
+            notes.append(f'run {name!r} has no time vector: no metrics')
+            metrics_by_run[name] = {}
+            continue
+        try:
+            metrics_by_run[name] = mt.comfort_metrics(run['t'], run, t_start=t_start,
+                                                      t_end=t_end)
+        except AnalysisError as e:
+            notes.append(f'run {name!r}: {e}')
+            metrics_by_run[name] = {}
+    with_metrics = {n: m for n, m in metrics_by_run.items() if m}
+    base = baseline if baseline is not None else (next(iter(with_metrics), None))
+    pct = mt.compare_runs(with_metrics, base) if base in with_metrics else {}
+
+    plot_paths = _write_plots(out_dir, runs, ks, notes)
+
+    json_path = os.path.join(out_dir, 'metrics.json')
+    doc = {'baseline': base, 'runs': {n: {'metrics': metrics_by_run[n],
+                                          'meta': runs[n].get('meta') or {}} for n in names},
+           'percent_change': pct, 'plots': plot_paths, 'notes': notes}
+    with open(json_path, 'w', encoding='utf-8') as fh:
+        json.dump(_jsonable(doc), fh, indent=2, allow_nan=False)
+
+    md_path = os.path.join(out_dir, 'report.md')
+    with open(md_path, 'w', encoding='utf-8') as fh:
+        fh.write(_markdown(title, runs, with_metrics, base, plot_paths, out_dir, notes))
+    return {'report_md': md_path, 'metrics_json': json_path, 'plots': plot_paths,
+            'metrics': metrics_by_run, 'percent_change': pct, 'notes': notes}
+
+
+def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
+                 ks: float | Sequence[float] | None, notes: list[str]) -> dict[str, str]:
+    paths: dict[str, str] = {}
+    timed = {n: r for n, r in runs.items() if r.get('t') is not None}
+
+    def overlay(key: str, ylabel: str, title: str) -> None:
+        traces = {n: (np.asarray(r['t']), np.asarray(r[key])) for n, r in timed.items()
+                  if r.get(key) is not None}
+        if traces:
+            paths[key] = plots.plot_time_traces(os.path.join(out_dir, f'{key}.png'), None,
+                                                traces, ylabel=ylabel, title=title)
+
+    overlay('cg_acc', 'acceleration [m/s$^2$]', 'Body acceleration at the CG')
+    overlay('working_space', 'working space [m]', 'Working space')
+    overlay('tyre_force', 'tyre force [N]', 'Tyre force')
+    overlay('friction_force', 'friction force [N]', 'Damper friction force')
+    overlay('pitch', 'pitch [rad]', 'Pitch')
+    overlay('roll', 'roll [rad]', 'Roll')
+
+    spectra = {}
+    for n, r in timed.items():
+        if r.get('cg_acc') is None:
+            continue
+        try:
+            _, fs, (a,) = mt.as_uniform(r['t'], r['cg_acc'])
+        except AnalysisError as e:
+            notes.append(f'run {n!r}: no PSD ({e})')
+            continue
+        spectra[n] = mt.psd(a, fs)
+    if spectra:
+        paths['psd_cg_acc'] = plots.plot_psd_comparison(
+            os.path.join(out_dir, 'psd_cg_acc.png'), spectra, title='PSD of body acceleration')
+
+    for n, r in timed.items():
+        slug = _slug(n)
+        x = r.get('working_space')
+        if x is not None and r.get('working_space_rate') is not None:
+            try:
+                paths[f'phase_plane_{n}'] = plots.plot_phase_plane(
+                    os.path.join(out_dir, f'phase_plane_{slug}.png'), x,
+                    r['working_space_rate'], title=f'Phase plane: {n}')
+            except AnalysisError as e:
+                notes.append(f'run {n!r}: no phase plane ({e})')
+        k = _ks_of(r, ks)
+        if x is not None and r.get('normal_force') is not None:
+            if k is None:
+                notes.append(f"run {n!r}: no spring/normal force plot (no ks given or in meta)")
+                continue
+            try:
+                paths[f'spring_normal_force_{n}'] = plots.plot_spring_normal_force(
+                    os.path.join(out_dir, f'spring_normal_force_{slug}.png'), r['t'], x,
+                    r['normal_force'], k, title=f'Spring and normal force: {n}')
+            except (AnalysisError, ValueError) as e:
+                notes.append(f'run {n!r}: no spring/normal force plot ({e})')
+    return paths
+
+
+def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
+              metrics_by_run: Mapping[str, Mapping[str, float]], base: str | None,
+              plot_paths: Mapping[str, str], out_dir: str, notes: Sequence[str]) -> str:
+    lines = [f'# {title}', '']
+    lines.append('## Runs')
+    lines.append('')
+    for n, r in runs.items():
+        meta = r.get('meta') or {}
+        scalars = ', '.join(f'{k}={_fmt(v)}' for k, v in meta.items()
+                            if isinstance(v, (str, int, float, bool, np.number)))
+        flag = ' (baseline)' if n == base else ''
+        lines.append(f'- **{n}**{flag}' + (f': {scalars}' if scalars else ''))
+    lines.append('')
+    lines.append('## Comfort and handling metrics')
+    lines.append('')
+    if metrics_by_run:
+        lines.append(f'SI units; percentage changes are relative to **{base}**. Weighted '
+                     'measures use ISO 2631-1 Wk; `rms_tyre_force_*` is the RMS about the mean '
+                     '(dynamic tyre force).')
+        lines.append('')
+        lines.append(_markdown_table(metrics_by_run, base))
+    else:
+        lines.append('No run had data to analyse.')
+        lines.append('')
+    if plot_paths:
+        lines.append('## Plots')
+        lines.append('')
+        for key, p in plot_paths.items():
+            rel = os.path.relpath(p, out_dir)
+            lines.append(f'### {key}')
+            lines.append('')
+            lines.append(f'![{key}]({rel})')
+            lines.append('')
+    if notes:
+        lines.append('## Notes')
+        lines.append('')
+        lines += [f'- {s}' for s in notes]
+        lines.append('')
+    return '\n'.join(lines)

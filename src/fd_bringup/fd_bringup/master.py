@@ -1,0 +1,131 @@
+"""ROS node ``lockstep_master``: the one clock of a lockstep run.
+
+It waits until the graph is ready (every topic in ``ready_topics`` has its publishers and
+subscribers matched), publishes ``/clock`` = t_0, and advances to t_k+1 only when the plant
+has published its state stamped k+1 (the barrier: every input of step k has then been
+consumed) and, with ``wait_recorder``, the recorder is at most ``recorder_lag`` steps behind.
+After ``duration`` it publishes the final tick and ``lockstep/done``.
+
+The barrier is keyed by the integer step index carried in every fd message, so the run is
+the same at any machine load and in either process model.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import UInt64
+
+from fd_common.node import QOS_CLOCK, QOS_LATCHED, QOS_STREAM, FdNode, run_node
+from fd_common.schema import ParameterError, ParamSpec
+from fd_msgs.msg import VehicleState
+
+MASTER_SPECS = [
+    ParamSpec('duration', 'float', 10.0, 'simulated time to run', unit='s', lo=0.0, hi=1e6,
+              read_only=True),
+    ParamSpec('ready_topics', 'str', '', 'comma list of topic:publishers:subscribers that must '
+              'be matched before t_0 (empty: start at once)', read_only=True),
+    ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
+              '(wall clock)', unit='s', lo=0.1, hi=3600.0, read_only=True),
+    ParamSpec('wait_recorder', 'bool', False, 'also wait for the recorder acknowledgements '
+              '(lossless recording at any load)', read_only=True),
+    ParamSpec('recorder_lag', 'int', 40, 'steps the recorder may lag behind the clock',
+              lo=1, hi=10000, read_only=True),
+]
+
+
+def parse_ready(text: str) -> list[tuple[str, int, int]]:
+    out = []
+    for item in [t.strip() for t in text.split(',') if t.strip()]:
+        parts = item.split(':')
+        if len(parts) != 3:
+            raise ParameterError(f'ready_topics: {item!r} is not topic:publishers:subscribers')
+        try:
+            out.append((parts[0], int(parts[1]), int(parts[2])))
+        except ValueError:
+            raise ParameterError(f'ready_topics: {item!r} has non-integer counts') from None
+    return out
+
+
+class LockstepMaster(FdNode):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('lockstep_master', MASTER_SPECS, default_rate=500.0, **kwargs)
+        self.ready_list = parse_ready(self.values['ready_topics'])
+        self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
+        self.clock_pub = self.create_publisher(Clock, '/clock', QOS_CLOCK)
+        self.done_pub = self.create_publisher(UInt64, 'lockstep/done', QOS_LATCHED)
+        self.create_subscription(VehicleState, 'plant/state', self._on_state, QOS_STREAM)
+        self.create_subscription(UInt64, 'recorder/ack', self._on_ack, QOS_STREAM)
+        self.step = -1          # last published clock step
+        self.plant_step = -1    # last plant state step seen
+        self.ack = -1
+        self.started = False
+        self.done = False
+        self._t_wait = self.get_clock().now()
+        self._poll = self.create_timer(0.05, self._check_ready)
+
+    def _graph_ready(self) -> bool:
+        for topic, npub, nsub in self.ready_list:
+            if self.count_publishers(topic) < npub or self.count_subscribers(topic) < nsub:
+                return False
+        if self.values['wait_recorder'] and self.count_publishers('recorder/ack') < 1:
+            return False
+        return True
+
+    def _check_ready(self) -> None:
+        if self.started:
+            return
+        if self._graph_ready():
+            self.started = True
+            self._poll.cancel()
+            self.get_logger().info(f'graph ready: running {self.n_steps} steps')
+            self._tick(0)
+            return
+        waited = (self.get_clock().now() - self._t_wait).nanoseconds * 1e-9
+        if waited > self.values['ready_timeout']:
+            missing = [f'{t} ({self.count_publishers(t)}/{p} pub, {self.count_subscribers(t)}/'
+                       f'{s} sub)' for t, p, s in self.ready_list
+                       if self.count_publishers(t) < p or self.count_subscribers(t) < s]
+            self.get_logger().error('graph not ready: ' + ', '.join(missing))
+            raise SystemExit(3)
+
+    def _tick(self, step: int) -> None:
+        self.step = step
+        ns = step * self.exchange_dt_ns
+        msg = Clock()
+        msg.clock.sec = ns // 1_000_000_000
+        msg.clock.nanosec = ns % 1_000_000_000
+        self.clock_pub.publish(msg)
+        if step >= self.n_steps and not self.done:
+            self.done = True
+            self.done_pub.publish(UInt64(data=step))
+            self.get_logger().info(f'lockstep run done at step {step}')
+
+    def _advance(self) -> None:
+        if not self.started or self.done:
+            return
+        nxt = self.step + 1
+        if self.plant_step < nxt:
+            return
+        if self.values['wait_recorder'] and nxt - self.ack > self.values['recorder_lag']:
+            return
+        self._tick(nxt)
+
+    def _on_state(self, msg: VehicleState) -> None:
+        self.plant_step = max(self.plant_step, int(msg.step))
+        self._advance()
+
+    def _on_ack(self, msg: UInt64) -> None:
+        self.ack = max(self.ack, int(msg.data))
+        self._advance()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(LockstepMaster, args, name='lockstep_master')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

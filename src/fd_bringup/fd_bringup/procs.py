@@ -1,0 +1,178 @@
+"""Processes and ROS environments for bring-up, tools and tests (no rclpy).
+
+* :func:`allocate_domain` hands out a ROS_DOMAIN_ID that no other run on this machine holds
+  (an ``flock`` per domain), so parallel test runs and CI never see each other;
+* :func:`ros_env` is the environment every fd process gets: localhost-only discovery and the
+  Fast DDS profile that limits UDP to 127.0.0.1 plus shared memory;
+* :class:`NodeProcess` starts a node executable exactly as ``ros2 run`` would
+  (``<install>/lib/<pkg>/<exe>``) in its own process group and always cleans it up.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from fd_common.schema import FdError
+
+REPO = Path(os.environ.get('FD_REPO') or Path(__file__).resolve().parents[3])
+WS = REPO / 'ros2_ws'
+DDS_PROFILE = WS / 'fastdds_localhost.xml'
+
+
+class LaunchError(FdError):
+    """A node could not be started or died; the message names it."""
+
+
+def install_prefix() -> Path:
+    """The colcon install folder of this workspace."""
+    env = os.environ.get('FD_INSTALL')
+    return Path(env) if env else WS / 'install'
+
+
+def executable(pkg: str, exe: str) -> Path:
+    """Path that ``ros2 run pkg exe`` resolves to (ament_python layout)."""
+    prefixes = [install_prefix() / pkg]
+    prefixes += [Path(p) for p in os.environ.get('AMENT_PREFIX_PATH', '').split(':') if p]
+    for pre in prefixes:
+        cand = pre / 'lib' / pkg / exe
+        if cand.is_file() and os.access(cand, os.X_OK):
+            return cand
+    raise LaunchError(f'{pkg}/{exe}: executable not found (run ros2_ws/fdsim setup)')
+
+
+_held_locks: dict[int, int] = {}
+
+
+def allocate_domain(lo: int = 100, hi: int = 230) -> int:
+    """Reserve a free ROS_DOMAIN_ID in [lo, hi] for the life of this process."""
+    lockdir = Path(os.environ.get('FD_LOCK_DIR', '/tmp'))
+    start = (os.getpid() * 7919 + int(time.monotonic_ns() // 1000)) % (hi - lo + 1)
+    for i in range(hi - lo + 1):
+        d = lo + (start + i) % (hi - lo + 1)
+        if d in _held_locks:
+            continue
+        fd = os.open(lockdir / f'fd-ros-domain-{d}.lock', os.O_CREAT | os.O_RDWR, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _held_locks[d] = fd
+        return d
+    raise LaunchError(f'no free ROS_DOMAIN_ID in {lo}..{hi}')
+
+
+def release_domain(d: int) -> None:
+    fd = _held_locks.pop(d, None)
+    if fd is not None:
+        os.close(fd)
+
+
+def ros_env(domain: int | None = None, base: dict[str, str] | None = None) -> dict[str, str]:
+    """Environment for an fd process: localhost-only DDS in its own domain."""
+    env = dict(os.environ if base is None else base)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if domain is not None:
+        env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('ROS_DOMAIN_ID', '0')
+    env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
+    env['FASTDDS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env['PYTHONUNBUFFERED'] = '1'
+    env['FD_REPO'] = str(REPO)
+    return env
+
+
+def apply_ros_env(domain: int) -> None:
+    """Set :func:`ros_env` in this process (before rclpy creates a participant)."""
+    os.environ.update(ros_env(domain))
+
+
+class NodeProcess:
+    """One node executable as its own process (process group), logs to ``log_dir``."""
+
+    def __init__(self, name: str, pkg: str, exe: str, ros_args: list[str] | None = None, *,
+                 env: dict[str, str] | None = None, log_dir: Path | None = None,
+                 extra_args: list[str] | None = None) -> None:
+        self.name = name
+        self.cmd = [str(executable(pkg, exe))] + list(extra_args or [])
+        if ros_args:
+            self.cmd += ['--ros-args'] + list(ros_args)
+        self.env = env or ros_env()
+        self.log_dir = Path(log_dir) if log_dir else None
+        self.proc: subprocess.Popen | None = None
+        self._log = None
+
+    def start(self) -> NodeProcess:
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            self._log = open(self.log_dir / f'{self.name.strip("/").replace("/", "_")}.log',
+                             'wb')
+            out = self._log
+        else:
+            out = subprocess.DEVNULL
+        self.proc = subprocess.Popen(self.cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+        return self
+
+    @property
+    def pid(self) -> int | None:
+        return self.proc.pid if self.proc else None
+
+    def poll(self) -> int | None:
+        return None if self.proc is None else self.proc.poll()
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def signal(self, sig: int) -> None:
+        if self.alive():
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def stop(self, timeout: float = 10.0) -> int | None:
+        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code."""
+        if self.proc is None:
+            return None
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0),
+                          (signal.SIGKILL, 3.0)):
+            if self.proc.poll() is not None:
+                break
+            self.signal(sig)
+            try:
+                self.proc.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        # the process group may still hold children (the bootstrap re-exec keeps the pid)
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+        return self.proc.returncode
+
+    def log_text(self) -> str:
+        if self.log_dir is None:
+            return ''
+        p = self.log_dir / f'{self.name.strip("/").replace("/", "_")}.log'
+        try:
+            return p.read_text(errors='replace')
+        except OSError:
+            return ''
+
+    def last_error(self) -> str:
+        """The most telling line of the log (an 'error:' line, else the last line)."""
+        lines = [ln for ln in self.log_text().splitlines() if ln.strip()]
+        for ln in reversed(lines):
+            if 'error' in ln.lower():
+                return ln.strip()
+        return lines[-1].strip() if lines else ''

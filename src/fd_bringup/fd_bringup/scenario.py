@@ -1,0 +1,256 @@
+"""Scenarios: one parameters YAML per thesis test, validated before anything starts (no rclpy).
+
+A scenario file is a ROS 2 parameters file with one extra top-level section, ``fdsim``::
+
+    fdsim:
+      description: full car, random road at 50 km/h, multivariable balance logic
+      duration: 10.0          # simulated time [s]
+      seed: 1
+      exchange_rate: 500.0    # plant / drive / road exchange rate [Hz]
+      controller_rate: 100.0  # [Hz]
+      variants:               # named overrides, same layout as the node sections
+        passive:
+          controller: {law: passive}
+          drive: {friction_enabled: false}
+          plant: {c_corner: [400.0, 400.0, 400.0, 400.0]}
+    road:
+      ros__parameters: {mode: pseudo_random, speed: 13.889}
+    plant:
+      ros__parameters: {model: full_car}
+    drive:                    # every drive; '/rr/drive' addresses one corner
+      ros__parameters: {mu: 0.4}
+    controller:
+      ros__parameters: {law: multivariable}
+
+Keys may be a node name (``road``; ``drive`` means every drive), a fully qualified name
+(``/rr/drive``) or ``/**`` (every node). Values are checked against each node's schema, so a
+typo or an out-of-range value is an error naming the scenario, the node and the parameter.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from fd_common.lockstep import decimation
+from fd_common.schema import FdError, ParameterError, ParamSpec, validate_mapping
+
+CORNER_NS = ('fl', 'fr', 'rl', 'rr')
+
+#: node instance (fully qualified name) -> (kind, package, executable)
+NODES: dict[str, tuple[str, str, str]] = {
+    '/road': ('road', 'fd_road', 'road'),
+    '/plant': ('plant', 'fd_plant', 'plant'),
+    **{f'/{c}/drive': ('drive', 'fd_drive', 'drive') for c in CORNER_NS},
+    '/controller': ('controller', 'fd_controller', 'controller'),
+}
+
+#: where each node kind's schema lives (pure modules)
+SPEC_FUNCS = {
+    'road': 'fd_road.params:node_specs',
+    'plant': 'fd_plant.params:node_specs',
+    'drive': 'fd_drive.params:node_specs',
+    'controller': 'fd_controller.params:node_specs',
+    'recorder': 'fd_bringup.recorder_params:node_specs',
+}
+
+
+class ScenarioError(FdError):
+    """A scenario file is missing, malformed or has invalid values."""
+
+
+def node_specs(kind: str) -> list[ParamSpec]:
+    mod, fn = SPEC_FUNCS[kind].split(':')
+    return getattr(importlib.import_module(mod), fn)()
+
+
+def scenario_dir() -> Path:
+    here = Path(__file__).resolve().parent.parent / 'config' / 'scenarios'
+    if here.is_dir():
+        return here
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('fd_bringup')) / 'config' / 'scenarios'
+    except Exception:  # pragma: no cover
+        return here
+
+
+def list_scenarios() -> list[tuple[str, str, list[str]]]:
+    """(name, description, variants) of every shipped scenario."""
+    out = []
+    for p in sorted(scenario_dir().glob('*.yaml')):
+        try:
+            data = _read_yaml(p)
+        except ScenarioError as e:
+            out.append((p.stem, f'(broken: {e})', []))
+            continue
+        meta = data.get('fdsim', {}) or {}
+        out.append((p.stem, str(meta.get('description', '')),
+                    ['default'] + sorted((meta.get('variants') or {}).keys())))
+    return out
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise ScenarioError(f'{path}: cannot read ({e.strerror})') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, 'problem_mark', None)
+        where = f' line {mark.line + 1}' if mark is not None else ''
+        raise ScenarioError(f'{path}:{where} malformed YAML ({getattr(e, "problem", e)})') from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f'{path}: expected a mapping at the top level')
+    return data
+
+
+def _node_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for key, sec in data.items():
+        if key == 'fdsim':
+            continue
+        if not isinstance(sec, dict):
+            raise ScenarioError(f'{where}: section {key!r} is not a mapping')
+        params = sec.get('ros__parameters', sec)
+        if not isinstance(params, dict):
+            raise ScenarioError(f'{where}: {key}: ros__parameters is not a mapping')
+        out[str(key)] = dict(params)
+    return out
+
+
+def _matches(key: str, fqn: str) -> bool:
+    kind_name = fqn.rsplit('/', 1)[-1]
+    if key in ('/**', '**'):
+        return True
+    if key.startswith('/**/'):
+        return kind_name == key[4:]
+    if key.startswith('/'):
+        return key == fqn
+    return key == kind_name
+
+
+def _specificity(key: str) -> int:
+    if key in ('/**', '**'):
+        return 0
+    if key.startswith('/**/') or not key.startswith('/'):
+        return 1
+    return 2
+
+
+@dataclass
+class Scenario:
+    """A resolved scenario: validated parameters per node instance."""
+
+    name: str
+    description: str
+    duration: float
+    seed: int
+    exchange_rate: float
+    controller_rate: float
+    variant: str
+    nodes: dict[str, dict[str, Any]] = field(default_factory=dict)
+    source: str = ''
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def node_kind(self, fqn: str) -> str:
+        return NODES[fqn][0]
+
+    def ros_params_yaml(self, fqn: str) -> str:
+        """A ROS 2 parameters file for one node instance (fully qualified key)."""
+        return yaml.safe_dump({fqn: {'ros__parameters': _plain(self.nodes[fqn])}},
+                              sort_keys=True)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {'name': self.name, 'variant': self.variant, 'description': self.description,
+                'duration': self.duration, 'seed': self.seed,
+                'exchange_rate': self.exchange_rate, 'controller_rate': self.controller_rate,
+                'source': self.source, 'nodes': {k: _plain(v) for k, v in self.nodes.items()}}
+
+
+def _plain(values: dict[str, Any]) -> dict[str, Any]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+
+
+def resolve_path(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml') or p.exists():
+        return p
+    cand = scenario_dir() / f'{name_or_path}.yaml'
+    if not cand.exists():
+        names = ', '.join(n for n, _, _ in list_scenarios())
+        raise ScenarioError(f'unknown scenario {name_or_path!r} (known: {names})')
+    return cand
+
+
+def load_scenario(name_or_path: str, *, variant: str | None = None,
+                  params_file: str | None = None, seed: int | None = None,
+                  duration: float | None = None, mode: str = 'lockstep') -> Scenario:
+    """Read, merge (file < variant < --params file < command line) and validate."""
+    path = resolve_path(name_or_path)
+    data = _read_yaml(path)
+    meta = data.get('fdsim') or {}
+    if not isinstance(meta, dict):
+        raise ScenarioError(f'{path}: fdsim section is not a mapping')
+    where = path.stem
+    layers = [_node_sections(data, where)]
+    variants = meta.get('variants') or {}
+    if variant and variant != 'default':
+        if variant not in variants:
+            raise ScenarioError(f'{where}: unknown variant {variant!r} (known: default, '
+                                f'{", ".join(sorted(variants))})')
+        layers.append(_node_sections(variants[variant] or {}, f'{where}/{variant}'))
+    if params_file:
+        layers.append(_node_sections(_read_yaml(Path(params_file)), params_file))
+    try:
+        exchange_rate = float(meta.get('exchange_rate', 500.0))
+        controller_rate = float(meta.get('controller_rate', 100.0))
+        dur = float(duration if duration is not None else meta.get('duration', 10.0))
+        sd = int(seed if seed is not None else meta.get('seed', 1))
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f'{where}: fdsim section: {e}') from None
+    if not (dur > 0):
+        raise ScenarioError(f'{where}: duration must be positive, got {dur}')
+    try:
+        decimation(exchange_rate, controller_rate, 'controller_rate')
+    except ParameterError as e:
+        raise ScenarioError(f'{where}: {e}') from None
+    for layer in layers:
+        for key in layer:
+            if not any(_matches(key, fqn) for fqn in NODES):
+                raise ScenarioError(f'{where}: section {key!r} matches no node '
+                                    f'(nodes: {", ".join(NODES)})')
+    nodes: dict[str, dict[str, Any]] = {}
+    for fqn, (kind, _pkg, _exe) in NODES.items():
+        specs = node_specs(kind)
+        names = {s.name for s in specs}
+        merged: dict[str, Any] = {}
+        for layer in layers:
+            for key in sorted(layer, key=_specificity):
+                if _matches(key, fqn):
+                    merged.update(layer[key])
+        merged['time_mode'] = mode
+        merged['exchange_rate'] = exchange_rate
+        merged.setdefault('rate', controller_rate if kind == 'controller' else exchange_rate)
+        if 'seed' in names:
+            merged['seed'] = sd
+        merged.pop('use_sim_time', None)
+        try:
+            nodes[fqn] = validate_mapping(specs, merged, strict=True)
+        except ParameterError as e:
+            raise ScenarioError(f'{where}: {fqn}: {e}') from None
+        try:
+            decimation(exchange_rate, nodes[fqn]['rate'], f'{fqn} rate')
+        except ParameterError as e:
+            raise ScenarioError(f'{where}: {e}') from None
+    return Scenario(name=path.stem, description=str(meta.get('description', '')),
+                    duration=dur, seed=sd, exchange_rate=exchange_rate,
+                    controller_rate=controller_rate, variant=variant or 'default', nodes=nodes,
+                    source=str(path), meta={k: v for k, v in meta.items() if k != 'variants'})

@@ -1,0 +1,126 @@
+"""Plots and the comparison report: files are written, content follows the inputs."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from fd_bringup.analysis import plots, report
+
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+
+
+def _is_png(path):
+    with open(path, 'rb') as fh:
+        return fh.read(8) == PNG_MAGIC
+
+
+def _run(scale, fs=200.0, duration=6.0, full=True):
+    t = np.arange(int(fs * duration)) / fs
+    s = np.sin(2 * np.pi * 1.5 * t)
+    c = np.cos(2 * np.pi * 1.5 * t)
+    ws = 0.01 * scale * s[:, None] * np.ones(4)
+    run = {'t': t, 'cg_acc': scale * s, 'working_space': ws,
+           'meta': {'controller': 'test', 'mu': 0.4, 'array': np.arange(3)}}
+    if full:
+        run.update({
+            'working_space_rate': 0.01 * scale * 2 * np.pi * 1.5 * c[:, None] * np.ones(4),
+            'tyre_force': 2500.0 + 100.0 * scale * s[:, None] * np.ones(4),
+            'normal_force': np.where((s * c)[:, None] < 0, 22000.0 * np.abs(ws), 0.0),
+            'friction_force': 10.0 * s[:, None] * np.ones(4),
+            'pitch': 0.01 * s, 'roll': 0.005 * s,
+            'hydraulic_power': np.full((t.size, 4), 25.0),
+        })
+    return run
+
+
+def test_each_plot_writes_a_png(tmp_path):
+    t = np.linspace(0.0, 2.0, 401)
+    x = 0.01 * np.sin(2 * np.pi * t)
+    v = 0.01 * 2 * np.pi * np.cos(2 * np.pi * t)
+    x4 = np.c_[x, x, x, x]
+    paths = [
+        plots.plot_time_traces(tmp_path / 'a' / 'trace.png', t, {'x': x, 'y': (t, 2 * x)},
+                               ylabel='x [m]'),
+        plots.plot_time_traces(tmp_path / 'trace4.png', t, {'x': x4}, ylabel='x [m]'),
+        plots.plot_psd_comparison(tmp_path / 'psd.png', {'r': (t, x ** 2 + 1e-3)}),
+        plots.plot_phase_plane(tmp_path / 'pp.png', x, v, title='one corner'),
+        plots.plot_phase_plane(tmp_path / 'pp4.png', x4, np.c_[v, v, v, v]),
+        plots.plot_spring_normal_force(tmp_path / 'sn.png', t, x4, np.abs(x4) * 1e4,
+                                       [22000, 22000, 19000, 19000]),
+        plots.plot_transmissibility(tmp_path / 'tr.png', {'p': ([1, 2, 3], [2.0, 1.0, 0.5])},
+                                    logy=True),
+    ]
+    for p in paths:
+        assert isinstance(p, str) and _is_png(p)
+    with pytest.raises(ValueError):
+        plots.plot_phase_plane(tmp_path / 'bad.png', x4, v)
+
+
+def test_write_report_compares_runs(tmp_path):
+    runs = {'passive': _run(1.0), 'semi': _run(0.5), 'partial': _run(2.0, full=False),
+            'empty': {'meta': {'note': 'no data'}}}
+    out = report.write_report(tmp_path / 'rep', runs, ks=22000.0)
+    assert _is_png(out['plots']['cg_acc'])
+    assert _is_png(out['plots']['psd_cg_acc'])
+    assert 'phase_plane_semi' in out['plots'] and 'spring_normal_force_semi' in out['plots']
+    assert 'phase_plane_partial' not in out['plots']  # no rate recorded
+    for p in out['plots'].values():
+        assert _is_png(p)
+    m = out['metrics']
+    assert m['empty'] == {}
+    assert m['semi']['rms_cg_acc'] == pytest.approx(0.5 / math.sqrt(2), rel=1e-3)
+    pct = out['percent_change']
+    # the metrics scale linearly with the input amplitude
+    assert pct['semi']['rms_cg_acc'] == pytest.approx(-50.0, abs=1e-6)
+    assert pct['partial']['wk_rms_cg_acc'] == pytest.approx(100.0, abs=1e-6)
+    assert pct['semi']['rms_ws_rr'] == pytest.approx(-50.0, abs=1e-6)
+    assert 'hydraulic_energy' not in pct['partial']
+
+    with open(out['metrics_json'], encoding='utf-8') as fh:
+        doc = json.load(fh)
+    assert doc['baseline'] == 'passive'
+    assert doc['runs']['passive']['meta']['array'] == [0, 1, 2]
+    assert doc['runs']['semi']['metrics']['rms_cg_acc'] == pytest.approx(
+        m['semi']['rms_cg_acc'])
+
+    md = open(out['report_md'], encoding='utf-8').read()
+    assert '| metric | unit | passive | semi | partial |' in md
+    assert '-50.0 %' in md and '+100.0 %' in md
+    assert 'empty' in md and 'no time vector' in md
+    assert '![cg_acc](cg_acc.png)' in md
+
+
+def test_report_without_ks_skips_force_plot(tmp_path):
+    full = _run(1.0)
+    run = {k: full[k] for k in ('t', 'working_space', 'normal_force', 'meta')}
+    out = report.write_report(tmp_path, {'only': run})
+    assert not any(k.startswith('spring_normal_force') for k in out['plots'])
+    assert any('ks' in n for n in out['notes'])
+    run['meta'] = {'ks': [22000.0, 22000.0, 19000.0, 19000.0]}
+    out = report.write_report(tmp_path / 'b', {'only': run})
+    assert 'spring_normal_force_only' in out['plots']
+
+
+def test_comparison_table_text():
+    mbr = {'passive': {'rms_cg_acc': 1.0, 'rms_ws_fl': 0.02, 'vdv_cg_acc': 2.0},
+           'semi': {'rms_cg_acc': 0.75, 'rms_ws_fl': 0.03}}
+    txt = report.comparison_table(mbr)
+    lines = txt.splitlines()
+    assert lines[0].split()[:4] == ['metric', 'unit', 'passive', 'semi']
+    row = next(ln for ln in lines if ln.startswith('rms_cg_acc'))
+    assert 'm/s^2' in row and '-25.0 %' in row
+    row = next(ln for ln in lines if ln.startswith('rms_ws_fl'))
+    assert '+50.0 %' in row and ' m ' in row
+    row = next(ln for ln in lines if ln.startswith('vdv_cg_acc'))
+    assert 'm/s^1.75' in row and 'n/a' in row
+    assert report.comparison_table({}).startswith('metric')
+
+
+def test_metric_units():
+    assert report.metric_unit('wk_rms_cg_acc') == 'm/s^2'
+    assert report.metric_unit('crest_cg_acc') == '-'
+    assert report.metric_unit('min_tyre_force_rl') == 'N'
+    assert report.metric_unit('rms_roll') == 'rad'
+    assert report.metric_unit('hydraulic_energy_fr') == 'J'
+    assert report.metric_unit('rms_jerk_cg') == 'm/s^3'

@@ -1,0 +1,339 @@
+"""The thin ROS edge shared by every fd node: parameters from the schema, QoS, executors,
+lockstep stamps, watchdogs, diagnostics and the Jazzy ``main()``.
+
+Cores never import this module; nodes do.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+
+from fd_common.params import common_specs
+from fd_common.schema import FdError, ParameterError, ParamSpec
+
+CORNERS = ('fl', 'fr', 'rl', 'rr')
+"""Corner order and namespaces used everywhere."""
+
+BIG = 1.0e300
+BIG_INT = 2**62
+
+# --------------------------------------------------------------------------------------------
+# QoS (stated once, used by every publisher and subscription of the graph)
+# --------------------------------------------------------------------------------------------
+
+#: Data streams of the graph (road profile, motions, forces, currents, states): RELIABLE so the
+#: lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a slow reader can lag
+#: 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner replay).
+QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
+#: Run metadata (parameters of every node, scenario, seed): latched for late joiners.
+QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: /clock from the lockstep master.
+QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+
+def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> QoSProfile:
+    """:data:`QOS_STREAM` with a deadline (and MANUAL_BY_TOPIC liveliness) for watchdogs."""
+    q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                   reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
+    if deadline_s:
+        q.deadline = Duration(seconds=deadline_s)
+    if liveliness_s:
+        q.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
+        q.liveliness_lease_duration = Duration(seconds=liveliness_s)
+    return q
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------
+
+_PTYPE = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
+          'bool': ParameterType.PARAMETER_BOOL, 'str': ParameterType.PARAMETER_STRING,
+          'float_array': ParameterType.PARAMETER_DOUBLE_ARRAY}
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """ROS descriptor of a schema entry: type, description with unit, range, read-only."""
+    d = ParameterDescriptor(name=spec.name, type=_PTYPE[spec.kind],
+                            description=spec.full_description(), read_only=spec.read_only)
+    if spec.kind == 'float' and (spec.lo is not None or spec.hi is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=-BIG if spec.lo is None else float(spec.lo),
+            to_value=BIG if spec.hi is None else float(spec.hi), step=0.0)]
+    elif spec.kind == 'int' and (spec.lo is not None or spec.hi is not None):
+        d.integer_range = [IntegerRange(
+            from_value=-BIG_INT if spec.lo is None else int(spec.lo),
+            to_value=BIG_INT if spec.hi is None else int(spec.hi), step=1)]
+    if spec.choices:
+        d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+    return d
+
+
+def _param_value(spec: ParamSpec, value: Any) -> Any:
+    if spec.kind == 'float_array':
+        return [float(v) for v in value]
+    return value
+
+
+class FdNode(Node):
+    """Base of the fd nodes: declares parameters from schema entries and guards them.
+
+    Subclasses pass their specs, implement :meth:`check_values` (build the core parameters
+    from the candidate values, raising :class:`ParameterError` when inconsistent) and
+    :meth:`apply_values` (swap the new values into the core).
+    """
+
+    def __init__(self, name: str, specs: Sequence[ParamSpec], *, default_rate: float,
+                 **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.specs: dict[str, ParamSpec] = {}
+        for s in list(common_specs(default_rate)) + list(specs):
+            self.specs[s.name] = s
+        self.values: dict[str, Any] = {}
+        bad: list[str] = []
+        for s in self.specs.values():
+            try:
+                p = self.declare_parameter(s.name, _param_value(s, s.default), descriptor(s))
+                raw = p.value
+                if s.kind == 'float_array' and raw is not None:
+                    raw = list(raw)
+                if s.kind == 'float' and isinstance(raw, int) and not isinstance(raw, bool):
+                    raw = float(raw)
+                self.values[s.name] = s.validate(raw)
+            except ParameterError as e:
+                bad.append(str(e))
+            except Exception as e:  # rclpy refuses an override (wrong type, out of range)
+                bad.append(f'{s.name}: {e}'.splitlines()[0])
+        if bad:
+            raise ParameterError('invalid parameters: ' + '; '.join(bad))
+        self.check_values(dict(self.values))
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self.refused: list[str] = []
+        self.mode: str = self.values['time_mode']
+        self.lockstep = self.mode == 'lockstep'
+        self.rate: float = self.values['rate']
+        self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._diag_status: dict[str, tuple[int, str, dict[str, str]]] = {}
+        if self.values['diagnostics_period'] > 0:
+            self.create_timer(self.values['diagnostics_period'], self.publish_diagnostics)
+
+    # hooks ------------------------------------------------------------------------------
+    def check_values(self, values: dict[str, Any]) -> None:  # pragma: no cover - overridden
+        """Raise ParameterError if the full candidate value set is inconsistent."""
+
+    def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:  # pragma: no cover
+        """Swap new values into the core (called after a successful runtime set)."""
+
+    # callbacks --------------------------------------------------------------------------
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        cand = dict(self.values)
+        try:
+            for p in params:
+                if p.name == 'use_sim_time':
+                    continue
+                spec = self.specs.get(p.name)
+                if spec is None:
+                    raise ParameterError(f'{p.name}: unknown parameter')
+                if spec.read_only:
+                    raise ParameterError(f'{p.name}: read-only at runtime (set it at start-up)')
+                v = p.value
+                if spec.kind == 'float_array' and v is not None and not isinstance(v, str):
+                    v = list(v)
+                if spec.kind == 'float' and isinstance(v, int) and not isinstance(v, bool):
+                    v = float(v)
+                cand[p.name] = spec.validate(v)
+            self.check_values(cand)
+        except FdError as e:
+            reason = str(e)
+            self.refused.append(reason)
+            self.get_logger().warning(f'parameter change refused: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
+        except Exception as e:  # never let a user value kill the node
+            reason = f'{type(e).__name__}: {e}'.splitlines()[0]
+            self.refused.append(reason)
+            return SetParametersResult(successful=False, reason=reason)
+        self._candidate = cand
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params: list[Parameter]) -> None:
+        cand = getattr(self, '_candidate', None)
+        if cand is None:
+            return
+        changed = {p.name for p in params if p.name in self.specs}
+        self.values = cand
+        self._candidate = None
+        self.apply_values(dict(cand), changed)
+
+    # time and stamps --------------------------------------------------------------------
+    def stamp_for_step(self, step: int):
+        """Stamp of exchange step ``step`` in lockstep (exact integer nanoseconds), else now."""
+        from builtin_interfaces.msg import Time
+        if self.lockstep:
+            ns = step * self.exchange_dt_ns
+            return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        return self.get_clock().now().to_msg()
+
+    # diagnostics ------------------------------------------------------------------------
+    def set_status(self, key: str, level: int, message: str, **values: Any) -> None:
+        """Record a diagnostic status (``level``: DiagnosticStatus.OK/WARN/ERROR/STALE)."""
+        prev = self._diag_status.get(key)
+        self._diag_status[key] = (level, message, {k: str(v) for k, v in values.items()})
+        if prev is None or prev[0] != level:
+            if level == DiagnosticStatus.OK:
+                if prev is not None:
+                    self.get_logger().info(f'{key}: {message}')
+            else:
+                self.get_logger().warning(f'{key}: {message}')
+            self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        for key, (level, msg, vals) in sorted(self._diag_status.items()):
+            st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_fully_qualified_name()}:'
+                                  f' {key}', message=msg, hardware_id=self.get_name())
+            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+            arr.status.append(st)
+        if arr.status:
+            self._diag_pub.publish(arr)
+
+
+# --------------------------------------------------------------------------------------------
+# Watchdog of one input
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class InputWatch:
+    """Age / sequence check of one input with hysteresis.
+
+    Stale when no fresh message arrived for ``timeout`` seconds; leaves the stale state only
+    after ``recover_count`` consecutive fresh messages. Times are node-clock seconds.
+    """
+
+    name: str
+    timeout: float
+    recover_count: int
+    last_time: float | None = None
+    last_step: int = -1
+    stale: bool = True
+    fresh_run: int = 0
+    rejected: int = 0
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+    def fresh(self, now: float, step: int | None = None) -> None:
+        if step is not None and step < self.last_step:
+            self.rejected += 1  # out-of-order or replayed sample
+            return
+        if step is not None:
+            self.last_step = step
+        self.last_time = now
+        if self.stale:
+            self.fresh_run += 1
+            if self.fresh_run >= self.recover_count:
+                self.stale = False
+                self.fresh_run = 0
+                self.events.append((now, 'recovered'))
+
+    def check(self, now: float) -> bool:
+        """Return True when stale (and record the transition)."""
+        if not self.stale and (self.last_time is None or now - self.last_time > self.timeout):
+            self.stale = True
+            self.fresh_run = 0
+            self.events.append((now, 'stale'))
+        return self.stale
+
+
+def finite(values: Iterable[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+# --------------------------------------------------------------------------------------------
+# Executors and main()
+# --------------------------------------------------------------------------------------------
+
+def make_executor(kind: str, context=None):
+    """``events`` → rclpy.experimental.EventsExecutor (2-4x cheaper here); ``single`` →
+    SingleThreadedExecutor. MultiThreadedExecutor is deliberately not offered (it loses
+    messages and adds ~18 ms latency on these machines)."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def spin(executor, *nodes: Node, context=None) -> None:
+    """Spin until shutdown or until a node sets ``finished`` (its ``exit_code`` is kept).
+
+    ``executor.spin()`` of the EventsExecutor busy-waits a core and ignores SIGINT on these
+    wheels (measured: 100 % CPU, no exit); bounded ``spin_once`` calls do neither.
+    """
+    while rclpy.ok(context=context) and not any(getattr(n, 'finished', False) for n in nodes):
+        executor.spin_once(timeout_sec=0.2)
+
+
+def run_node(factory: Callable[..., Node], args: list[str] | None = None,
+             name: str = 'node') -> int:
+    """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
+        executor = make_executor(kind)
+        executor.add_node(node)
+        spin(executor, node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except FdError as e:
+        print(f'error: {node.get_name() if node is not None else name}: {e}', file=sys.stderr)
+        code = 2
+    else:
+        code = int(getattr(node, 'exit_code', 0) or 0)
+    finally:
+        if node is not None:
+            closer = getattr(node, 'close', None)
+            if closer is not None:
+                try:
+                    closer()
+                except Exception as e:  # pragma: no cover
+                    print(f'error while closing: {e}', file=sys.stderr)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,28 @@
+"""Parameters every node of the graph has (pure; used by nodes and the YAML validator)."""
+
+from __future__ import annotations
+
+from fd_common.schema import ParamSpec
+
+
+def common_specs(default_rate: float) -> list[ParamSpec]:
+    """Parameters every node of the graph has."""
+    return [
+        ParamSpec('time_mode', 'str', 'lockstep', 'time mode: realtime (wall-clock timers) or '
+                  'lockstep (event-driven on the sim-time barrier)',
+                  choices=('realtime', 'lockstep'), read_only=True),
+        ParamSpec('rate', 'float', float(default_rate), 'publishing / exchange rate of this node',
+                  unit='Hz', lo=1.0, hi=10000.0, read_only=True),
+        ParamSpec('exchange_rate', 'float', 500.0, 'exchange rate of the graph (the plant step); '
+                  'lockstep step indices count periods of this rate', unit='Hz', lo=1.0,
+                  hi=10000.0, read_only=True),
+        ParamSpec('executor', 'str', 'events', 'executor when run as its own process: events '
+                  '(rclpy.experimental.EventsExecutor, fastest) or single '
+                  '(SingleThreadedExecutor)', choices=('events', 'single'), read_only=True),
+        ParamSpec('stale_timeout', 'float', 0.05, 'age after which an input counts as stale '
+                  '(realtime mode watchdog; also the QoS deadline)', unit='s', lo=1e-3, hi=60.0),
+        ParamSpec('recover_count', 'int', 5, 'fresh messages needed to leave a stale/safe state',
+                  lo=1, hi=10000),
+        ParamSpec('diagnostics_period', 'float', 1.0, 'period of /diagnostics reports (0: off)',
+                  unit='s', lo=0.0, hi=3600.0),
+    ]

@@ -1,0 +1,504 @@
+"""Dynamic model of the electrohydraulic friction-damper drive (thesis §4.2.2).
+
+State of one drive: supply pressure Ps [Pa], actuator pressure PA [Pa], spool position z [m]
+and velocity z_dot [m/s], plus the friction pad's histories. Per exchange step k::
+
+    fd, fn = drive.output(x_k, xdot_k)      # friction force on the body corner, Fn(t_k)
+    drive.advance(current_k, xdot_k, dt)    # hydraulics over [t_k, t_k + dt], current held
+
+Equations: pump + relief + supply hose (N27-N29, N32), valve orifice flows with the
+Eryilmaz-Wilson leakage law (N33-N34), actuator chamber (N31-N32), spool second order
+(N35) clipped to +-u, pad normal force ``Fn = A*PA*H(PA)`` (N22), friction (N23).
+
+Numerics. ``advance`` splits ``dt`` into ``n = ceil(dt/max_substep)`` equal substeps. The
+spool uses the exact zero-order-hold transition of its linear model (then the end-stop
+clip). The pressures take one linearly implicit Euler step per substep in which each orifice
+is replaced by its secant conductance ``G = Q/dP`` frozen at the start of the substep
+(Picard linearisation), and the relief valve is solved exactly implicitly (piecewise
+linear). The new pressures are then convex combinations of the old pressure and the
+neighbouring pressures plus the pump source: no overshoot, no sign change, no NaN however
+stiff (tiny volumes give pressure poles of MHz), and the fixed point is the exact
+equilibrium. The square-root law is smoothed below ``laminar_pressure`` so that G stays
+finite at dP = 0. The bulk modulus (pressure dependent with ``dissolving_air``) is frozen
+over a substep. The step is first order; ``max_substep`` 1e-4 s resolves the spool
+(105 Hz) and the default pressure poles (< 100 Hz) well.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .friction import FrictionPad
+from .hydraulics import bulk_modulus_at, conductance, flow_areas, orifice, spool_transition
+from .params import DriveError, DriveParams
+from .static_map import static_pressure, static_supply_pressure
+
+__all__ = ['Drive', 'DriveState', 'SharedSupplyDrives']
+
+
+@dataclass(frozen=True, slots=True)
+class DriveState:
+    """Snapshot of one drive.
+
+    Instantaneous flows are evaluated at the present pressures and spool position; the
+    ``*_mean`` flows are the averages over the last :meth:`Drive.advance` call of the flows
+    the integrator actually used (they conserve volume exactly with a constant B).
+    """
+
+    t: float                 # s, drive clock (sum of the dt advanced since reset)
+    ps: float                # Pa, supply pressure (gauge)
+    pa: float                # Pa, actuator pressure (gauge)
+    z: float                 # m, spool position (+ opens supply -> actuator)
+    z_dot: float             # m/s, spool velocity
+    current: float           # A, drive current held over the last step
+    q1: float                # m^3/s, supply -> actuator flow
+    q3: float                # m^3/s, actuator -> tank flow
+    qrv: float               # m^3/s, relief-valve flow
+    normal_force: float      # N, pad normal force A*PA*H(PA) now
+    hydraulic_power: float   # W, pump power Qp*Ps (eq. 5.10-5.11); share Qp*Ps/n if shared
+    q1_mean: float           # m^3/s, mean supply -> actuator flow over the last advance
+    q3_mean: float           # m^3/s, mean actuator -> tank flow over the last advance
+    qrv_mean: float          # m^3/s, mean relief flow over the last advance
+
+
+class _Valve:
+    """Spool + chamber of one valve (used by :class:`SharedSupplyDrives`)."""
+
+    __slots__ = ('p', 'pa', 'z', 'zd', 'current', 'q1m', 'q3m', 'va', 'pad')
+
+    def __init__(self, p: DriveParams) -> None:
+        self.p = p
+        self.pa = 0.0
+        self.z = 0.0
+        self.zd = 0.0
+        self.current = 0.0
+        self.q1m = 0.0
+        self.q3m = 0.0
+        self.va = p.actuator_volume
+        self.pad = FrictionPad(p)
+
+
+def _check_dt(dt: float) -> None:
+    if not (dt > 0.0 and math.isfinite(dt)):
+        raise DriveError(f'dt: {dt!r} s must be a finite number > 0')
+
+
+def _check_current(i: float) -> None:
+    if not math.isfinite(i):
+        raise DriveError(f'current: {i!r} A is not a finite number')
+
+
+class Drive:
+    """One friction-damper drive with its own pump and relief valve (per-corner supply).
+
+    Parameters
+    ----------
+    params : DriveParams
+        Checked with :meth:`DriveParams.check`.
+    current : float, optional
+        Initial drive current for :meth:`reset` [A]; default ``-rated_current``.
+    """
+
+    def __init__(self, params: DriveParams, current: float | None = None) -> None:
+        params.check()
+        self.p = params
+        self.pad = FrictionPad(params)
+        self._spool_cache: dict[float, tuple[float, float, float, float]] = {}
+        p = params
+        self._k = p.discharge_coefficient * math.pi * p.valve_bore
+        self._cr = math.sqrt(2.0 / p.oil_density)
+        self.reset(current)
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, current: float | None = None, *, t: float = 0.0) -> None:
+        """Put the drive in the static equilibrium of ``current`` [A] at time ``t`` [s].
+
+        ``current=None`` means ``-rated_current``: spool at -u, minimum (back-) pressure, the
+        damper released. The normal-force history is filled with the equilibrium value.
+        """
+        p = self.p
+        i = -p.rated_current if current is None else float(current)
+        _check_current(i)
+        z = max(-p.underlap, min(p.underlap, p.kz * i))
+        self.t = t
+        self.current = i
+        self.z = z
+        self.zd = 0.0
+        self.ps = float(static_supply_pressure(z, p))
+        self.pa = float(static_pressure(z, p, ps=self.ps))
+        self._q1m = self._q3m = self._qrvm = 0.0
+        q1, q3, qrv = self._flows()
+        self._q1m, self._q3m, self._qrvm = q1, q3, qrv
+        self.pad.reset(t, p.pad_area * self.pa if self.pa > 0.0 else 0.0)
+
+    def normal_force(self) -> float:
+        """Present pad normal force A*PA*H(PA) [N] (N22)."""
+        return self.p.pad_area * self.pa if self.pa > 0.0 else 0.0
+
+    def output(self, x: float, x_dot: float) -> tuple[float, float]:
+        """Friction force on the body corner and the present normal force.
+
+        Parameters
+        ----------
+        x : float
+            Working space x1 - x2 [m].
+        x_dot : float
+            Working-space rate [m/s].
+
+        Returns
+        -------
+        (friction_force [N], normal_force [N])
+            ``Fd = -mu*Fn(t - tauL)*sgn(x_dot)`` under the default law and memory, and
+            ``Fn(t)`` (undelayed, as a pad load cell would read it).
+        """
+        fn = self.p.pad_area * self.pa if self.pa > 0.0 else 0.0
+        return self.pad.force(self.t, x, x_dot, fn), fn
+
+    def _spool_coeffs(self, h: float) -> tuple[float, float, float, float]:
+        c = self._spool_cache.get(h)
+        if c is None:
+            if len(self._spool_cache) > 64:
+                self._spool_cache.clear()
+            c = spool_transition(self.p.spool_wn, self.p.spool_damping, h)
+            self._spool_cache[h] = c
+        return c
+
+    def advance(self, current: float, x_dot: float, dt: float) -> None:
+        """Integrate the hydraulics over ``dt`` [s] with the drive ``current`` [A] held.
+
+        ``x_dot`` [m/s] is accepted for friction laws with velocity state (unused by the
+        hydraulics). Substeps: ``ceil(dt/max_substep)``.
+        """
+        _check_dt(dt)
+        current = float(current)
+        _check_current(current)
+        p = self.p
+        n = max(1, math.ceil(dt / p.max_substep - 1e-9))
+        h = dt / n
+        u = p.underlap
+        zt = p.kz * current
+        k, cr, p0 = self._k, self._cr, p.laminar_pressure
+        s0 = math.sqrt(p0)  # Pa^0.5
+        ip0 = 1.0 / p0
+        leak = p.leakage
+        kls = p.leakage_coefficient
+        uu = u * u
+        pt, pc, qp = p.tank_pressure, p.cracking_pressure, p.pump_flow
+        ikrv = 1.0 / p.relief_gain
+        ideal = p.ideal_supply
+        dyn_b = p.bulk_model == 'dissolving_air'
+        va, vh = p.actuator_volume, p.hose_volume
+        if not dyn_b:
+            b = bulk_modulus_at(0.0, p)
+            ca, cs = b / va, b / vh
+        second = p.spool_model == 'second_order'
+        if second:
+            p11, p12, p21, p22 = self._spool_coeffs(h)
+        area = p.pad_area
+        ts_app = self.pad.fn_t.append
+        fv_app = self.pad.fn_v.append
+        ps, pa, z, zd, t = self.ps, self.pa, self.z, self.zd, self.t
+        if ideal:
+            ps = pc
+        sq1 = sq3 = sqrv = 0.0
+        for _ in range(n):
+            # spool (exact ZOH, then end stops)
+            if second:
+                e = z - zt
+                z = zt + p11 * e + p12 * zd
+                zd = p21 * e + p22 * zd
+                if z > u:
+                    z = u
+                    if zd > 0.0:
+                        zd = 0.0
+                elif z < -u:
+                    z = -u
+                    if zd < 0.0:
+                        zd = 0.0
+            else:
+                z = u if zt > u else (-u if zt < -u else zt)
+            # flow areas
+            if leak:
+                if z >= 0.0:
+                    a1 = k * (u + z)
+                    a3 = k * uu / (u + kls * z)
+                else:
+                    a1 = k * uu / (u - kls * z)
+                    a3 = k * (u - z)
+            else:
+                a1 = k * (u + z)
+                a3 = k * (u - z)
+            a1 *= cr
+            a3 *= cr
+            # secant conductances Q/dP, frozen over the substep
+            d = ps - pa
+            if d < 0.0:
+                d = -d
+            if d >= p0:
+                g1 = a1 / math.sqrt(d)
+            else:
+                d *= ip0
+                g1 = a1 * (1.25 - 0.25 * d * d) / s0
+            d = pa - pt
+            if d < 0.0:
+                d = -d
+            if d >= p0:
+                g3 = a3 / math.sqrt(d)
+            else:
+                d *= ip0
+                g3 = a3 * (1.25 - 0.25 * d * d) / s0
+            if dyn_b:
+                ca = bulk_modulus_at(pa, p) / va
+            aa = h * ca
+            m = 1.0 + aa * (g1 + g3)
+            ra = pa + aa * g3 * pt
+            if ideal:
+                pan = (ra + aa * g1 * pc) / m
+                psn = pc
+                sqrv_step = 0.0
+            else:
+                if dyn_b:
+                    cs = bulk_modulus_at(ps, p) / vh
+                a_s = h * cs
+                base = 1.0 + a_s * g1 * (1.0 - aa * g1 / m)
+                rhs = ps + a_s * (qp + g1 * ra / m)
+                psn = rhs / base
+                if psn > pc:                       # relief open at the new pressure
+                    psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
+                    sqrv_step = (psn - pc) * ikrv
+                else:
+                    sqrv_step = 0.0
+                pan = (ra + aa * g1 * psn) / m
+            sq1 += g1 * (psn - pan)
+            sq3 += g3 * (pan - pt)
+            sqrv += sqrv_step
+            ps = psn
+            pa = pan
+            t += h
+            ts_app(t)
+            fv_app(area * pa if pa > 0.0 else 0.0)
+        self.ps, self.pa, self.z, self.zd = ps, pa, z, zd
+        self.t = t
+        self.current = current
+        self._q1m, self._q3m, self._qrvm = sq1 / n, sq3 / n, sqrv / n
+        self.pad.trim(t)
+
+    def _flows(self) -> tuple[float, float, float]:
+        p = self.p
+        a1, a3 = flow_areas(self.z, p, p.leakage)
+        q1 = orifice(a1, self.ps - self.pa, p)[0]
+        q3 = orifice(a3, self.pa - p.tank_pressure, p)[0]
+        qrv = 0.0 if p.ideal_supply else max(self.ps - p.cracking_pressure, 0.0) / p.relief_gain
+        return q1, q3, qrv
+
+    def state(self) -> DriveState:
+        """Snapshot of the drive (:class:`DriveState`)."""
+        q1, q3, qrv = self._flows()
+        return DriveState(t=self.t, ps=self.ps, pa=self.pa, z=self.z, z_dot=self.zd,
+                          current=self.current, q1=q1, q3=q3, qrv=qrv,
+                          normal_force=self.normal_force(),
+                          hydraulic_power=self.p.pump_flow * self.ps,
+                          q1_mean=self._q1m, q3_mean=self._q3m, qrv_mean=self._qrvm)
+
+
+class SharedSupplyDrives:
+    """Several drives on one pump + relief valve + supply line (thesis §7.2 circuit).
+
+    The supply ODE receives the sum of the valves' Q1. The supply fields (``pump_flow``
+    = flow of the one pump, ``cracking_pressure``, ``relief_gain``, ``hose_volume`` = whole
+    supply line, ``ideal_supply``, the bulk model of the line) are taken from
+    ``params_list[0]``; valve, chamber and pad fields are per drive. The pressures are
+    integrated jointly with the same linearly implicit step as :class:`Drive` (the arrow-
+    shaped Jacobian is eliminated in O(n)). A graph of per-node drives can approximate this
+    with :func:`~fd_drive.core.params.split_supply` (exact when the valves draw alike).
+
+    Parameters
+    ----------
+    params_list : sequence of DriveParams
+        One per drive, corner order FL, FR, RL, RR.
+    currents : sequence of float, optional
+        Initial currents [A]; default ``-rated_current`` each.
+    """
+
+    def __init__(self, params_list: Sequence[DriveParams],
+                 currents: Sequence[float] | None = None) -> None:
+        if len(params_list) < 1:
+            raise DriveError('params_list: at least one drive is needed')
+        for q in params_list:
+            q.check()
+        self.params = tuple(params_list)
+        self.sp = self.params[0]
+        self.valves = [_Valve(q) for q in self.params]
+        self.n = len(self.valves)
+        self._spool_cache: dict[tuple[int, float], tuple[float, float, float, float]] = {}
+        self.reset(currents)
+
+    def reset(self, currents: Sequence[float] | None = None, *, t: float = 0.0) -> None:
+        """Static equilibrium of the shared circuit at ``currents`` [A] (time ``t`` [s])."""
+        if currents is None:
+            currents = [-q.rated_current for q in self.params]
+        if len(currents) != self.n:
+            raise DriveError(f'currents: expected {self.n} values, got {len(currents)}')
+        sp = self.sp
+        self.t = t
+        for v, i in zip(self.valves, currents):
+            _check_current(float(i))
+            v.current = float(i)
+            v.z = max(-v.p.underlap, min(v.p.underlap, v.p.kz * v.current))
+            v.zd = 0.0
+        # supply pressure: bisection on the steady flow balance of the whole circuit
+        if sp.ideal_supply:
+            ps = sp.cracking_pressure
+        else:
+            def excess(ps_: float) -> float:
+                q = sp.pump_flow - max(ps_ - sp.cracking_pressure, 0.0) / sp.relief_gain
+                for v in self.valves:
+                    pa = float(static_pressure(v.z, v.p, ps=ps_))
+                    a1, _ = flow_areas(v.z, v.p, v.p.leakage)
+                    q -= a1 * math.sqrt(2.0 * max(ps_ - pa, 0.0) / v.p.oil_density)
+                return q
+            lo = max(v.p.tank_pressure for v in self.valves)
+            hi = sp.cracking_pressure + sp.relief_gain * sp.pump_flow
+            for _ in range(80):
+                mid = 0.5 * (lo + hi)
+                if excess(mid) > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            ps = 0.5 * (lo + hi)
+        self.ps = ps
+        for v in self.valves:
+            v.pa = float(static_pressure(v.z, v.p, ps=ps))
+            v.q1m = v.q3m = 0.0
+            v.pad.reset(t, v.p.pad_area * max(v.pa, 0.0))
+        self._qrvm = 0.0
+
+    def output(self, x: Sequence[float], x_dot: Sequence[float]
+               ) -> tuple[list[float], list[float]]:
+        """Friction forces [N] and present normal forces [N] of all drives."""
+        fd, fn = [], []
+        for v, xi, vi in zip(self.valves, x, x_dot):
+            f = v.p.pad_area * v.pa if v.pa > 0.0 else 0.0
+            fd.append(v.pad.force(self.t, xi, vi, f))
+            fn.append(f)
+        return fd, fn
+
+    def advance(self, currents: Sequence[float], x_dot: Sequence[float], dt: float) -> None:
+        """Integrate the shared circuit over ``dt`` [s] with the ``currents`` [A] held."""
+        _check_dt(dt)
+        if len(currents) != self.n:
+            raise DriveError(f'currents: expected {self.n} values, got {len(currents)}')
+        sp = self.sp
+        hmax = min(q.max_substep for q in self.params)
+        n = max(1, math.ceil(dt / hmax - 1e-9))
+        h = dt / n
+        vals = self.valves
+        coeffs = []
+        for j, (v, i) in enumerate(zip(vals, currents)):
+            i = float(i)
+            _check_current(i)
+            v.current = i
+            key = (j, h)
+            c = self._spool_cache.get(key)
+            if c is None:
+                c = spool_transition(v.p.spool_wn, v.p.spool_damping, h)
+                self._spool_cache[key] = c
+            coeffs.append(c)
+            v.q1m = v.q3m = 0.0
+        ps, t = self.ps, self.t
+        pc, qp, ikrv = sp.cracking_pressure, sp.pump_flow, 1.0 / sp.relief_gain
+        vh = sp.hose_volume
+        ideal = sp.ideal_supply
+        if ideal:
+            ps = pc
+        sqrv = 0.0
+        nv = self.n
+        for _ in range(n):
+            sum_g1 = 0.0
+            corr = 0.0
+            rhs = 0.0
+            parts = []
+            for j in range(nv):
+                v = vals[j]
+                p = v.p
+                u = p.underlap
+                if p.spool_model == 'second_order':
+                    p11, p12, p21, p22 = coeffs[j]
+                    zt = p.kz * v.current
+                    e = v.z - zt
+                    z = zt + p11 * e + p12 * v.zd
+                    zd = p21 * e + p22 * v.zd
+                    if z > u:
+                        z = u
+                        zd = min(zd, 0.0)
+                    elif z < -u:
+                        z = -u
+                        zd = max(zd, 0.0)
+                    v.z, v.zd = z, zd
+                else:
+                    v.z = max(-u, min(u, p.kz * v.current))
+                a1, a3 = flow_areas(v.z, p, p.leakage)
+                g1 = conductance(a1, ps - v.pa, p)
+                g3 = conductance(a3, v.pa - p.tank_pressure, p)
+                aa = h * bulk_modulus_at(v.pa, p) / v.va
+                m = 1.0 + aa * (g1 + g3)
+                ra = v.pa + aa * g3 * p.tank_pressure
+                parts.append((g1, g3, aa, m, ra))
+                sum_g1 += g1
+                corr += g1 * aa * g1 / m
+                rhs += g1 * ra / m
+            if ideal:
+                psn = pc
+                qrv = 0.0
+            else:
+                a_s = h * bulk_modulus_at(ps, sp) / vh
+                base = 1.0 + a_s * (sum_g1 - corr)
+                rhs = ps + a_s * (qp + rhs)
+                psn = rhs / base
+                if psn > pc:                       # relief open at the new pressure
+                    psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
+                    qrv = (psn - pc) * ikrv
+                else:
+                    qrv = 0.0
+            for j in range(nv):
+                v = vals[j]
+                g1, g3, aa, m, ra = parts[j]
+                pan = (ra + aa * g1 * psn) / m
+                v.q1m += g1 * (psn - pan)
+                v.q3m += g3 * (pan - v.p.tank_pressure)
+                v.pa = pan
+                v.pad.fn_t.append(t + h)
+                v.pad.fn_v.append(v.p.pad_area * pan if pan > 0.0 else 0.0)
+            sqrv += qrv
+            ps = psn
+            t += h
+        self.ps, self.t = ps, t
+        self._qrvm = sqrv / n
+        for v in vals:
+            v.q1m /= n
+            v.q3m /= n
+            v.pad.trim(t)
+
+    @property
+    def supply_power(self) -> float:
+        """Pump power Qp*Ps of the shared supply [W]."""
+        return self.sp.pump_flow * self.ps
+
+    def state(self) -> list[DriveState]:
+        """Snapshots of the drives; ``hydraulic_power`` is the share Qp*Ps/n."""
+        out = []
+        sp = self.sp
+        qrv = 0.0 if sp.ideal_supply else max(self.ps - sp.cracking_pressure, 0.0) / sp.relief_gain
+        for v in self.valves:
+            p = v.p
+            a1, a3 = flow_areas(v.z, p, p.leakage)
+            q1 = orifice(a1, self.ps - v.pa, p)[0]
+            q3 = orifice(a3, v.pa - p.tank_pressure, p)[0]
+            out.append(DriveState(t=self.t, ps=self.ps, pa=v.pa, z=v.z, z_dot=v.zd,
+                                  current=v.current, q1=q1, q3=q3, qrv=qrv / self.n,
+                                  normal_force=p.pad_area * max(v.pa, 0.0),
+                                  hydraulic_power=self.supply_power / self.n,
+                                  q1_mean=v.q1m, q3_mean=v.q3m, qrv_mean=self._qrvm / self.n))
+        return out

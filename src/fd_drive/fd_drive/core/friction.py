@@ -1,0 +1,185 @@
+"""Friction pad: friction force from the pad normal force and the sliding velocity.
+
+Sign convention (model-notes N1/N14): the returned force ``Fd`` [N] acts on the body corner,
+positive up, with the reaction on the wheel; ``v`` is the working-space rate
+``x_dot = d(x1 - x2)/dt`` [m/s]. Under reading (a) ``Fd*v <= 0`` always.
+
+Laws (``friction_model``)
+-------------------------
+``coulomb`` (N23)
+    ``Fd = -mu * Fn_m * sgn(v_m)``.
+``stribeck`` (th. 2.44, levels scaled by the normal force)
+    ``Fd = -Fn_m*[mu + (mu_static - mu)*exp(-(|v_m|/v_s)^delta)]*sgn(v_m) - k_v*v``.
+``seven_parameter`` (N24-N26, levels scaled by Fn(t); tauL on the Stribeck term only)
+    pre-sliding spring ``Fd = -k_tang*(x - x_anchor)`` while stuck, breakaway when it exceeds
+    ``(mu + mu_s(t2))*Fn`` with ``mu_s(t2) = mu_s_a + (mu_s_inf - mu_s_a)*t2/(t2 + gamma)``,
+    ``mu_s_inf = mu_static - mu``; sliding
+    ``Fd = -[mu*Fn + k_v*|v| + mu_s*Fn/(1 + (v(t-tauL)/v_s)^2)]*sgn(v)``; a velocity
+    reversal re-enters sticking with the anchor placed so that the force is continuous.
+    The pre-sliding spring stores and returns energy, so ``Fd*v`` may be briefly positive.
+
+The memory ``tauL`` (``friction_memory``): ``normal_force`` -> ``Fn_m = Fn(t - tauL)``,
+``v_m = v(t)`` (reading (a)); ``velocity_sign`` -> ``Fn_m = Fn(t)``, ``v_m = v(t - tauL)``
+(reading (b)); ``both`` delays both. The normal-force history is sampled at every internal
+substep of the drive and interpolated linearly; the velocity history is sampled at the
+exchange instants (the calls of :meth:`FrictionPad.force`) and held (zero-order hold).
+Before the first sample the histories are taken as constant.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from .params import DriveParams
+
+__all__ = ['FrictionPad', 'sgn']
+
+_T_TOL = 1e-9   # s, tolerance when matching history time stamps
+
+
+def sgn(v: float, v_eps: float = 0.0) -> float:
+    """Sign with sgn(0) = 0, or tanh(v/v_eps) if ``v_eps`` > 0."""
+    if v_eps > 0.0:
+        return math.tanh(v / v_eps)
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+class FrictionPad:
+    """Friction law with the frictional memory of one pad.
+
+    Parameters
+    ----------
+    p : DriveParams
+        Uses ``mu``, ``tau_l``, ``friction_memory``, ``friction_model`` and the Stribeck /
+        seven-parameter fields, ``v_eps``.
+    """
+
+    def __init__(self, p: DriveParams) -> None:
+        self.p = p
+        self.fn_t: deque[float] = deque()     # s, time stamps of the Fn history
+        self.fn_v: deque[float] = deque()     # N, Fn history
+        self._v_t: deque[float] = deque()     # s, time stamps of the velocity history
+        self._v_v: deque[float] = deque()     # m/s, velocity history
+        self._delay_fn = p.friction_memory in ('normal_force', 'both') and \
+            p.friction_model != 'seven_parameter'
+        self._delay_v = p.friction_memory in ('velocity_sign', 'both') or \
+            p.friction_model == 'seven_parameter'
+        self.reset(0.0, 0.0)
+
+    def reset(self, t: float, fn: float) -> None:
+        """Clear the histories; the normal force has been ``fn`` [N] up to time ``t`` [s]."""
+        self.fn_t.clear()
+        self.fn_v.clear()
+        self.fn_t.append(t)
+        self.fn_v.append(fn)
+        self._v_t.clear()
+        self._v_v.clear()
+        # seven-parameter state
+        self._stuck = True              # pad stuck (pre-sliding)
+        self._anchor: float | None = None   # m, pre-sliding anchor
+        self._t_stick = t               # s, start of the present stick
+        self._mus_a = 0.0               # 1, Stribeck level at the end of the last slide
+        self._mus = 0.0                 # 1, static-friction excess frozen at breakaway
+        self._last_fd = 0.0             # N
+        self._last_v = 0.0              # m/s
+
+    # -- histories -----------------------------------------------------------------------
+    def trim(self, t: float) -> None:
+        """Drop normal-force samples no longer needed for queries at or after ``t`` [s]."""
+        tq = t - self.p.tau_l
+        ts, vs = self.fn_t, self.fn_v
+        while len(ts) > 2 and ts[1] <= tq:
+            ts.popleft()
+            vs.popleft()
+
+    def delayed_normal_force(self, t: float) -> float:
+        """Normal force at ``t - tau_l`` [N] (linear interpolation of the history)."""
+        tq = t - self.p.tau_l
+        ts, vs = self.fn_t, self.fn_v
+        while len(ts) > 2 and ts[1] <= tq:
+            ts.popleft()
+            vs.popleft()
+        t0 = ts[0]
+        if tq <= t0 or len(ts) == 1:
+            return vs[0]
+        t1 = ts[1]
+        if tq >= t1:
+            return vs[1]
+        return vs[0] + (vs[1] - vs[0]) * (tq - t0) / (t1 - t0)
+
+    def _record_velocity(self, t: float, v: float) -> None:
+        vt, vv = self._v_t, self._v_v
+        if vt and t <= vt[-1] + _T_TOL:
+            vv[-1] = v
+            return
+        vt.append(t)
+        vv.append(v)
+
+    def _delayed_velocity(self, t: float) -> float:
+        tq = t - self.p.tau_l + _T_TOL
+        vt, vv = self._v_t, self._v_v
+        while len(vt) > 1 and vt[1] <= tq:
+            vt.popleft()
+            vv.popleft()
+        return vv[0]
+
+    # -- force ---------------------------------------------------------------------------
+    def force(self, t: float, x: float, v: float, fn_now: float) -> float:
+        """Friction force [N] on the body corner at time ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (the drive's internal clock).
+        x : float
+            Working space x1 - x2 [m] (used by the pre-sliding spring only).
+        v : float
+            Working-space rate [m/s].
+        fn_now : float
+            Present pad normal force Fn(t) [N].
+        """
+        p = self.p
+        fn = self.delayed_normal_force(t) if self._delay_fn else fn_now
+        if self._delay_v:
+            self._record_velocity(t, v)
+            vm = self._delayed_velocity(t)
+        else:
+            vm = v
+        model = p.friction_model
+        if model == 'coulomb':
+            return -p.mu * fn * sgn(vm, p.v_eps)
+        if model == 'stribeck':
+            av = abs(vm) / p.stribeck_velocity
+            coef = p.mu + (p.mu_static - p.mu) * math.exp(-(av ** p.stribeck_exponent))
+            return -fn * coef * sgn(vm, p.v_eps) - p.viscous_coefficient * v
+        return self._seven(t, x, v, vm, fn_now)
+
+    def _seven(self, t: float, x: float, v: float, v_del: float, fn: float) -> float:
+        p = self.p
+        k = p.tangential_stiffness
+        mus_inf = p.mu_static - p.mu
+        if self._anchor is None:
+            self._anchor = x
+        if not self._stuck and (v == 0.0 or v * self._last_v < 0.0):
+            # velocity reversal: stick, keep the force continuous
+            self._stuck = True
+            self._anchor = x + self._last_fd / k
+            self._t_stick = t
+            self._mus_a = self._mus / (1.0 + (v_del / p.stribeck_velocity) ** 2)
+        if self._stuck:
+            t2 = max(t - self._t_stick, 0.0)
+            mus = self._mus_a + (mus_inf - self._mus_a) * t2 / (t2 + p.dwell_time_constant)
+            f = -k * (x - self._anchor)
+            if abs(f) <= (p.mu + mus) * fn or v == 0.0:
+                lim = (p.mu + mus) * fn
+                f = max(-lim, min(lim, f))
+                self._anchor = x + f / k
+                self._last_fd, self._last_v = f, v
+                return f
+            self._stuck = False
+            self._mus = mus
+        f = -(p.mu * fn + p.viscous_coefficient * abs(v)
+              + self._mus * fn / (1.0 + (v_del / p.stribeck_velocity) ** 2)) * sgn(v, p.v_eps)
+        self._last_fd, self._last_v = f, v
+        return f

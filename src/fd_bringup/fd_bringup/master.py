@@ -64,6 +64,8 @@ class LockstepMaster(FdNode):
         self.ack = -1
         self.started = False
         self.done = False
+        self.finished = False
+        self.exit_code = 0
         self._t_wait = self.get_clock().now()
         self._poll = self.create_timer(0.05, self._check_ready)
 
@@ -90,7 +92,10 @@ class LockstepMaster(FdNode):
                        f'{s} sub)' for t, p, s in self.ready_list
                        if self.count_publishers(t) < p or self.count_subscribers(t) < s]
             self.get_logger().error('graph not ready: ' + ', '.join(missing))
-            raise SystemExit(3)
+            print('error: lockstep_master: graph not ready after '
+                  f'{self.values["ready_timeout"]:g} s: ' + ', '.join(missing), flush=True)
+            self.exit_code = 3
+            self.finished = True
 
     def _tick(self, step: int) -> None:
         self.step = step
@@ -99,16 +104,23 @@ class LockstepMaster(FdNode):
         msg.clock.sec = ns // 1_000_000_000
         msg.clock.nanosec = ns % 1_000_000_000
         self.clock_pub.publish(msg)
-        if step >= self.n_steps and not self.done:
-            self.done = True
-            self.done_pub.publish(UInt64(data=step))
-            self.get_logger().info(f'lockstep run done at step {step}')
+        self._maybe_done()
+
+    def _maybe_done(self) -> None:
+        if self.done or self.step < self.n_steps:
+            return
+        if self.values['wait_recorder'] and self.ack < self.n_steps:
+            return
+        self.done = True
+        self.done_pub.publish(UInt64(data=self.step))
+        self.get_logger().info(f'lockstep run done at step {self.step}')
+        self.finished = True
 
     def _advance(self) -> None:
         if not self.started or self.done:
             return
         nxt = self.step + 1
-        if self.plant_step < nxt:
+        if nxt > self.n_steps or self.plant_step < nxt:
             return
         if self.values['wait_recorder'] and nxt - self.ack > self.values['recorder_lag']:
             return
@@ -121,6 +133,7 @@ class LockstepMaster(FdNode):
     def _on_ack(self, msg: UInt64) -> None:
         self.ack = max(self.ack, int(msg.data))
         self._advance()
+        self._maybe_done()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -169,7 +169,7 @@ def _random_params(rng):
         cracking_pressure=10 ** rng.uniform(5.5, 7.3),
         relief_gain=10 ** rng.uniform(6, 12),
         hose_volume=10 ** rng.uniform(-6, -2),
-        actuator_volume=10 ** rng.uniform(-6, -3),
+        actuator_volume=10 ** rng.uniform(-9, -3),
         bulk_model=str(rng.choice(['constant', 'entrained_air', 'dissolving_air'])),
         bulk_modulus=10 ** rng.uniform(6, 9.3),
         underlap=10 ** rng.uniform(-5, -3),
@@ -259,3 +259,18 @@ def test_shared_supply_sums_the_valve_flows():
     assert total == pytest.approx(p.pump_flow, rel=1e-6)
     for s in st:
         assert s.q1 == pytest.approx(s.q3, rel=1e-6)
+
+
+def test_set_params_keeps_state_and_memory():
+    d = Drive(P, current=-1.0)
+    for _ in range(30):
+        d.output(0.0, 0.1)
+        d.advance(1.0, 0.1, 1e-3)
+    before = d.state()
+    fn_hist = list(d.pad.fn_v)
+    d.set_params(dataclasses.replace(P, mu=0.2, friction_memory='velocity_sign'))
+    after = d.state()
+    assert (after.ps, after.pa, after.z, after.t) == (before.ps, before.pa, before.z, before.t)
+    assert list(d.pad.fn_v) == fn_hist
+    fd, fn = d.output(0.0, 0.1)
+    assert fd == pytest.approx(-0.2 * fn)          # undelayed Fn under reading (b)

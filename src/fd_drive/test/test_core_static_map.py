@@ -118,3 +118,26 @@ def test_array_supply_pressure_without_leakage():
     ps = np.array([1e6, 6e6])
     z = spool_for_pressure(np.array([5e5, 3e6]), P, leakage=False, ps=ps)
     np.testing.assert_allclose(z, [0.0, 0.0], atol=1e-15)
+
+
+@pytest.mark.parametrize('leak', [False, True])
+@pytest.mark.parametrize('ps', [None, 5e6])
+def test_scalar_fast_path_equals_vector_path(leak, ps):
+    z = np.linspace(-U, U, 9)
+    pa = static_pressure(z, P, leakage=leak, ps=ps)
+    i = np.linspace(-1.2, 1.2, 9)
+    fn = normal_force_for_current(i, P, leakage=leak, ps=ps)
+    zi = spool_for_pressure(pa, P, leakage=leak, ps=ps)
+    cur, zc, pad = current_for_normal_force(fn, P, leakage=leak, ps=ps)
+    for k in range(9):
+        assert static_pressure(float(z[k]), P, leakage=leak, ps=ps) == pytest.approx(
+            pa[k], rel=1e-12)
+        assert normal_force_for_current(float(i[k]), P, leakage=leak, ps=ps) == pytest.approx(
+            fn[k], rel=1e-12, abs=1e-9)
+        assert spool_for_pressure(float(pa[k]), P, leakage=leak, ps=ps) == pytest.approx(
+            zi[k], rel=1e-9, abs=1e-15)
+        c = current_for_normal_force(float(fn[k]), P, leakage=leak, ps=ps)
+        assert c == pytest.approx((cur[k], zc[k], pad[k]), rel=1e-9, abs=1e-12)
+    if ps is None:
+        assert static_supply_pressure(float(z[3]), P, leakage=leak) == pytest.approx(
+            static_supply_pressure(z, P, leakage=leak)[3], rel=1e-12)

@@ -9,6 +9,8 @@ float64[4] working_space     # true working spaces [m] (corners absent in the mo
 float64[4] working_space_rate  # [m/s]
 float64[4] corner_acc        # body-corner vertical accelerations [m/s^2]
 float64[4] unsprung_disp     # unsprung displacements under each corner [m]
+float64[4] corner_vel        # absolute vertical body-corner velocities [m/s]
+float64[4] unsprung_vel      # absolute vertical unsprung velocities under each corner [m/s]
 float64[4] tyre_force        # dynamic tyre forces kt*(z_unsprung - z0) [N]
 float64[4] friction_force    # corner friction forces applied over the last step, on the body, positive up [N]
 float64[4] road              # road displacement used over the last step [m]

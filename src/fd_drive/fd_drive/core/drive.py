@@ -133,6 +133,18 @@ class Drive:
         self._q1m, self._q3m, self._qrvm = q1, q3, qrv
         self.pad.reset(t, p.pad_area * self.pa if self.pa > 0.0 else 0.0)
 
+    def set_params(self, params: DriveParams) -> None:
+        """Swap in new parameters between exchange steps, keeping the hydraulic state and
+        the pad's memory (pressures, spool, clock, Fn and velocity histories)."""
+        params.check()
+        self.p = params
+        self.pad.p = params
+        self._spool_cache.clear()
+        self._k = params.discharge_coefficient * math.pi * params.valve_bore
+        self._cr = math.sqrt(2.0 / params.oil_density)
+        u = params.underlap
+        self.z = max(-u, min(u, self.z))
+
     def normal_force(self) -> float:
         """Present pad normal force A*PA*H(PA) [N] (N22)."""
         return self.p.pad_area * self.pa if self.pa > 0.0 else 0.0

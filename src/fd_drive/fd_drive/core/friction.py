@@ -61,11 +61,20 @@ class FrictionPad:
         self.fn_v: deque[float] = deque()     # N, Fn history
         self._v_t: deque[float] = deque()     # s, time stamps of the velocity history
         self._v_v: deque[float] = deque()     # m/s, velocity history
+        self.reset(0.0, 0.0)
+
+    @property
+    def p(self) -> DriveParams:
+        """Parameters; assigning new ones keeps the histories (memory) of the pad."""
+        return self._p
+
+    @p.setter
+    def p(self, p: DriveParams) -> None:
+        self._p = p
         self._delay_fn = p.friction_memory in ('normal_force', 'both') and \
             p.friction_model != 'seven_parameter'
         self._delay_v = p.friction_memory in ('velocity_sign', 'both') or \
             p.friction_model == 'seven_parameter'
-        self.reset(0.0, 0.0)
 
     def reset(self, t: float, fn: float) -> None:
         """Clear the histories; the normal force has been ``fn`` [N] up to time ``t`` [s]."""
@@ -171,8 +180,9 @@ class FrictionPad:
             t2 = max(t - self._t_stick, 0.0)
             mus = self._mus_a + (mus_inf - self._mus_a) * t2 / (t2 + p.dwell_time_constant)
             f = -k * (x - self._anchor)
-            if abs(f) <= (p.mu + mus) * fn or v == 0.0:
-                lim = (p.mu + mus) * fn
+            lim = (p.mu + mus) * fn
+            # break away only when the spring force opposes the motion and exceeds the limit
+            if abs(f) <= lim or f * v >= 0.0:
                 f = max(-lim, min(lim, f))
                 self._anchor = x + f / k
                 self._last_fd, self._last_v = f, v

@@ -28,12 +28,13 @@ Python floats out.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
-from .hydraulics import flow_areas_array
+from .hydraulics import flow_areas, flow_areas_array
 from .params import DriveParams
 
 __all__ = [
@@ -75,8 +76,37 @@ def _supply(g: np.ndarray, p: DriveParams) -> np.ndarray:
     return np.where(shut, closed, pt + s * s)
 
 
+def _is_scalar(x: Any) -> bool:
+    return isinstance(x, (float, int)) and not isinstance(x, bool)
+
+
+def _scalar_pa_ps(z: float, p: DriveParams, leak: bool, ps: float | None
+                  ) -> tuple[float, float]:
+    """Scalar (PA, Ps) at spool ``z`` (plain float math, the controller's fast path)."""
+    a1, a3 = flow_areas(float(z), p, leak)
+    s1, s3 = a1 * a1, a3 * a3
+    ratio = s1 / (s1 + s3)
+    pt = p.tank_pressure
+    if ps is None:
+        if p.ideal_supply:
+            ps = p.cracking_pressure
+        else:
+            g = a1 * a3 * math.sqrt(2.0 / p.oil_density / (s1 + s3))
+            qp, pc, krv = p.pump_flow, p.cracking_pressure, p.relief_gain
+            if g * math.sqrt(pc - pt) >= qp:
+                ps = pt + (qp / g) ** 2
+            else:
+                c = krv * qp + pc - pt
+                kg = krv * g
+                r = 2.0 * c / (kg + math.sqrt(kg * kg + 4.0 * c))
+                ps = pt + r * r
+    return pt + (ps - pt) * ratio, ps
+
+
 def static_supply_pressure(z: Any, p: DriveParams, leakage: bool | None = None) -> Any:
     """Steady supply pressure [Pa] of one valve at spool ``z`` [m] on its own pump/relief."""
+    if _is_scalar(z):
+        return _scalar_pa_ps(z, p, _leak(p, leakage), None)[1]
     ratio, g = _balance(np.asarray(z, dtype=float), p, _leak(p, leakage))
     return _out(_supply(g, p), z)
 
@@ -96,6 +126,8 @@ def static_pressure(z: Any, p: DriveParams, leakage: bool | None = None,
     ps : float or array, optional
         Supply pressure [Pa]; default the static supply pressure (module docstring).
     """
+    if _is_scalar(z) and (ps is None or _is_scalar(ps)):
+        return _scalar_pa_ps(z, p, _leak(p, leakage), ps)[0]
     zz = np.asarray(z, dtype=float)
     ratio, g = _balance(zz, p, _leak(p, leakage))
     ps_ = _supply(g, p) if ps is None else np.asarray(ps, dtype=float)
@@ -121,13 +153,51 @@ def _table(p: DriveParams, leakage: bool, ps: float | None) -> tuple[np.ndarray,
     return pa[keep], z[keep]
 
 
+@lru_cache(maxsize=64)
+def _table_lists(p: DriveParams, leakage: bool, ps: float | None
+                 ) -> tuple[list[float], list[float]]:
+    tab_pa, tab_z = _table(p, leakage, ps)
+    return tab_pa.tolist(), tab_z.tolist()
+
+
+@lru_cache(maxsize=256)
+def _range(p: DriveParams, leakage: bool, ps: float | None) -> tuple[float, float]:
+    u = p.underlap
+    return (_scalar_pa_ps(-u, p, leakage, ps)[0], _scalar_pa_ps(u, p, leakage, ps)[0])
+
+
 def pressure_range(p: DriveParams, leakage: bool | None = None,
                    ps: float | None = None) -> tuple[float, float]:
     """(P_min, P_max) [Pa]: static pressure at z = -u (back-pressure floor) and z = +u."""
+    return _range(p, _leak(p, leakage), None if ps is None else float(ps))
+
+
+@lru_cache(maxsize=64)
+def _ctx(p: DriveParams, leak: bool, ps: float | None
+         ) -> tuple[float, float, list[float] | None, list[float] | None]:
+    """(P_min, P_max, table PA, table z) of one scalar-path configuration (one cache hit)."""
+    lo, hi = _range(p, leak, ps)
+    if not leak and ps is not None:
+        return lo, hi, None, None
+    tp, tz = _table_lists(p, leak, ps)
+    return lo, hi, tp, tz
+
+
+def _scalar_spool(pa: float, p: DriveParams, leak: bool, ps: float | None,
+                  ctx: tuple | None = None) -> float:
     u = p.underlap
-    lo = static_pressure(-u, p, leakage, ps)
-    hi = static_pressure(u, p, leakage, ps)
-    return float(lo), float(hi)
+    if not leak and ps is not None:
+        pt = p.tank_pressure
+        s = min(1.0, max(-1.0, 2.0 * (pa - pt) / (ps - pt) - 1.0))
+        return u * s / (1.0 + math.sqrt(1.0 - s * s))
+    _, _, tp, tz = _ctx(p, leak, ps) if ctx is None else ctx
+    if pa <= tp[0]:
+        return tz[0]
+    if pa >= tp[-1]:
+        return tz[-1]
+    k = bisect_right(tp, pa)
+    p0, p1 = tp[k - 1], tp[k]
+    return tz[k - 1] + (tz[k] - tz[k - 1]) * (pa - p0) / (p1 - p0)
 
 
 def spool_for_pressure(pa: Any, p: DriveParams, leakage: bool | None = None,
@@ -139,6 +209,8 @@ def spool_for_pressure(pa: Any, p: DriveParams, leakage: bool | None = None,
     Pressures outside the reachable range map to the end stops.
     """
     leak = _leak(p, leakage)
+    if _is_scalar(pa) and (ps is None or _is_scalar(ps)):
+        return _scalar_spool(float(pa), p, leak, None if ps is None else float(ps))
     u = p.underlap
     pa_ = np.asarray(pa, dtype=float)
     if not leak and ps is not None:
@@ -162,6 +234,15 @@ def current_for_normal_force(fn: Any, p: DriveParams, leakage: bool | None = Non
     -------
     (current [A], z [m], pa_demand [Pa])
     """
+    if _is_scalar(fn) and (ps is None or _is_scalar(ps)):
+        leak = _leak(p, leakage)
+        ps_ = None if ps is None else float(ps)
+        ctx = _ctx(p, leak, ps_)
+        lo, hi = ctx[0], ctx[1]
+        pa_d = min(hi, max(lo, fn / p.pad_area))
+        z = _scalar_spool(pa_d, p, leak, ps_, ctx)
+        i = min(p.rated_current, max(-p.rated_current, z / p.kz))
+        return i, z, pa_d
     lo, hi = pressure_range(p, leakage, None if ps is None or np.ndim(ps) > 0 else ps)
     if ps is not None and np.ndim(ps) > 0:
         lo_arr = np.asarray(static_pressure(-p.underlap, p, leakage, ps))
@@ -177,6 +258,9 @@ def current_for_normal_force(fn: Any, p: DriveParams, leakage: bool | None = Non
 def normal_force_for_current(i: Any, p: DriveParams, leakage: bool | None = None,
                              ps: Any = None) -> Any:
     """Static pad normal force [N] at drive current ``i`` [A]: A*PA(kz*i)*H(PA)."""
+    if _is_scalar(i) and (ps is None or _is_scalar(ps)):
+        pa_s = _scalar_pa_ps(i * p.kz, p, _leak(p, leakage), ps)[0]
+        return p.pad_area * pa_s if pa_s > 0.0 else 0.0
     z = np.asarray(i, dtype=float) * p.kz
     pa = np.asarray(static_pressure(z, p, leakage, ps), dtype=float)
     return _out(p.pad_area * np.maximum(pa, 0.0), i)

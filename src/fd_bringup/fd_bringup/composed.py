@@ -1,0 +1,99 @@
+"""The composed process model: every node of a scenario in one process and one executor
+(like a component container), plus the lockstep master and optionally the recorder.
+
+``composed --scenario-json FILE`` is what ``fdsim run --process-model composed`` starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
+
+from fd_common.node import make_executor
+from fd_common.schema import FdError
+
+
+def overrides(values: dict[str, Any]) -> list[Parameter]:
+    out = []
+    for k, v in values.items():
+        if isinstance(v, tuple):
+            v = [float(x) for x in v]
+        out.append(Parameter(k, value=v))
+    return out
+
+
+def node_classes() -> dict[str, Any]:
+    from fd_controller.node import ControllerNode
+    from fd_drive.node import DriveNode
+    from fd_plant.node import PlantNode
+    from fd_road.node import RoadNode
+    return {'road': RoadNode, 'plant': PlantNode, 'drive': DriveNode,
+            'controller': ControllerNode}
+
+
+def build_nodes(graph: dict[str, Any], context=None) -> list[Any]:
+    """Instantiate the nodes of a graph description (see :func:`fd_bringup.graph.describe`)."""
+    classes = node_classes()
+    nodes = []
+    for fqn, spec in graph['nodes'].items():
+        ns, _, _name = fqn.rpartition('/')
+        kind = spec['kind']
+        kw: dict[str, Any] = dict(parameter_overrides=overrides(spec['params']),
+                                  namespace=ns or '/')
+        if context is not None:
+            kw['context'] = context
+        if kind == 'master':
+            from fd_bringup.master import LockstepMaster
+            nodes.append(LockstepMaster(**kw))
+        elif kind == 'recorder':
+            from fd_bringup.recorder import RecorderNode
+            nodes.append(RecorderNode(**kw))
+        else:
+            nodes.append(classes[kind](**kw))
+    return nodes
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='composed', description=__doc__)
+    ap.add_argument('--graph-json', required=True, help='graph description written by fdsim')
+    ap.add_argument('--executor', default='events', choices=('events', 'single'))
+    args, ros_args = ap.parse_known_args(argv if argv is not None else sys.argv[1:])
+    with open(args.graph_json) as f:
+        graph = json.load(f)
+    rclpy.init(args=[sys.argv[0]] + ros_args)
+    nodes: list[Any] = []
+    code = 0
+    try:
+        nodes = build_nodes(graph)
+        ex = make_executor(args.executor)
+        for n in nodes:
+            ex.add_node(n)
+        while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
+            ex.spin_once(timeout_sec=0.2)
+        code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except FdError as e:
+        print(f'error: composed: {e}', file=sys.stderr)
+        code = 2
+    finally:
+        for n in reversed(nodes):
+            closer = getattr(n, 'close', None)
+            if closer is not None:
+                try:
+                    closer()
+                except Exception as e:  # pragma: no cover
+                    print(f'error while closing {n.get_name()}: {e}', file=sys.stderr)
+            n.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

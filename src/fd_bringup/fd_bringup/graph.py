@@ -1,0 +1,181 @@
+"""Bring-up of the whole graph (there is no ``ros2 launch`` in the wheels environment).
+
+``run_graph`` starts road, plant, four namespaced drives, controller, the recorder and (in
+lockstep) the master from one resolved :class:`~fd_bringup.scenario.Scenario`, either
+
+* ``per-node``: each node its own process, exactly as ``ros2 run`` would start it
+  (``<install>/lib/<pkg>/<exe> --ros-args --params-file F -r __ns:=/fl``), or
+* ``composed``: all nodes in one process and one executor (``fd_bringup.composed``),
+
+waits for the run to end, stops every node cleanly, and raises :class:`GraphError` naming the
+node if any node fails.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from fd_bringup import procs
+from fd_bringup.scenario import NODES, Scenario
+from fd_common.schema import FdError
+
+CORNERS = ('fl', 'fr', 'rl', 'rr')
+
+
+class GraphError(FdError):
+    """A node of the graph failed; the message names it and says why."""
+
+
+@dataclass
+class RunResult:
+    out_dir: Path
+    bag: Path | None
+    wall_time: float
+    sim_time: float
+    mode: str
+    process_model: str
+    logs: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def rtf(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float('inf')
+
+
+def ready_topics(record: bool) -> str:
+    extra = 1 if record else 0
+    items = [('road/profile', 1, 1 + extra), ('/clock', 1, 2),
+             ('plant/working_space', 1, 1 + extra), ('plant/state', 1, 1 + extra)]
+    for c in CORNERS:
+        items += [(f'/{c}/damper_motion', 1, 1 + extra), (f'/{c}/valve_current', 1, 1 + extra),
+                  (f'/{c}/friction_force', 1, 1 + extra)]
+    if record:
+        items += [('controller/status', 1, 1)] + [(f'/{c}/drive_state', 1, 1) for c in CORNERS]
+    return ','.join(f'{t}:{p}:{s}' for t, p, s in items)
+
+
+def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
+             ready_timeout: float = 60.0) -> dict[str, Any]:
+    """Graph description: node fqn -> kind, package, executable, parameters."""
+    nodes: dict[str, Any] = {}
+    for fqn, (kind, pkg, exe) in NODES.items():
+        params = dict(scn.nodes[fqn])
+        params['time_mode'] = mode
+        if mode == 'lockstep':
+            params['use_sim_time'] = True
+        nodes[fqn] = {'kind': kind, 'pkg': pkg, 'exe': exe, 'params': params}
+    if record is not None:
+        rp = dict(record)
+        rp.setdefault('time_mode', mode)
+        nodes['/recorder'] = {'kind': 'recorder', 'pkg': 'fd_bringup', 'exe': 'recorder',
+                              'params': rp}
+    if mode == 'lockstep':
+        nodes['/lockstep_master'] = {
+            'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
+            'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
+                       'ready_topics': ready_topics(record is not None),
+                       'ready_timeout': float(ready_timeout),
+                       'wait_recorder': record is not None, 'time_mode': 'lockstep'}}
+    return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}
+
+
+def _plain(v: Any) -> Any:
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _write_params(path: Path, fqn: str, params: dict[str, Any]) -> None:
+    path.write_text(yaml.safe_dump({fqn: {'ros__parameters': {k: _plain(v) for k, v in
+                                                              params.items()}}}))
+
+
+def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'per-node',
+              out_dir: Path, record: dict[str, Any] | None = None, domain: int | None = None,
+              wall_timeout: float | None = None, log: Callable[[str], None] = print,
+              on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None
+              ) -> RunResult:
+    """Run one scenario through the ROS graph; see the module docstring."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    own_domain = domain is None
+    if own_domain:
+        domain = procs.allocate_domain()
+    env = procs.ros_env(domain)
+    graph = describe(scn, mode=mode, record=record)
+    (out_dir / 'graph.json').write_text(json.dumps(graph, indent=1, default=_plain))
+    pdir = out_dir / 'params'
+    pdir.mkdir(exist_ok=True)
+    logdir = out_dir / 'logs'
+    running: dict[str, procs.NodeProcess] = {}
+    if wall_timeout is None:
+        wall_timeout = 120.0 + (scn.duration * (60.0 if mode == 'lockstep' else 1.5))
+    t0 = time.monotonic()
+    try:
+        if process_model == 'composed':
+            p = procs.NodeProcess('composed', 'fd_bringup', 'composed', env=env, log_dir=logdir,
+                                  extra_args=['--graph-json', str(out_dir / 'graph.json')])
+            running['composed'] = p.start()
+        else:
+            order = [f for f in graph['nodes'] if f != '/lockstep_master']
+            if '/lockstep_master' in graph['nodes']:
+                order.append('/lockstep_master')
+            for fqn in order:
+                spec = graph['nodes'][fqn]
+                pf = pdir / (fqn.strip('/').replace('/', '_') + '.yaml')
+                _write_params(pf, fqn, spec['params'])
+                ns, _, name = fqn.rpartition('/')
+                ros_args = ['--params-file', str(pf), '-r', f'__node:={name}']
+                if ns:
+                    ros_args += ['-r', f'__ns:={ns}']
+                p = procs.NodeProcess(fqn, spec['pkg'], spec['exe'], ros_args, env=env,
+                                      log_dir=logdir)
+                running[fqn] = p.start()
+        if on_started is not None:
+            on_started(running)
+        t_start = time.monotonic()
+        finisher = 'composed' if process_model == 'composed' else '/lockstep_master'
+        while True:
+            time.sleep(0.05)
+            for name, p in running.items():
+                rc = p.poll()
+                if rc is None:
+                    continue
+                if mode == 'lockstep' and name == finisher and rc == 0:
+                    break
+                why = p.last_error() or f'exit code {rc}'
+                raise GraphError(f'node {name} died (exit code {rc}): {why}')
+            else:
+                if mode == 'realtime' and time.monotonic() - t_start >= scn.duration:
+                    break
+                if time.monotonic() - t0 > wall_timeout:
+                    raise GraphError(f'run did not finish within {wall_timeout:.0f} s wall '
+                                     'time (a node hung?)')
+                continue
+            break
+        wall = time.monotonic() - t_start
+    finally:
+        # stop the recorder last so it records what the others publish while stopping
+        names = [n for n in running if n != '/recorder'] + (['/recorder'] if '/recorder' in
+                                                           running else [])
+        failures = []
+        for n in names:
+            rc = running[n].stop(timeout=10.0)
+            if rc not in (0, None, -2, -15, 130, 143) and n != finisher_name(process_model):
+                failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
+        if own_domain:
+            procs.release_domain(domain)
+    bag = None
+    if record is not None and record.get('output'):
+        bag = Path(record['output'])
+    return RunResult(out_dir=out_dir, bag=bag, wall_time=wall, sim_time=scn.duration,
+                     mode=mode, process_model=process_model,
+                     logs={n: p.log_text()[-2000:] for n, p in running.items()})
+
+
+def finisher_name(process_model: str) -> str:
+    return 'composed' if process_model == 'composed' else '/lockstep_master'

@@ -1,0 +1,240 @@
+"""ROS node ``controller``: every control law of the thesis behind one interface.
+
+Subscribes ``plant/working_space`` (and, only for the laws that need them,
+``<corner>/drive_state`` for the actuator pressures or ``plant/state`` for accelerations and
+absolute velocities); publishes ``<corner>/valve_current`` at ``rate`` (default 100 Hz) and
+``controller/status``.
+
+Law and gains are parameters, changeable at runtime and validated; a change is bumpless
+(the differentiator and filter state is kept). Realtime mode: working spaces older than
+``stale_timeout`` give zero demand (the passive-safe floor current) and a diagnostic until
+``recover_count`` fresh samples arrive. Lockstep mode: the sample of step k is computed once
+the working spaces of step k (and the extras the law needs: plant state of step k, drive
+states of step k-1) are in.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+
+from fd_common.lockstep import StepInbox, decimation
+from fd_common.node import CORNERS, QOS_STREAM, FdNode, InputWatch, run_node
+from fd_common.schema import ParameterError, build
+from fd_controller.core import Controller, ControllerExtras, ControllerParams
+from fd_controller.params import (
+    DRIVE_PREFIX,
+    controller_node_specs,
+    needs_plant_state,
+    needs_pressure,
+)
+from fd_drive.core.params import DriveParams
+from fd_msgs.msg import ControllerStatus, DriveState, ValveCommand, VehicleState, WorkingSpace
+
+
+def build_controller(values: dict[str, Any]) -> tuple[ControllerParams, DriveParams]:
+    cp = build(ControllerParams, values)
+    dp = build(DriveParams, {k[len(DRIVE_PREFIX):]: v for k, v in values.items()
+                             if k.startswith(DRIVE_PREFIX)})
+    return cp, dp
+
+
+class ControllerNode(FdNode):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('controller', controller_node_specs(), default_rate=100.0, **kwargs)
+        cp, dp = build_controller(self.values)
+        self.ctrl = Controller(cp, dp)
+        self.decim = decimation(self.values['exchange_rate'], self.rate)
+        self.dt_sample = 1.0 / self.rate
+        self.pub_cmd = [self.create_publisher(ValveCommand, f'{c}/valve_current', QOS_STREAM)
+                        for c in CORNERS]
+        self.pub_status = self.create_publisher(ControllerStatus, 'controller/status',
+                                                QOS_STREAM)
+        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_ws, QOS_STREAM)
+        self._state_sub = None
+        self._pressure_subs: list[Any] = []
+        self.latest_state: VehicleState | None = None
+        self.pressure = np.full(4, np.nan)
+        self.x = np.zeros(4)
+        self.valid = np.zeros(4, dtype=bool)
+        self.sample_k = 0
+        self.bad_inputs = 0
+        self.ws_watch = InputWatch('plant/working_space', self.values['stale_timeout'],
+                                   self.values['recover_count'])
+        self.inbox = StepInbox(('ws',))
+        self._ensure_inputs(cp.law)
+        if not self.lockstep:
+            self.create_timer(self.dt_sample, self._on_timer)
+        self.get_logger().info(f'controller: {cp.law}, {self.rate:g} Hz, {self.mode}')
+
+    # inputs the law needs ---------------------------------------------------------------
+    def _ensure_inputs(self, law: str) -> None:
+        if needs_plant_state(law) and self._state_sub is None:
+            self._state_sub = self.create_subscription(VehicleState, 'plant/state',
+                                                       self._on_state, QOS_STREAM)
+        if needs_pressure(law) and not self._pressure_subs:
+            self._pressure_subs = [
+                self.create_subscription(DriveState, f'{c}/drive_state',
+                                         lambda m, i=i: self._on_drive_state(i, m), QOS_STREAM)
+                for i, c in enumerate(CORNERS)]
+
+    def _needs(self) -> tuple[str, ...]:
+        law = self.ctrl.params.law
+        names: tuple[str, ...] = ('ws',)
+        if needs_plant_state(law):
+            names += ('state',)
+        if needs_pressure(law):
+            names += tuple(f'p_{c}' for c in CORNERS)
+        return names
+
+    # parameters -------------------------------------------------------------------------
+    def check_values(self, values: dict[str, Any]) -> None:
+        cp, dp = build_controller(values)
+        Controller(cp, dp)
+
+    def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
+        cp, dp = build_controller(values)
+        if any(k.startswith(DRIVE_PREFIX) for k in changed):
+            old = self.ctrl
+            self.ctrl = Controller(cp, dp)
+            self.ctrl._est = old._est  # keep the differentiator: bumpless
+        else:
+            self.ctrl.set_params(cp)
+        self._ensure_inputs(cp.law)
+        self.get_logger().info(f'controller now {cp.law} ({", ".join(sorted(changed))})')
+
+    # callbacks --------------------------------------------------------------------------
+    def _refuse(self, what: str) -> None:
+        self.bad_inputs += 1
+        self.set_status('inputs', DiagnosticStatus.WARN,
+                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
+                        refused=self.bad_inputs)
+
+    def _on_ws(self, msg: WorkingSpace) -> None:
+        x = np.asarray(msg.x, dtype=float)
+        valid = np.asarray(msg.valid, dtype=bool) & np.isfinite(x)
+        if not np.all(np.isfinite(x)):
+            self._refuse('plant/working_space with non-finite values (corners set invalid)')
+            x = np.where(np.isfinite(x), x, 0.0)
+        step = int(msg.step)
+        if self.lockstep:
+            if step % self.decim == 0:
+                self.inbox.put('ws', step, (x, valid))
+                self._try_sample()
+        else:
+            self.ws_watch.fresh(self._now(), step)
+            self.x, self.valid = x, valid
+            self.ws_step = step
+
+    def _on_state(self, msg: VehicleState) -> None:
+        if self.lockstep:
+            if int(msg.step) % self.decim == 0:
+                self.inbox.put('state', int(msg.step), msg)
+                self._try_sample()
+        else:
+            self.latest_state = msg
+
+    def _on_drive_state(self, i: int, msg: DriveState) -> None:
+        pa = float(msg.actuator_pressure)
+        if not math.isfinite(pa):
+            self._refuse(f'{CORNERS[i]}/drive_state pressure not finite')
+            pa = float('nan')
+        if self.lockstep:
+            nxt = int(msg.step) + 1    # the state after step j is the input of step j+1
+            if nxt % self.decim == 0:
+                self.inbox.put(f'p_{CORNERS[i]}', nxt, pa)
+                self._try_sample()
+        else:
+            self.pressure[i] = pa
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # sampling ---------------------------------------------------------------------------
+    def _extras(self, state: VehicleState | None, pressure: np.ndarray | None):
+        if state is None and pressure is None:
+            return None
+        kw: dict[str, Any] = {}
+        if pressure is not None:
+            kw['pressure'] = pressure
+        if state is not None:
+            kw['body_acc'] = np.asarray(state.corner_acc, dtype=float)
+            kw['body_vel'] = np.asarray(state.corner_vel, dtype=float)
+            kw['wheel_vel'] = np.asarray(state.unsprung_vel, dtype=float)
+        return ControllerExtras(**kw)
+
+    def _try_sample(self) -> None:
+        k = self.sample_k * self.decim
+        names = self._needs()
+        if k == 0:   # no drive state exists before step 0: use the drives' initial pressure
+            names = tuple(n for n in names if not n.startswith('p_'))
+        got = self.inbox.take(k, names)
+        if got is None:
+            return
+        x, valid = got['ws']
+        pressure = None
+        if needs_pressure(self.ctrl.params.law):
+            pressure = np.array([got.get(f'p_{c}', np.nan) for c in CORNERS])
+        out = self.ctrl.update(k * self.exchange_dt_ns * 1e-9, x, valid,
+                               self._extras(got.get('state'), pressure))
+        self._publish(k, out, stale=False)
+        self.sample_k += 1
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        was = self.ws_watch.stale
+        stale = self.ws_watch.check(now)
+        if stale:
+            if not was or self.sample_k == 0:
+                self.set_status('working_space', DiagnosticStatus.WARN,
+                                'plant/working_space stale: zero demand (passive-safe)')
+            out = self.ctrl.stale()
+        else:
+            if was:
+                self.set_status('working_space', DiagnosticStatus.OK,
+                                'plant/working_space fresh: control on')
+            law = self.ctrl.params.law
+            extras = self._extras(self.latest_state if needs_plant_state(law) else None,
+                                  self.pressure.copy() if needs_pressure(law) else None)
+            out = self.ctrl.update(now, self.x, self.valid, extras)
+        self._publish(getattr(self, 'ws_step', 0), out, stale=stale)
+        self.sample_k += 1
+
+    def _publish(self, step: int, out, stale: bool) -> None:
+        stamp = self.stamp_for_step(step)
+        for i in range(4):
+            m = ValveCommand()
+            m.header.stamp = stamp
+            m.header.frame_id = CORNERS[i]
+            m.step = step
+            m.current = float(out.current[i])
+            m.normal_force_demand = float(out.fn_demand[i])
+            self.pub_cmd[i].publish(m)
+        s = ControllerStatus()
+        s.header.stamp = stamp
+        s.step = step
+        s.law = str(out.law)
+        s.active = [bool(v) for v in out.active]
+        s.surface = [float(v) if math.isfinite(v) else 0.0 for v in out.surface]
+        s.normal_force_demand = [float(v) for v in out.fn_demand]
+        s.current = [float(v) for v in out.current]
+        s.x = [float(v) for v in out.x]
+        s.x_dot = [float(v) for v in out.x_dot]
+        s.inputs_stale = bool(stale)
+        self.pub_status.publish(s)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(ControllerNode, args, name='controller')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
+
+
+__all__ = ['ControllerNode', 'main', 'ParameterError']

@@ -1,0 +1,34 @@
+"""The schema of node ``controller`` (pure): common graph parameters, ``ControllerParams``
+and, under ``drive.*``, the drive parameters the inverse static map needs (the bring-up copies
+them from the scenario's drive section, so controller and drives agree)."""
+
+from __future__ import annotations
+
+from fd_common.params import common_specs
+from fd_common.schema import ParamSpec, specs_of
+from fd_controller.core import ControllerParams
+from fd_controller.core.params import (
+    NEEDS_BODY_ACC,
+    NEEDS_BODY_VEL,
+    NEEDS_PRESSURE,
+    NEEDS_WHEEL_VEL,
+)
+from fd_drive.core.params import DriveParams
+
+DRIVE_PREFIX = 'drive.'
+
+
+def controller_node_specs() -> list[ParamSpec]:
+    return specs_of(ControllerParams) + specs_of(DriveParams, prefix=DRIVE_PREFIX)
+
+
+def node_specs() -> list[ParamSpec]:
+    return common_specs(100.0) + controller_node_specs()
+
+
+def needs_plant_state(law: str) -> bool:
+    return law in NEEDS_BODY_ACC or law in NEEDS_BODY_VEL or law in NEEDS_WHEEL_VEL
+
+
+def needs_pressure(law: str) -> bool:
+    return law in NEEDS_PRESSURE

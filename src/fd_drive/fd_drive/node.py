@@ -1,0 +1,182 @@
+"""ROS node ``drive``: one corner's valve, pump/relief, actuator and friction pad.
+
+Run one per corner in its namespace: ``ros2 run fd_drive drive --ros-args -r __ns:=/rr``.
+Subscribes ``valve_current`` and ``damper_motion``; publishes ``friction_force`` and
+``drive_state`` at the exchange rate.
+
+Order within exchange step k (the batch engine does the same): the friction force of step k
+comes from the present hydraulic state and the motion of step k; then the hydraulics are
+integrated over [t_k, t_k+1] with the current of step k held.
+
+Safe state: when valve commands are stale (realtime: older than ``stale_timeout``) the drive
+commands the vent position (``-rated_current``: spool at -u, the actuator pressure falls to
+the back-pressure level), flags ``safe_state`` and reports on /diagnostics; it leaves the
+safe state after ``recover_count`` fresh commands. Lockstep runs have no staleness: the
+barrier waits for every command.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.qos import QoSProfile
+
+from fd_common.lockstep import StepInbox, decimation
+from fd_common.node import QOS_STREAM, FdNode, InputWatch, run_node
+from fd_common.schema import ParameterError
+from fd_drive.core.drive import Drive
+from fd_drive.params import command_current, drive_node_specs, effective_drive_params
+from fd_msgs.msg import DamperMotion, DriveState, FrictionForce, ValveCommand
+
+class DriveNode(FdNode):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('drive', drive_node_specs(), default_rate=500.0, **kwargs)
+        self.p = effective_drive_params(self.values)
+        self.drive = Drive(self.p)
+        self.dt = 1.0 / self.rate
+        self.cmd_decim = decimation(self.values['exchange_rate'], self.values['command_rate'],
+                                    'command_rate')
+        self.safe_current = -self.p.rated_current
+        self.current_cmd = self.safe_current
+        self.x = 0.0
+        self.x_dot = 0.0
+        self.step_k = 0
+        self.bad_inputs = 0
+        self.safe = not self.lockstep
+        self.pub_force = self.create_publisher(FrictionForce, 'friction_force', QOS_STREAM)
+        self.pub_state = self.create_publisher(DriveState, 'drive_state', QOS_STREAM)
+        qos: QoSProfile = QOS_STREAM
+        self.create_subscription(ValveCommand, 'valve_current', self._on_command, qos)
+        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, QOS_STREAM)
+        self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
+                                    self.values['recover_count'])
+        self.inbox = StepInbox(('motion', 'current'))
+        if not self.lockstep:
+            self.create_timer(self.dt, self._on_timer)
+            self.set_status('command', DiagnosticStatus.WARN,
+                            'no valve command yet: safe state (vent)')
+        self.get_logger().info(
+            f'drive {self.get_namespace()}: mu={self.p.mu:g}, supply '
+            f'{self.values["supply_mode"]}, {self.rate:g} Hz, {self.mode}')
+
+    # parameters -------------------------------------------------------------------------
+    def check_values(self, values: dict[str, Any]) -> None:
+        effective_drive_params(values).check()
+
+    def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
+        new = effective_drive_params(values)
+        if new != self.p:
+            self.p = new
+            self.drive.set_params(new)   # keeps the hydraulic state and the pad's memory
+            self.safe_current = -new.rated_current
+            self.get_logger().warning(f'drive parameters changed ({", ".join(sorted(changed))})'
+                                      f'; state kept at PA={self.drive.pa:.4g} Pa')
+        if 'fault.stuck' in changed or 'fault.stuck_position' in changed:
+            self.get_logger().warning(
+                f'valve stuck fault {"on" if values["fault.stuck"] else "off"}')
+
+    # inputs -----------------------------------------------------------------------------
+    def _refuse(self, what: str) -> None:
+        self.bad_inputs += 1
+        self.set_status('inputs', DiagnosticStatus.WARN,
+                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
+                        refused=self.bad_inputs)
+
+    def _on_command(self, msg: ValveCommand) -> None:
+        i = float(msg.current)
+        if not math.isfinite(i):
+            self._refuse('valve_current not finite (safe current used)')
+            i = self.safe_current
+        i = max(-self.p.rated_current, min(self.p.rated_current, i))
+        if self.lockstep:
+            self.inbox.put('current', int(msg.step), i)
+            self._try_step()
+        else:
+            self.cmd_watch.fresh(self._now(), int(msg.step))
+            self.current_cmd = i
+
+    def _on_motion(self, msg: DamperMotion) -> None:
+        x, xd = float(msg.x), float(msg.x_dot)
+        if not (math.isfinite(x) and math.isfinite(xd)):
+            self._refuse('damper_motion not finite (previous motion held)')
+            x, xd = self.x, self.x_dot
+        if self.lockstep:
+            self.inbox.put('motion', int(msg.step), (x, xd))
+            self._try_step()
+        else:
+            self.x, self.x_dot = x, xd
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # stepping ---------------------------------------------------------------------------
+    def _try_step(self) -> None:
+        k = self.step_k
+        need = ('motion', 'current') if k % self.cmd_decim == 0 else ('motion',)
+        got = self.inbox.take(k, need)
+        if got is None:
+            return
+        self.x, self.x_dot = got['motion']
+        if 'current' in got:
+            self.current_cmd = got['current']
+        self._exchange(self.current_cmd)
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        was = self.safe
+        self.safe = self.cmd_watch.check(now)
+        if self.safe and not was:
+            self.set_status('command', DiagnosticStatus.WARN,
+                            f'valve_current stale for more than {self.cmd_watch.timeout:g} s: '
+                            'safe state (vent)')
+        elif was and not self.safe:
+            self.set_status('command', DiagnosticStatus.OK, 'valve_current fresh: normal')
+        self._exchange(self.safe_current if self.safe else self.current_cmd)
+
+    def _exchange(self, current: float) -> None:
+        k = self.step_k
+        stamp = self.stamp_for_step(k)
+        fd, fn = self.drive.output(self.x, self.x_dot)
+        if not self.values['friction_enabled']:
+            fd = 0.0
+        f = FrictionForce()
+        f.header.stamp = stamp
+        f.header.frame_id = self.get_namespace().strip('/') or 'corner'
+        f.step = k
+        f.friction_force = float(fd)
+        f.normal_force = float(fn)
+        self.pub_force.publish(f)
+        applied = command_current(self.values, self.p, current)
+        self.drive.advance(applied, self.x_dot, self.dt)
+        if k % self.values['state_decimation'] == 0:
+            st = self.drive.state()
+            s = DriveState()
+            s.header.stamp = stamp
+            s.header.frame_id = f.header.frame_id
+            s.step = k
+            s.supply_pressure = float(st.ps)
+            s.actuator_pressure = float(st.pa)
+            s.spool_position = float(st.z)
+            s.current = float(applied)
+            s.flow_supply = float(st.q1_mean)
+            s.flow_tank = float(st.q3_mean)
+            s.flow_relief = float(st.qrv_mean)
+            s.hydraulic_power = float(st.hydraulic_power)
+            s.safe_state = bool(self.safe)
+            self.pub_state.publish(s)
+        self.step_k = k + 1
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(DriveNode, args, name='drive')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
+
+
+__all__ = ['DriveNode', 'main', 'ParameterError']

@@ -1,0 +1,257 @@
+"""ROS node ``plant``: the 1-DOF rig, the quarter car or the 7-DOF ride model.
+
+Subscribes ``road/profile`` and ``<corner>/friction_force`` (corners fl, fr, rl, rr);
+publishes ``<corner>/damper_motion`` (true relative motion, for the drives),
+``plant/working_space`` (measured, through the sensor model) and ``plant/state``.
+
+Sign convention (stated once, in ``fd_plant.core``): a corner's friction force acts on the
+body corner, positive up, with the reaction on the wheel below.
+
+Realtime mode: a timer at ``rate`` steps the model by 1/rate with the latest inputs held; a
+corner whose friction force is older than ``stale_timeout`` is taken as zero (one warning,
+a diagnostic, ``friction_stale`` in the state) until ``recover_count`` fresh samples arrive.
+Lockstep mode: step k is integrated once the road profile and the four friction forces of
+step k are in; the outputs are stamped k+1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from rosgraph_msgs.msg import Clock
+
+from fd_common.lockstep import StepInbox
+from fd_common.node import CORNERS, QOS_CLOCK, QOS_STREAM, FdNode, InputWatch, run_node
+from fd_common.schema import ParameterError
+from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, VehicleState, WorkingSpace
+from fd_plant.core import SensorParams, WorkingSpaceSensor, make_plant, params_from_flat
+from fd_plant.params import plant_specs
+
+_FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
+
+
+def build_model_params(values: dict[str, Any], specs: dict[str, Any]):
+    """Model parameters from flat node values: preset first, explicit values over it."""
+    model = values['model']
+    preset = values['preset'] or None
+    explicit = {k: v for k, v in values.items()
+                if k.startswith(model + '.') and v != specs[k].default}
+    return params_from_flat(model, explicit, preset=preset)
+
+
+def build_sensor_params(values: dict[str, Any]) -> SensorParams:
+    return params_from_flat('sensor', values)
+
+
+class PlantNode(FdNode):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('plant', plant_specs(), default_rate=500.0, **kwargs)
+        self.plant = make_plant(self.values['model'],
+                                build_model_params(self.values, self.specs))
+        self.sensor = WorkingSpaceSensor(build_sensor_params(self.values),
+                                         seed=self.values['seed'])
+        self._apply_faults(self.values)
+        self._velocity_maps()
+        self.dt = 1.0 / self.rate
+        self.fd = np.zeros(4)
+        self.road = np.zeros(4)
+        self.road_dot = np.zeros(4)
+        self.step_k = 0
+        self.bad_inputs = 0
+        self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', QOS_STREAM)
+                           for c in CORNERS]
+        self.pub_ws = self.create_publisher(WorkingSpace, 'plant/working_space', QOS_STREAM)
+        self.pub_state = self.create_publisher(VehicleState, 'plant/state', QOS_STREAM)
+        self.create_subscription(RoadProfile, 'road/profile', self._on_road, QOS_STREAM)
+        for i, c in enumerate(CORNERS):
+            self.create_subscription(FrictionForce, f'{c}/friction_force',
+                                     lambda m, i=i: self._on_friction(i, m), QOS_STREAM)
+        self.watch = [InputWatch(f'{c}/friction_force', self.values['stale_timeout'],
+                                 self.values['recover_count']) for c in CORNERS]
+        self.inbox = StepInbox(('road',) + CORNERS)
+        self.started = False
+        if self.lockstep:
+            self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
+        else:
+            self.create_timer(self.dt, self._on_timer)
+        self.get_logger().info(f'plant: {self.plant.model_name}, {self.rate:g} Hz, {self.mode}')
+
+    # parameters -------------------------------------------------------------------------
+    def check_values(self, values: dict[str, Any]) -> None:
+        build_model_params(values, self.specs)
+        build_sensor_params(values)
+
+    def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
+        if changed & set(_FAULTS):
+            self._apply_faults(values)
+            self.get_logger().warning('sensor faults now: ' + ', '.join(
+                f'{k}={list(values[k])}' for k in _FAULTS if any(values[k])))
+        if any(k.startswith(self.values['model'] + '.') for k in changed):
+            # runtime change of model constants: rebuild, keep the state
+            state = self.plant.state.copy()
+            t = self.plant.time
+            self.plant = make_plant(values['model'], build_model_params(values, self.specs))
+            self.plant.reset(state, time=t)
+            self._velocity_maps()
+        if any(k.startswith('sensor.') for k in changed):
+            self.sensor = WorkingSpaceSensor(build_sensor_params(values), seed=values['seed'])
+            self._apply_faults(values)
+
+    def _velocity_maps(self) -> None:
+        # unsprung displacement = C_u X + D_u u is linear in q (and z0 for the 1-DOF base),
+        # so its rate is C_u[:, :n] q_dot + D_u[:, :4] z0_dot
+        m = self.plant.model
+        sl = m.slices['unsprung_disp']
+        self._cu = m.c[sl, :m.n_q].copy()
+        self._du = m.d[sl, :4].copy()
+
+    def _apply_faults(self, values: dict[str, Any]) -> None:
+        s = self.sensor
+        s.clear_faults()
+        for i in range(4):
+            s.set_bias(i, values['fault.ws_bias'][i])
+            s.set_noise_burst(i, values['fault.ws_noise'][i])
+            s.set_freeze(i, values['fault.ws_freeze'][i] >= 0.5)
+            s.set_dropout(i, values['fault.ws_dropout'][i] >= 0.5)
+
+    # inputs -----------------------------------------------------------------------------
+    def _refuse(self, what: str) -> None:
+        self.bad_inputs += 1
+        self.set_status('inputs', DiagnosticStatus.WARN,
+                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
+                        refused=self.bad_inputs)
+
+    def _on_road(self, msg: RoadProfile) -> None:
+        z0 = np.asarray(msg.z0, dtype=float)
+        zd = np.asarray(msg.z0_dot, dtype=float)
+        if not (np.all(np.isfinite(z0)) and np.all(np.isfinite(zd))):
+            self._refuse('road/profile with non-finite values (previous profile held)')
+            z0, zd = self.road.copy(), self.road_dot.copy()
+        if self.lockstep:
+            self.inbox.put('road', int(msg.step), (z0, zd))
+            self._try_step()
+        else:
+            self.road, self.road_dot = z0, zd
+
+    def _on_friction(self, i: int, msg: FrictionForce) -> None:
+        f = float(msg.friction_force)
+        if not math.isfinite(f) or not math.isfinite(float(msg.normal_force)):
+            self._refuse(f'{CORNERS[i]}/friction_force not finite (taken as 0)')
+            f = 0.0
+        if self.lockstep:
+            self.inbox.put(CORNERS[i], int(msg.step), f)
+            self._try_step()
+        else:
+            self.watch[i].fresh(self._now(), int(msg.step))
+            self.fd[i] = f
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # stepping ---------------------------------------------------------------------------
+    def _on_clock(self, msg: Clock) -> None:
+        if not self.started:
+            self.started = True
+            self.step_k = 0
+            self.publish_outputs(0)
+            self._try_step()
+
+    def _try_step(self) -> None:
+        if not self.started:
+            return
+        got = self.inbox.take(self.step_k)
+        if got is None:
+            return
+        z0, zd = got['road']
+        self.road, self.road_dot = z0, zd
+        self.fd = np.array([got[c] for c in CORNERS])
+        self.plant.step(z0, zd, self.fd, self.dt)
+        self.step_k += 1
+        self.publish_outputs(self.step_k)
+
+    def _on_timer(self) -> None:
+        now = self._now()
+        fd = self.fd.copy()
+        for i, w in enumerate(self.watch):
+            was = w.stale
+            if w.check(now):
+                fd[i] = 0.0
+                if not was:
+                    self.set_status(f'{CORNERS[i]}_friction', DiagnosticStatus.WARN,
+                                    f'{CORNERS[i]}/friction_force stale for more than '
+                                    f'{w.timeout:g} s: taken as 0')
+            elif was:
+                self.set_status(f'{CORNERS[i]}_friction', DiagnosticStatus.OK,
+                                f'{CORNERS[i]}/friction_force fresh again')
+        self.plant.step(self.road, self.road_dot, fd, self.dt)
+        self.step_k += 1
+        self.publish_outputs(self.step_k, fd)
+
+    def publish_outputs(self, step: int, fd_applied: np.ndarray | None = None) -> None:
+        out = self.plant.outputs()
+        stamp = self.stamp_for_step(step)
+        ws = out.working_space
+        wsr = out.working_space_rate
+        for i in range(4):
+            m = DamperMotion()
+            m.header.stamp = stamp
+            m.header.frame_id = CORNERS[i]
+            m.step = step
+            m.x = float(ws[i])
+            m.x_dot = float(wsr[i])
+            self.pub_motion[i].publish(m)
+        x_meas, valid = self.sensor.measure(out.time, ws)
+        w = WorkingSpace()
+        w.header.stamp = stamp
+        w.header.frame_id = 'base_link'
+        w.step = step
+        w.x = [float(v) for v in x_meas]
+        w.valid = [bool(v) for v in valid]
+        self.pub_ws.publish(w)
+        if step % self.values['state_decimation'] == 0:
+            self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
+
+    def _state_msg(self, step: int, stamp, out, fd_applied) -> VehicleState:
+        s = VehicleState()
+        s.header.stamp = stamp
+        s.header.frame_id = 'base_link'
+        s.step = step
+        s.model = self.plant.model_name
+        s.q = [float(v) for v in out.q]
+        s.q_dot = [float(v) for v in out.q_dot]
+        s.q_ddot = [float(v) for v in out.q_ddot]
+        s.working_space = [float(v) for v in out.working_space]
+        s.working_space_rate = [float(v) for v in out.working_space_rate]
+        s.corner_acc = [float(v) for v in out.corner_acc]
+        s.unsprung_disp = [float(v) for v in out.unsprung_disp]
+        s.tyre_force = [float(v) for v in out.tyre_force]
+        uv = self._cu @ out.q_dot + self._du @ self.road_dot
+        s.unsprung_vel = [float(v) for v in uv]
+        s.corner_vel = [float(v) for v in uv + out.working_space_rate]
+        fd = self.fd if fd_applied is None else fd_applied
+        s.friction_force = [float(v) for v in fd]
+        s.road = [float(v) for v in self.road]
+        s.cg_disp = float(out.cg_disp)
+        s.cg_acc = float(out.cg_acc)
+        s.pitch = float(out.pitch)
+        s.roll = float(out.roll)
+        s.pitch_acc = float(out.pitch_acc)
+        s.roll_acc = float(out.roll_acc)
+        s.friction_stale = [bool(w.stale) and not self.lockstep for w in self.watch]
+        return s
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PlantNode, args, name='plant')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
+
+
+__all__ = ['PlantNode', 'main', 'ParameterError']

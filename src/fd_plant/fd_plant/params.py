@@ -1,0 +1,45 @@
+"""The schema of node ``plant`` (pure): common graph parameters, model selection, the
+parameters of every model group (``one_dof.*``, ``quarter_car.*``, ``full_car.*``), the
+working-space sensor (``sensor.*``) and the sensor faults (``fault.*``)."""
+
+from __future__ import annotations
+
+from fd_common.params import common_specs
+from fd_common.schema import ParamSpec
+from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs
+
+GROUPS = ('one_dof', 'quarter_car', 'full_car', 'sensor')
+
+
+def plant_specs() -> list[ParamSpec]:
+    presets = ('',) + tuple(sorted(PRESETS))
+    specs = [
+        ParamSpec('model', 'str', 'full_car', 'plant model', choices=tuple(MODEL_NAMES),
+                  read_only=True),
+        ParamSpec('preset', 'str', '', 'named parameter preset of the model (empty: Appendix D '
+                  'defaults); explicit <model>.* values override it', choices=presets,
+                  read_only=True),
+        ParamSpec('seed', 'int', 1, 'seed of the sensor noise', lo=0, hi=2**31 - 1,
+                  read_only=True),
+        ParamSpec('state_decimation', 'int', 1, 'publish plant/state every N exchange steps',
+                  lo=1, hi=1000, read_only=True),
+        ParamSpec('fault.ws_bias', 'float_array', (0.0, 0.0, 0.0, 0.0),
+                  'working-space sensor bias per corner (fault injection)', unit='m',
+                  lo=-1.0, hi=1.0, length=4),
+        ParamSpec('fault.ws_noise', 'float_array', (0.0, 0.0, 0.0, 0.0),
+                  'extra working-space sensor noise std per corner (noise burst)', unit='m',
+                  lo=0.0, hi=1.0, length=4),
+        ParamSpec('fault.ws_freeze', 'float_array', (0.0, 0.0, 0.0, 0.0),
+                  '1 freezes the working-space reading of that corner (still flagged valid)',
+                  lo=0.0, hi=1.0, length=4),
+        ParamSpec('fault.ws_dropout', 'float_array', (0.0, 0.0, 0.0, 0.0),
+                  '1 drops that corner out (reading held, flagged invalid)',
+                  lo=0.0, hi=1.0, length=4),
+    ]
+    for g in GROUPS:
+        specs += flat_specs(g)
+    return specs
+
+
+def node_specs() -> list[ParamSpec]:
+    return common_specs(500.0) + plant_specs()

@@ -12,13 +12,15 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
     ],
     package_data={package_name: ['py.typed']},
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='fd maintainers',
     maintainer_email='fd-maintainers@example.org',
-    description='Bring-up of the fd graph: lockstep master, composed container, recorder, replay, analysis, studies.',
+    description=(
+        'Bring-up of the fd graph: lockstep master, composed container, recorder, replay, analysis, studies.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

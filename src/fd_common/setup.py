@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='fd maintainers',
     maintainer_email='fd-maintainers@example.org',
-    description='Shared parameter schema, node helpers, QoS and lockstep plumbing for the fd graph.',
+    description=(
+        'Shared parameter schema, node helpers, QoS and lockstep plumbing for the fd graph.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='fd maintainers',
     maintainer_email='fd-maintainers@example.org',
-    description='Sliding-mode, balance-logic, switched state feedback and multivariable controllers.',
+    description=(
+        'Sliding-mode, balance-logic, switched state feedback and multivariable controllers.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

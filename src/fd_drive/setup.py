@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='fd maintainers',
     maintainer_email='fd-maintainers@example.org',
-    description='Electrohydraulic friction-damper drive: valve, pump/relief, actuator, friction pad.',
+    description=(
+        'Electrohydraulic friction-damper drive: valve, pump/relief, actuator, friction pad.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

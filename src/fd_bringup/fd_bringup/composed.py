@@ -12,11 +12,10 @@ import sys
 from typing import Any
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.parameter import Parameter
-
 from fd_common.node import make_executor
 from fd_common.schema import FdError
+from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
 
 
 def overrides(values: dict[str, Any]) -> list[Parameter]:

@@ -21,10 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fd_common.schema import FdError
 
 from fd_bringup import procs
-from fd_bringup.scenario import NODES, Scenario
-from fd_common.schema import FdError
+from fd_bringup.scenario import NODES, Scenario, nest
 
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 
@@ -90,8 +90,7 @@ def _plain(v: Any) -> Any:
 
 
 def _write_params(path: Path, fqn: str, params: dict[str, Any]) -> None:
-    path.write_text(yaml.safe_dump({fqn: {'ros__parameters': {k: _plain(v) for k, v in
-                                                              params.items()}}}))
+    path.write_text(yaml.safe_dump({fqn: {'ros__parameters': nest(params)}}))
 
 
 def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'per-node',

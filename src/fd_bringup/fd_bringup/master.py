@@ -14,11 +14,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from fd_common.node import QOS_CLOCK, QOS_LATCHED, FdNode, run_node, stream_qos
+from fd_common.schema import ParameterError, ParamSpec
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
-from fd_common.node import QOS_CLOCK, QOS_LATCHED, QOS_STREAM, FdNode, run_node
-from fd_common.schema import ParameterError, ParamSpec
 from fd_msgs.msg import VehicleState
 
 MASTER_SPECS = [
@@ -53,12 +53,13 @@ class LockstepMaster(FdNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('lockstep_master', MASTER_SPECS, default_rate=500.0, **kwargs)
+        self.qos = stream_qos(self.lockstep)
         self.ready_list = parse_ready(self.values['ready_topics'])
         self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
         self.clock_pub = self.create_publisher(Clock, '/clock', QOS_CLOCK)
         self.done_pub = self.create_publisher(UInt64, 'lockstep/done', QOS_LATCHED)
-        self.create_subscription(VehicleState, 'plant/state', self._on_state, QOS_STREAM)
-        self.create_subscription(UInt64, 'recorder/ack', self._on_ack, QOS_STREAM)
+        self.create_subscription(VehicleState, 'plant/state', self._on_state, self.qos)
+        self.create_subscription(UInt64, 'recorder/ack', self._on_ack, self.qos)
         self.step = -1          # last published clock step
         self.plant_step = -1    # last plant state step seen
         self.ack = -1

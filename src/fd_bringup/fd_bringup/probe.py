@@ -10,10 +10,9 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from fd_common.node import QOS_STREAM
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
-
-from fd_common.node import QOS_STREAM
 
 
 class Probe:

@@ -35,7 +35,6 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-
 from fd_common.lockstep import decimation
 from fd_common.schema import FdError, ParameterError, ParamSpec, validate_mapping
 
@@ -122,7 +121,32 @@ def _node_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]
         params = sec.get('ros__parameters', sec)
         if not isinstance(params, dict):
             raise ScenarioError(f'{where}: {key}: ros__parameters is not a mapping')
-        out[str(key)] = dict(params)
+        out[str(key)] = flatten(params)
+    return out
+
+
+def flatten(mapping: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested parameter mappings to dotted names, as ROS 2 does (``{'a': {'b': 1}}`` →
+    ``{'a.b': 1}``)."""
+    out: dict[str, Any] = {}
+    for k, v in mapping.items():
+        name = f'{prefix}{k}'
+        if isinstance(v, dict):
+            out.update(flatten(v, name + '.'))
+        else:
+            out[name] = v
+    return out
+
+
+def nest(flat: dict[str, Any]) -> dict[str, Any]:
+    """Inverse of :func:`flatten` (tuples become lists), for writing parameter files."""
+    out: dict[str, Any] = {}
+    for k, v in flat.items():
+        parts = k.split('.')
+        d = out
+        for p in parts[:-1]:
+            d = d.setdefault(p, {})
+        d[parts[-1]] = list(v) if isinstance(v, tuple) else v
     return out
 
 
@@ -165,7 +189,7 @@ class Scenario:
 
     def ros_params_yaml(self, fqn: str) -> str:
         """A ROS 2 parameters file for one node instance (fully qualified key)."""
-        return yaml.safe_dump({fqn: {'ros__parameters': _plain(self.nodes[fqn])}},
+        return yaml.safe_dump({fqn: {'ros__parameters': nest(self.nodes[fqn])}},
                               sort_keys=True)
 
     def as_dict(self) -> dict[str, Any]:
@@ -228,6 +252,7 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
                 raise ScenarioError(f'{where}: section {key!r} matches no node '
                                     f'(nodes: {", ".join(NODES)})')
     nodes: dict[str, dict[str, Any]] = {}
+    drive_values: dict[str, Any] = {}
     for fqn, (kind, _pkg, _exe) in NODES.items():
         specs = node_specs(kind)
         names = {s.name for s in specs}
@@ -242,6 +267,16 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         if 'seed' in names:
             merged['seed'] = sd
         merged.pop('use_sim_time', None)
+        if fqn == '/fl/drive':
+            drive_values = dict(merged)
+        if kind == 'controller':
+            # the inverse static map must use the drives' parameters: mirror the ones the
+            # scenario sets for the drives unless the controller section sets them itself
+            from fd_common.schema import specs_of
+            from fd_drive.core.params import DriveParams
+            for s in specs_of(DriveParams):
+                if s.name in drive_values:
+                    merged.setdefault('drive.' + s.name, drive_values[s.name])
         try:
             nodes[fqn] = validate_mapping(specs, merged, strict=True)
         except ParameterError as e:

@@ -53,15 +53,28 @@ QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
+#: Lockstep data streams: as QOS_STREAM but TRANSIENT_LOCAL, so a sample published before a
+#: reader was matched (discovery of a multi-process graph is not instantaneous) is delivered
+#: when it is: the barrier then never waits for a sample that was lost at start-up.
+QOS_STREAM_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                                 reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def stream_qos(lockstep: bool) -> QoSProfile:
+    """QoS of the graph's data streams in the given time mode."""
+    return QOS_STREAM_LOCKSTEP if lockstep else QOS_STREAM
+
+
 #: Run metadata (parameters of every node, scenario, seed): latched for late joiners.
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: /clock from the lockstep master.
+#: /clock from the lockstep master (transient-local for the same reason as the streams).
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> QoSProfile:

@@ -20,10 +20,11 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-
 from fd_common.lockstep import StepInbox, decimation
-from fd_common.node import CORNERS, QOS_STREAM, FdNode, InputWatch, run_node
+from fd_common.node import CORNERS, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError, build
+from fd_drive.core.params import DriveParams
+
 from fd_controller.core import Controller, ControllerExtras, ControllerParams
 from fd_controller.params import (
     DRIVE_PREFIX,
@@ -31,7 +32,6 @@ from fd_controller.params import (
     needs_plant_state,
     needs_pressure,
 )
-from fd_drive.core.params import DriveParams
 from fd_msgs.msg import ControllerStatus, DriveState, ValveCommand, VehicleState, WorkingSpace
 
 
@@ -47,15 +47,16 @@ class ControllerNode(FdNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', controller_node_specs(), default_rate=100.0, **kwargs)
+        self.qos = stream_qos(self.lockstep)
         cp, dp = build_controller(self.values)
         self.ctrl = Controller(cp, dp)
         self.decim = decimation(self.values['exchange_rate'], self.rate)
         self.dt_sample = 1.0 / self.rate
-        self.pub_cmd = [self.create_publisher(ValveCommand, f'{c}/valve_current', QOS_STREAM)
+        self.pub_cmd = [self.create_publisher(ValveCommand, f'{c}/valve_current', self.qos)
                         for c in CORNERS]
         self.pub_status = self.create_publisher(ControllerStatus, 'controller/status',
-                                                QOS_STREAM)
-        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_ws, QOS_STREAM)
+                                                self.qos)
+        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_ws, self.qos)
         self._state_sub = None
         self._pressure_subs: list[Any] = []
         self.latest_state: VehicleState | None = None
@@ -76,11 +77,11 @@ class ControllerNode(FdNode):
     def _ensure_inputs(self, law: str) -> None:
         if needs_plant_state(law) and self._state_sub is None:
             self._state_sub = self.create_subscription(VehicleState, 'plant/state',
-                                                       self._on_state, QOS_STREAM)
+                                                       self._on_state, self.qos)
         if needs_pressure(law) and not self._pressure_subs:
             self._pressure_subs = [
                 self.create_subscription(DriveState, f'{c}/drive_state',
-                                         lambda m, i=i: self._on_drive_state(i, m), QOS_STREAM)
+                                         lambda m, i=i: self._on_drive_state(i, m), self.qos)
                 for i, c in enumerate(CORNERS)]
 
     def _needs(self) -> tuple[str, ...]:

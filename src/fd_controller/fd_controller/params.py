@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec, specs_of
+from fd_drive.core.params import DriveParams
+
 from fd_controller.core import ControllerParams
 from fd_controller.core.params import (
     NEEDS_BODY_ACC,
@@ -13,7 +15,6 @@ from fd_controller.core.params import (
     NEEDS_PRESSURE,
     NEEDS_WHEEL_VEL,
 )
-from fd_drive.core.params import DriveParams
 
 DRIVE_PREFIX = 'drive.'
 

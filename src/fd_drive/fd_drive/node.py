@@ -21,20 +21,21 @@ import math
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.qos import QoSProfile
-
 from fd_common.lockstep import StepInbox, decimation
-from fd_common.node import QOS_STREAM, FdNode, InputWatch, run_node
+from fd_common.node import FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
+
 from fd_drive.core.drive import Drive
 from fd_drive.params import command_current, drive_node_specs, effective_drive_params
 from fd_msgs.msg import DamperMotion, DriveState, FrictionForce, ValveCommand
+
 
 class DriveNode(FdNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('drive', drive_node_specs(), default_rate=500.0, **kwargs)
+        self.qos = stream_qos(self.lockstep)
         self.p = effective_drive_params(self.values)
         self.drive = Drive(self.p)
         self.dt = 1.0 / self.rate
@@ -47,11 +48,11 @@ class DriveNode(FdNode):
         self.step_k = 0
         self.bad_inputs = 0
         self.safe = not self.lockstep
-        self.pub_force = self.create_publisher(FrictionForce, 'friction_force', QOS_STREAM)
-        self.pub_state = self.create_publisher(DriveState, 'drive_state', QOS_STREAM)
-        qos: QoSProfile = QOS_STREAM
+        self.pub_force = self.create_publisher(FrictionForce, 'friction_force', self.qos)
+        self.pub_state = self.create_publisher(DriveState, 'drive_state', self.qos)
+        qos = self.qos
         self.create_subscription(ValveCommand, 'valve_current', self._on_command, qos)
-        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, QOS_STREAM)
+        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, self.qos)
         self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
                                     self.values['recover_count'])
         self.inbox = StepInbox(('motion', 'current'))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec, specs_of
+
 from fd_drive.core.params import DriveParams
 
 
@@ -44,6 +45,7 @@ def effective_drive_params(values: dict) -> DriveParams:
     import dataclasses
 
     from fd_common.schema import build
+
     from fd_drive.core.params import split_supply
 
     p = build(DriveParams, values)

@@ -21,11 +21,11 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
+from fd_common.lockstep import StepInbox
+from fd_common.node import CORNERS, QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
+from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
 
-from fd_common.lockstep import StepInbox
-from fd_common.node import CORNERS, QOS_CLOCK, QOS_STREAM, FdNode, InputWatch, run_node
-from fd_common.schema import ParameterError
 from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, VehicleState, WorkingSpace
 from fd_plant.core import SensorParams, WorkingSpaceSensor, make_plant, params_from_flat
 from fd_plant.params import plant_specs
@@ -51,6 +51,7 @@ class PlantNode(FdNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('plant', plant_specs(), default_rate=500.0, **kwargs)
+        self.qos = stream_qos(self.lockstep)
         self.plant = make_plant(self.values['model'],
                                 build_model_params(self.values, self.specs))
         self.sensor = WorkingSpaceSensor(build_sensor_params(self.values),
@@ -63,14 +64,14 @@ class PlantNode(FdNode):
         self.road_dot = np.zeros(4)
         self.step_k = 0
         self.bad_inputs = 0
-        self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', QOS_STREAM)
+        self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', self.qos)
                            for c in CORNERS]
-        self.pub_ws = self.create_publisher(WorkingSpace, 'plant/working_space', QOS_STREAM)
-        self.pub_state = self.create_publisher(VehicleState, 'plant/state', QOS_STREAM)
-        self.create_subscription(RoadProfile, 'road/profile', self._on_road, QOS_STREAM)
+        self.pub_ws = self.create_publisher(WorkingSpace, 'plant/working_space', self.qos)
+        self.pub_state = self.create_publisher(VehicleState, 'plant/state', self.qos)
+        self.create_subscription(RoadProfile, 'road/profile', self._on_road, self.qos)
         for i, c in enumerate(CORNERS):
             self.create_subscription(FrictionForce, f'{c}/friction_force',
-                                     lambda m, i=i: self._on_friction(i, m), QOS_STREAM)
+                                     lambda m, i=i: self._on_friction(i, m), self.qos)
         self.watch = [InputWatch(f'{c}/friction_force', self.values['stale_timeout'],
                                  self.values['recover_count']) for c in CORNERS]
         self.inbox = StepInbox(('road',) + CORNERS)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec
+
 from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs
 
 GROUPS = ('one_dof', 'quarter_car', 'full_car', 'sensor')

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from fd_common.lockstep import decimation
-from fd_common.node import QOS_CLOCK, QOS_STREAM, FdNode, run_node
+from fd_common.node import QOS_CLOCK, FdNode, run_node, stream_qos
 from fd_common.schema import ParameterError, build, specs_of
 from rosgraph_msgs.msg import Clock
 
@@ -25,9 +25,10 @@ class RoadNode(FdNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('road', specs_of(RoadParams), default_rate=500.0, **kwargs)
+        self.qos = stream_qos(self.lockstep)
         self.decim = decimation(self.values['exchange_rate'], self.rate)
         self.model = self._make_model(self.values)
-        self.pub = self.create_publisher(RoadProfile, 'road/profile', QOS_STREAM)
+        self.pub = self.create_publisher(RoadProfile, 'road/profile', self.qos)
         self.step = 0
         if self.lockstep:
             self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)

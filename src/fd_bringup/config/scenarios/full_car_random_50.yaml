@@ -1,0 +1,26 @@
+# The main job: 7-DOF car on the thesis pseudo-random road at 50 km/h (rear wheels delayed by
+# wheelbase/V), multivariable balance logic at all four corners (thesis §7.4, Table 7.1).
+fdsim:
+  description: full car, pseudo-random road 50 km/h, multivariable balance logic (Table 7.1)
+  duration: 8.0
+  seed: 1
+  exchange_rate: 500.0
+  controller_rate: 100.0
+  variants:
+    passive:   # the thesis's passive benchmark: c = 400 N s/m at all corners, no friction pads
+      plant: {full_car: {c_corner: [400.0, 400.0, 400.0, 400.0]}}
+      drive: {friction_enabled: false}
+      controller: {law: passive}
+road:
+  ros__parameters: {mode: pseudo_random, speed: 13.8889, wheelbase: 4.229}
+plant:
+  ros__parameters:
+    model: full_car
+    full_car: {c_corner: [0.0, 0.0, 0.0, 0.0], wheelbase_for_delay: 4.229}
+drive:
+  ros__parameters: {mu: 0.4}
+controller:
+  ros__parameters:
+    law: multivariable
+    b_mv: 2.5           # 1/mu: the balance-logic reading of th. 7.5 (model-notes §6.3)
+    k_corner: [22000.0, 22000.0, 19000.0, 19000.0]

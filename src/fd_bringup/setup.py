@@ -20,7 +20,8 @@ setup(
     maintainer='fd maintainers',
     maintainer_email='fd-maintainers@example.org',
     description=(
-        'Bring-up of the fd graph: lockstep master, composed container, recorder, replay, analysis, studies.'),
+        'Bring-up of the fd graph: lockstep master, composed container, recorder, replay, '
+        'analysis, studies.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -26,6 +26,7 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.received: dict[str, list[tuple[float, Any]]] = {}
+        self.subs: dict[str, Any] = {}
 
     def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile = QOS_STREAM,
                   raw: bool = False) -> list[tuple[float, Any]]:
@@ -35,7 +36,7 @@ class Probe:
         def cb(msg: Any) -> None:
             box.append((time.monotonic(), msg))
 
-        self.node.create_subscription(msg_type, topic, cb, qos, raw=raw)
+        self.subs[topic] = self.node.create_subscription(msg_type, topic, cb, qos, raw=raw)
         return box
 
     def spin_until(self, pred: Callable[[], bool], timeout: float) -> bool:
@@ -58,3 +59,46 @@ class Probe:
             self.node.destroy_node()
         finally:
             rclpy.try_shutdown(context=self.ctx)
+
+
+def set_parameters(probe: Probe, node_fqn: str, values: dict[str, Any],
+                   timeout: float = 10.0, atomic: bool = False) -> list[Any]:
+    """Set parameters of a running node through its parameter service; returns the
+    SetParametersResult list (successful, reason), or raises TimeoutError. ``atomic`` uses
+    set_parameters_atomically (one result for all)."""
+    from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+    from rclpy.parameter import Parameter
+
+    srv = SetParametersAtomically if atomic else SetParameters
+    name = 'set_parameters_atomically' if atomic else 'set_parameters'
+    cli = probe.node.create_client(srv, f'{node_fqn}/{name}')
+    try:
+        if not probe.spin_until(cli.service_is_ready, timeout):
+            raise TimeoutError(f'{node_fqn}/set_parameters not available')
+        req = srv.Request()
+        req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+        fut = cli.call_async(req)
+        if not probe.spin_until(fut.done, timeout):
+            raise TimeoutError(f'{node_fqn}/{name} did not answer')
+        res = fut.result()
+        return [res.result] if atomic else list(res.results)
+    finally:
+        probe.node.destroy_client(cli)
+
+
+def get_parameters(probe: Probe, node_fqn: str, names: list[str],
+                   timeout: float = 10.0) -> list[Any]:
+    """Current values of parameters of a running node (python values)."""
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+
+    cli = probe.node.create_client(GetParameters, f'{node_fqn}/get_parameters')
+    try:
+        if not probe.spin_until(cli.service_is_ready, timeout):
+            raise TimeoutError(f'{node_fqn}/get_parameters not available')
+        fut = cli.call_async(GetParameters.Request(names=names))
+        if not probe.spin_until(fut.done, timeout):
+            raise TimeoutError(f'{node_fqn}/get_parameters did not answer')
+        return [parameter_value_to_python(v) for v in fut.result().values]
+    finally:
+        probe.node.destroy_client(cli)

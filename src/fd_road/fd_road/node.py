@@ -13,23 +13,30 @@ from typing import Any
 
 from fd_common.lockstep import decimation
 from fd_common.node import QOS_CLOCK, FdNode, run_node, stream_qos
-from fd_common.schema import ParameterError, build, specs_of
+from fd_common.schema import ParameterError, build
 from rosgraph_msgs.msg import Clock
 
 from fd_msgs.msg import RoadProfile
 from fd_road.core import RoadModel, RoadParams
+from fd_road.params import road_node_specs
 
 
 class RoadNode(FdNode):
-    """Road / four-poster node (see module docstring)."""
+    """Road / four-poster node (see module docstring).
+
+    In lockstep the profile depends on time only, so the node publishes ``lookahead`` steps
+    ahead of the clock: the plant never waits for the road, and the road stays a bounded
+    number of steps ahead of the master's barrier.
+    """
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('road', specs_of(RoadParams), default_rate=500.0, **kwargs)
+        super().__init__('road', road_node_specs(), default_rate=500.0, **kwargs)
         self.qos = stream_qos(self.lockstep)
         self.decim = decimation(self.values['exchange_rate'], self.rate)
         self.model = self._make_model(self.values)
         self.pub = self.create_publisher(RoadProfile, 'road/profile', self.qos)
         self.step = 0
+        self.published = -1
         if self.lockstep:
             self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
         else:
@@ -64,9 +71,13 @@ class RoadNode(FdNode):
     def _on_clock(self, msg: Clock) -> None:
         ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         step = int(round(ns / self.exchange_dt_ns))
-        if step % self.decim:
-            return
-        self._publish(step, step * self.exchange_dt_ns * 1e-9)
+        last = step + self.values['lookahead'] * self.decim
+        k = self.published + 1
+        while k <= last:
+            if k % self.decim == 0:
+                self._publish(k, k * self.exchange_dt_ns * 1e-9)
+            k += 1
+        self.published = max(self.published, last)
 
     def _on_timer(self) -> None:
         t = (self.get_clock().now() - self._t0).nanoseconds * 1e-9

@@ -8,5 +8,13 @@ from fd_common.schema import ParamSpec, specs_of
 from fd_road.core import RoadParams
 
 
+def road_node_specs() -> list[ParamSpec]:
+    return specs_of(RoadParams) + [
+        ParamSpec('lookahead', 'int', 20, 'lockstep: profiles published ahead of the clock '
+                  '(keeps the road off the critical path; must stay below the QoS depth 100)',
+                  lo=0, hi=90, read_only=True),
+    ]
+
+
 def node_specs() -> list[ParamSpec]:
-    return common_specs(500.0) + specs_of(RoadParams)
+    return common_specs(500.0) + road_node_specs()

@@ -1,0 +1,612 @@
+"""Batch engine: road, plant, four drives and the controller cores coupled in one process.
+
+No rclpy here. :func:`simulate` runs a resolved :class:`~fd_bringup.scenario.Scenario` with
+exactly the step scheme of the lockstep graph (:mod:`fd_common.lockstep`), building every
+core from the scenario's per-node parameter dicts with the same builders the nodes use, so
+a batch run reproduces the lockstep graph run bit for bit (the cross-validation script
+``scripts/cross_validate.py`` checks it).
+
+One exchange step ``k`` (``dt = 1/exchange_rate``, ``t_k = k * dt_ns * 1e-9`` with the
+integer-nanosecond period of the graph):
+
+1. road: ``z0, z0_dot = RoadModel.sample(t_k)``;
+2. plant outputs of step k (its state after k steps; step 0 is the initial state), and the
+   sensor reading ``WorkingSpaceSensor.measure(plant.time, working_space)`` (every step, as
+   the plant node publishes ``plant/working_space`` every step);
+3. on controller steps (``k % decimation == 0``) ``Controller.update(t_k, x_meas, valid,
+   extras)``; the currents are held until the next controller step. Extras as the
+   controller node fills them: plant state of step k (corner accelerations, absolute corner
+   and wheel velocities; the wheel velocity uses the road rate of step k-1, which is what
+   the plant node holds when it publishes step k) for the laws that need it, the actuator
+   pressures after step k-1 (the drive states stamped k-1) for the pressure laws, NaN at
+   k = 0;
+4. each drive: current clipped to +-rated (non-finite -> vent current) as the drive node
+   does, the stuck-valve fault applied (``command_current``); ``fd, fn = drive.output(x_j,
+   x_dot_j)``, ``fd = 0`` where ``friction_enabled`` is false, then ``drive.advance(i_j,
+   x_dot_j, dt)``;
+5. ``plant.step(z0, z0_dot, fd, dt)``.
+
+Run dict (the format of :func:`fd_bringup.analysis.report.write_report`, plus the extra
+signals of this engine); row ``i`` is exchange step ``k = i * record_every``:
+
+``t`` (N,) [s]; ``cg_acc`` (N,) [m/s^2]; ``cg_disp`` (N,) [m]; ``pitch``, ``roll`` (N,)
+[rad]; ``working_space``, ``working_space_rate`` (N,4) [m, m/s]; ``ws_measured`` (N,4) [m]
+(what the controller saw); ``corner_acc`` (N,4) [m/s^2]; ``unsprung_disp`` (N,4) [m];
+``tyre_force`` (N,4) [N]; ``road``, ``road_rate`` (N,4) [m, m/s]; ``friction_force``,
+``normal_force`` (N,4) [N] (friction force applied to the plant at step k and the pad
+normal force at t_k); ``current`` (N,4) [A] (the current the valve saw over [t_k, t_k+1]);
+``fn_demand`` (N,4) [N]; ``actuator_pressure``, ``supply_pressure`` (N,4) [Pa] and
+``hydraulic_power`` (N,4) [W] (the drive state after advancing over [t_k, t_k+1], i.e.
+what the drive node publishes in ``drive_state`` stamped k); ``q``, ``q_ddot`` (N,n)
+[m, rad, m/s^2, rad/s^2]; ``meta`` (dict).
+
+Drives that cannot influence the plant (``friction_enabled`` false, or a corner that the
+quarter car / 1-DOF rig does not occupy, whose input columns of the plant's transition
+matrices are exactly zero) are not integrated unless ``all_drives`` is set or the law
+uses the actuator pressure; their drive signals read NaN. The plant, sensor and
+controller results are identical either way.
+
+Speed: the plant step is one small matrix-vector product, but each drive takes
+``ceil(dt/max_substep)`` pure-Python substeps (20 at 500 Hz with the default 1e-4 s), so
+the four drives dominate a full-car step; see :func:`bench_batch`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import yaml
+from fd_common.lockstep import decimation, dt_ns
+from fd_common.schema import FdError, build
+from fd_controller.core import Controller, ControllerExtras, ControllerParams
+from fd_controller.core.params import (
+    NEEDS_BODY_ACC,
+    NEEDS_BODY_VEL,
+    NEEDS_PRESSURE,
+    NEEDS_WHEEL_VEL,
+)
+from fd_drive.core import Drive, DriveParams, SharedSupplyDrives
+from fd_drive.params import command_current, effective_drive_params
+from fd_plant.core import WorkingSpaceSensor, make_plant, params_from_flat
+from fd_road.core import RoadModel, RoadParams
+
+from fd_bringup.scenario import CORNER_NS, Scenario, flatten, load_scenario, nest
+
+__all__ = [
+    'BatchError', 'DRIVE_FQNS', 'plant_model_params', 'sensor_params', 'controller_params',
+    'road_model', 'load', 'with_overrides', 'simulate', 'batch_rtf', 'bench_batch',
+]
+
+DRIVE_FQNS = tuple(f'/{c}/drive' for c in CORNER_NS)
+_FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
+_NEEDS_STATE = NEEDS_BODY_ACC | NEEDS_BODY_VEL | NEEDS_WHEEL_VEL
+
+
+class BatchError(FdError):
+    """A batch run cannot be set up (unsupported scenario, bad fault schedule, ...)."""
+
+
+# ------------------------------------------------------------------------------ builders
+# The nodes' own builders live in the node modules, which import rclpy; these are their
+# pure twins (same calls, same order), kept in step with the nodes.
+
+_PLANT_SPECS: dict[str, Any] | None = None
+
+
+def _plant_spec_map() -> dict[str, Any]:
+    global _PLANT_SPECS
+    if _PLANT_SPECS is None:
+        from fd_plant.params import plant_specs
+        _PLANT_SPECS = {s.name: s for s in plant_specs()}
+    return _PLANT_SPECS
+
+
+def plant_model_params(values: Mapping[str, Any]) -> Any:
+    """Plant model parameters from the plant node's values (twin of
+    ``fd_plant.node.build_model_params``): the preset first, then every ``<model>.*`` value
+    that differs from its schema default."""
+    specs = _plant_spec_map()
+    model = values['model']
+    preset = values['preset'] or None
+    explicit = {k: v for k, v in values.items()
+                if k.startswith(model + '.') and v != specs[k].default}
+    return params_from_flat(model, explicit, preset=preset)
+
+
+def sensor_params(values: Mapping[str, Any]) -> Any:
+    """Working-space sensor parameters (twin of ``fd_plant.node.build_sensor_params``)."""
+    return params_from_flat('sensor', values)
+
+
+def controller_params(values: Mapping[str, Any]) -> tuple[ControllerParams, DriveParams]:
+    """Controller and inverse-map drive parameters (twin of
+    ``fd_controller.node.build_controller``)."""
+    cp = build(ControllerParams, values)
+    dp = build(DriveParams, {k[len('drive.'):]: v for k, v in values.items()
+                             if k.startswith('drive.')})
+    return cp, dp
+
+
+def road_model(values: Mapping[str, Any]) -> RoadModel:
+    """Road model from the road node's values (as ``RoadNode._make_model``)."""
+    return RoadModel(build(RoadParams, values))
+
+
+def _apply_sensor_faults(sensor: WorkingSpaceSensor, values: Mapping[str, Any]) -> None:
+    # as PlantNode._apply_faults
+    sensor.clear_faults()
+    for i in range(4):
+        sensor.set_bias(i, values['fault.ws_bias'][i])
+        sensor.set_noise_burst(i, values['fault.ws_noise'][i])
+        sensor.set_freeze(i, values['fault.ws_freeze'][i] >= 0.5)
+        sensor.set_dropout(i, values['fault.ws_dropout'][i] >= 0.5)
+
+
+# ------------------------------------------------------------------------------ scenarios
+def _sections(overrides: Mapping[str, Mapping[str, Any]] | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, params in (overrides or {}).items():
+        if not isinstance(params, Mapping):
+            raise BatchError(f'overrides: section {key!r} is not a mapping')
+        out[str(key)] = {'ros__parameters': nest(flatten(dict(params)))}
+    return out
+
+
+def load(name: str, variant: str | None = None,
+         overrides: Mapping[str, Mapping[str, Any]] | None = None, *,
+         duration: float | None = None, seed: int | None = None) -> Scenario:
+    """Load a scenario with parameter overrides, validated like a ``--params`` file.
+
+    Parameters
+    ----------
+    name : str
+        Shipped scenario name or YAML path.
+    variant : str, optional
+        Scenario variant.
+    overrides : mapping, optional
+        ``{section: {param: value}}``; a section is a node name (``plant``; ``drive`` means
+        all four drives), a fully qualified name (``/rr/drive``) or ``/**``. Values may be
+        nested (``{'quarter_car': {'zeta': 0.25}}``) or dotted (``'quarter_car.zeta'``).
+        Drive parameters are mirrored into the controller's inverse map as
+        :func:`~fd_bringup.scenario.load_scenario` does.
+    duration, seed : optional
+        Override the scenario's ``fdsim`` values.
+    """
+    if not overrides:
+        return load_scenario(name, variant=variant, duration=duration, seed=seed)
+    fd, path = tempfile.mkstemp(prefix='fd_overrides_', suffix='.yaml')
+    try:
+        with os.fdopen(fd, 'w') as fh:
+            yaml.safe_dump(_sections(overrides), fh)
+        return load_scenario(name, variant=variant, params_file=path, duration=duration,
+                             seed=seed)
+    finally:
+        os.unlink(path)
+
+
+def with_overrides(scn: Scenario, overrides: Mapping[str, Mapping[str, Any]]) -> Scenario:
+    """Re-load ``scn`` (same source file, variant, duration and seed) with more overrides.
+
+    Only works for scenarios loaded from a file without a ``--params`` file of their own.
+    """
+    return load(scn.source, scn.variant, overrides, duration=scn.duration, seed=scn.seed)
+
+
+# ------------------------------------------------------------------------------ faults
+def _targets(key: str) -> tuple[str, ...]:
+    k = key.strip()
+    if k in ('drive', '/**/drive'):
+        return DRIVE_FQNS
+    if k in DRIVE_FQNS:
+        return (k,)
+    for node in ('plant', 'controller', 'road'):
+        if k in (node, '/' + node):
+            return ('/' + node,)
+    raise BatchError(f'faults: {key!r} names no node (plant, controller, road, drive, '
+                     f'{", ".join(DRIVE_FQNS)})')
+
+
+def _fault_events(faults: Iterable[Any] | None, n_steps: int, dt: float
+                  ) -> dict[int, list[tuple[str, dict[str, Any]]]]:
+    events: dict[int, list[tuple[str, dict[str, Any]]]] = {}
+    for item in faults or ():
+        try:
+            t, key, changes = item
+        except (TypeError, ValueError):
+            raise BatchError(f'faults: {item!r} is not (time, node, {{param: value}})') from None
+        t = float(t)
+        if not (math.isfinite(t) and t >= 0.0):
+            raise BatchError(f'faults: time {t!r} must be a finite number >= 0 s')
+        k = int(math.ceil(t / dt - 1e-9))
+        if k >= n_steps:
+            continue
+        for fqn in _targets(str(key)):
+            events.setdefault(k, []).append((fqn, flatten(dict(changes))))
+    return events
+
+
+def _validated(fqn: str, values: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    from fd_bringup.scenario import NODES, node_specs
+    specs = {s.name: s for s in node_specs(NODES[fqn][0])}
+    new = dict(values)
+    for name, v in changes.items():
+        if name not in specs:
+            raise BatchError(f'faults: {fqn}: {name}: unknown parameter')
+        spec = specs[name]
+        if spec.read_only:
+            raise BatchError(f'faults: {fqn}: {name}: read-only at runtime')
+        new[name] = spec.validate(list(v) if isinstance(v, tuple) else v)
+    return new
+
+
+# ------------------------------------------------------------------------------ engine
+def _as_scenario(scn: Scenario | str) -> Scenario:
+    return load_scenario(scn) if isinstance(scn, str) else scn
+
+
+def simulate(scn: Scenario | str, *, record_every: int = 1,
+             faults: Iterable[tuple[float, str, Mapping[str, Any]]] | None = None,
+             duration: float | None = None, all_drives: bool = False,
+             supply: str = 'per_node',
+             progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """Run one scenario in the batch engine (see the module docstring for the scheme).
+
+    Parameters
+    ----------
+    scn : Scenario or str
+        Resolved scenario (or a shipped scenario name, default variant).
+    record_every : int
+        Record every N-th exchange step.
+    faults : iterable of (t [s], node, {param: value}), optional
+        Runtime parameter changes applied before the first step with ``t_k >= t``, as the
+        nodes apply a runtime ``ros2 param set`` (sensor faults, drive faults and
+        parameters, controller law and gains). A graph applies such changes at a wall-clock
+        moment, so only the batch run is exactly repeatable.
+    duration : float, optional
+        Simulated time [s] (default ``scn.duration``); the run has
+        ``round(duration * exchange_rate)`` steps.
+    all_drives : bool
+        Integrate every drive, also those that cannot influence the plant.
+    supply : {'per_node', 'shared'}
+        ``per_node``: one supply per drive node, as the graph (``supply_mode`` of each
+        drive). ``shared``: the four valves on one pump (``SharedSupplyDrives``, the §7.2
+        circuit; the graph has no such mode, so this is not comparable with a graph run).
+    progress : callable, optional
+        Called with the fraction done about every 0.5 s of simulated time.
+
+    Returns
+    -------
+    dict
+        The run dict (module docstring).
+    """
+    scn = _as_scenario(scn)
+    if record_every < 1:
+        raise BatchError(f'record_every: {record_every!r} must be >= 1')
+    if supply not in ('per_node', 'shared'):
+        raise BatchError(f'supply: {supply!r} is not per_node or shared')
+    rate = float(scn.exchange_rate)
+    step_ns = dt_ns(rate)
+    dur = float(scn.duration if duration is None else duration)
+    n_steps = int(round(dur * rate))
+    vals_plant = dict(scn.nodes['/plant'])
+    vals_ctrl = dict(scn.nodes['/controller'])
+    vals_road = dict(scn.nodes['/road'])
+    vals_drive = [dict(scn.nodes[f]) for f in DRIVE_FQNS]
+    for name, v in (('/plant', vals_plant), ('/road', vals_road)):
+        if decimation(rate, v['rate'], f'{name} rate') != 1:
+            raise BatchError(f'{name}: rate {v["rate"]} Hz must equal the exchange rate '
+                             f'{rate} Hz (the lockstep plant needs a sample every step)')
+    decim = decimation(rate, vals_ctrl['rate'], 'controller rate')
+    for f, v in zip(DRIVE_FQNS, vals_drive):
+        if decimation(rate, v['rate'], f'{f} rate') != 1:
+            raise BatchError(f'{f}: rate {v["rate"]} Hz must equal the exchange rate')
+        if decimation(rate, v['command_rate'], f'{f} command_rate') != decim:
+            raise BatchError(f'{f}: command_rate {v["command_rate"]} Hz differs from the '
+                             f'controller rate {vals_ctrl["rate"]} Hz (the lockstep graph '
+                             'would wait for commands that never come)')
+    events = _fault_events(faults, n_steps, step_ns * 1e-9)
+
+    # --- cores, built as the nodes build them ------------------------------------------
+    road = road_model(vals_road)
+    plant = make_plant(vals_plant['model'], plant_model_params(vals_plant))
+    sensor = WorkingSpaceSensor(sensor_params(vals_plant), seed=vals_plant['seed'])
+    _apply_sensor_faults(sensor, vals_plant)
+    lm = plant.model
+    sl = lm.slices
+    ws_sl, wsr_sl, ca_sl = sl['working_space'], sl['working_space_rate'], sl['corner_acc']
+    q_sl, qd_sl, qdd_sl = sl['q'], sl['q_dot'], sl['q_ddot']
+    cu = lm.c[sl['unsprung_disp'], :lm.n_q].copy()     # as PlantNode._velocity_maps
+    du = lm.d[sl['unsprung_disp'], :4].copy()
+    ideal_sensor = (not sensor.params.enabled and not any(
+        any(vals_plant[f]) for f in _FAULTS) and not any(
+        fqn == '/plant' for evs in events.values() for fqn, _ in evs))
+    cp, dp = controller_params(vals_ctrl)
+    ctrl = Controller(cp, dp)
+    dparams = [effective_drive_params(v) for v in vals_drive]
+    fric = [bool(v['friction_enabled']) for v in vals_drive]
+    rated = [p.rated_current for p in dparams]
+    applied = [-r for r in rated]     # the drive nodes start in the vent position
+    shared = None
+    if supply == 'shared':
+        sp = [effective_drive_params(dict(v, supply_mode='per_corner')) for v in vals_drive]
+        shared = SharedSupplyDrives(sp)
+        drives: list[Drive | None] = [None] * 4
+        active = [0, 1, 2, 3]
+    else:
+        if plant.model_name == 'full_car':
+            used = [True] * 4
+        else:
+            used = [j == plant.params.corner for j in range(4)]
+        keep_all = all_drives or bool(events) or cp.law in NEEDS_PRESSURE
+        active = [j for j in range(4) if keep_all or (fric[j] and used[j])]
+        drives = [Drive(dparams[j]) if j in active else None for j in range(4)]
+
+    # --- recording buffers -------------------------------------------------------------
+    n_rec = (n_steps + record_every - 1) // record_every
+    ny = lm.c.shape[0]
+    rec_y = np.empty((n_rec, ny))
+    rec = {key: np.full((n_rec, 4), np.nan) for key in (
+        'road', 'road_rate', 'friction_force', 'normal_force', 'current', 'fn_demand',
+        'actuator_pressure', 'supply_pressure', 'hydraulic_power', 'ws_measured')}
+    r_road, r_road_rate = rec['road'], rec['road_rate']
+    r_fd, r_fn, r_cur = rec['friction_force'], rec['normal_force'], rec['current']
+    r_dem, r_pa, r_ps = rec['fn_demand'], rec['actuator_pressure'], rec['supply_pressure']
+    r_pw, r_meas = rec['hydraulic_power'], rec['ws_measured']
+
+    # --- loop --------------------------------------------------------------------------
+    dt_plant = 1.0 / float(vals_plant['rate'])
+    dt_drive = [1.0 / float(v['rate']) for v in vals_drive]
+    out_vec = plant.output_vector
+    pstep = plant.step
+    sample = road.sample
+    fd_arr = np.zeros(4)
+    road_dot_prev = np.zeros(4)
+    cur_cmd = [0.0] * 4
+    fn_dem = [0.0] * 4
+    fd = [0.0] * 4
+    fn = [0.0] * 4
+    nan4 = np.full(4, np.nan)
+    pa_prev = None
+    outs = [d.output if d is not None else None for d in drives]
+    advs = [d.advance if d is not None else None for d in drives]
+    act_idx = tuple(active)
+    progress_every = max(1, int(0.5 * rate))
+    t_wall = time.perf_counter()
+    i_rec = 0
+
+    def _applied(j: int, i: float) -> float:
+        # as DriveNode._on_command + _exchange
+        if not math.isfinite(i):
+            i = -rated[j]
+        i = max(-rated[j], min(rated[j], i))
+        return command_current(vals_drive[j], dparams[j], i)
+
+    for k in range(n_steps):
+        if k in events:
+            for fqn, changes in events[k]:
+                if fqn == '/plant':
+                    vals_plant = _validated(fqn, vals_plant, changes)
+                    if any(n.startswith('sensor.') for n in changes):
+                        sensor = WorkingSpaceSensor(sensor_params(vals_plant),
+                                                    seed=vals_plant['seed'])
+                    _apply_sensor_faults(sensor, vals_plant)
+                    if any(n.startswith(vals_plant['model'] + '.') for n in changes):
+                        raise BatchError('faults: runtime changes of the plant model are not '
+                                         'supported by the batch engine')
+                elif fqn == '/controller':
+                    vals_ctrl = _validated(fqn, vals_ctrl, changes)
+                    cp, dp = controller_params(vals_ctrl)
+                    if any(n.startswith('drive.') for n in changes):
+                        old = ctrl
+                        ctrl = Controller(cp, dp)
+                        ctrl._est = old._est   # as the controller node: bumpless
+                    else:
+                        ctrl.set_params(cp)
+                elif fqn == '/road':
+                    vals_road = _validated(fqn, vals_road, changes)
+                    road = road_model(vals_road)
+                    sample = road.sample
+                else:
+                    j = DRIVE_FQNS.index(fqn)
+                    vals_drive[j] = _validated(fqn, vals_drive[j], changes)
+                    new = effective_drive_params(vals_drive[j])
+                    if new != dparams[j]:
+                        dparams[j] = new
+                        rated[j] = new.rated_current
+                        if drives[j] is not None:
+                            drives[j].set_params(new)
+                        elif shared is not None:
+                            raise BatchError('faults: drive parameter changes are not '
+                                             'supported with supply=shared')
+                    applied[j] = _applied(j, cur_cmd[j])
+        t = k * step_ns * 1e-9
+        z0, zd = sample(t)
+        y = out_vec()
+        ws = y[ws_sl]
+        wsr = y[wsr_sl]
+        if ideal_sensor:
+            x_meas = ws
+            valid = None
+        else:
+            x_meas, valid = sensor.measure(plant.time, ws)
+        wsl = ws.tolist()
+        wsrl = wsr.tolist()
+        if k % decim == 0:
+            law = ctrl.params.law
+            extras = None
+            if law in _NEEDS_STATE or law in NEEDS_PRESSURE:
+                kw: dict[str, Any] = {}
+                if law in NEEDS_PRESSURE:
+                    kw['pressure'] = nan4.copy() if pa_prev is None else np.array(pa_prev)
+                if law in _NEEDS_STATE:
+                    uv = cu @ y[qd_sl] + du @ road_dot_prev
+                    kw['body_acc'] = y[ca_sl].copy()
+                    kw['body_vel'] = uv + wsr
+                    kw['wheel_vel'] = uv
+                extras = ControllerExtras(**kw)
+            if valid is not None:
+                valid = valid & np.isfinite(x_meas)
+            out = ctrl.update(t, x_meas, valid, extras)
+            cur_cmd = out.current.tolist()
+            fn_dem = out.fn_demand.tolist()
+            applied = [_applied(j, cur_cmd[j]) for j in range(4)]
+        if shared is not None:
+            f_l, n_l = shared.output(wsl, wsrl)
+            for j in range(4):
+                fd[j] = f_l[j] if fric[j] else 0.0
+                fn[j] = n_l[j]
+            shared.advance(applied, wsrl, dt_drive[0])
+            pa_prev = [v.pa for v in shared.valves]
+        else:
+            for j in act_idx:
+                f_j, fn[j] = outs[j](wsl[j], wsrl[j])
+                fd[j] = f_j if fric[j] else 0.0
+                advs[j](applied[j], wsrl[j], dt_drive[j])
+            if drives[0] is not None and drives[1] is not None and \
+                    drives[2] is not None and drives[3] is not None:
+                pa_prev = [drives[0].pa, drives[1].pa, drives[2].pa, drives[3].pa]
+        if k % record_every == 0:
+            rec_y[i_rec] = y
+            r_road[i_rec] = z0
+            r_road_rate[i_rec] = zd
+            r_cur[i_rec] = applied
+            r_dem[i_rec] = fn_dem
+            if not ideal_sensor:
+                r_meas[i_rec] = x_meas
+            if shared is not None:
+                r_fd[i_rec] = fd
+                r_fn[i_rec] = fn
+                pw = shared.sp.pump_flow * shared.ps / 4.0
+                for j in range(4):
+                    r_pa[i_rec, j] = shared.valves[j].pa
+                    r_ps[i_rec, j] = shared.ps
+                    r_pw[i_rec, j] = pw
+            else:
+                for j in act_idx:
+                    d = drives[j]
+                    r_fd[i_rec, j] = fd[j]
+                    r_fn[i_rec, j] = fn[j]
+                    r_pa[i_rec, j] = d.pa
+                    r_ps[i_rec, j] = d.ps
+                    r_pw[i_rec, j] = d.p.pump_flow * d.ps
+            i_rec += 1
+        fd_arr[0], fd_arr[1], fd_arr[2], fd_arr[3] = fd
+        pstep(z0, zd, fd_arr, dt_plant)
+        road_dot_prev = zd
+        if progress is not None and k % progress_every == 0:
+            progress(k / n_steps)
+    wall = time.perf_counter() - t_wall
+
+    # --- run dict ------------------------------------------------------------------------
+    for j in range(4):
+        if j not in act_idx and shared is None:
+            r_fd[:, j] = 0.0      # the plant saw no force from a drive it ignores / disabled
+    if ideal_sensor:
+        r_meas[:] = rec_y[:, ws_sl]
+    run: dict[str, Any] = {
+        't': np.arange(n_rec) * (record_every * step_ns * 1e-9),
+        'cg_acc': rec_y[:, sl['cg_acc'].start].copy(),
+        'cg_disp': rec_y[:, sl['cg_disp'].start].copy(),
+        'pitch': rec_y[:, sl['pitch'].start].copy(),
+        'roll': rec_y[:, sl['roll'].start].copy(),
+        'working_space': rec_y[:, ws_sl].copy(),
+        'working_space_rate': rec_y[:, wsr_sl].copy(),
+        'corner_acc': rec_y[:, ca_sl].copy(),
+        'unsprung_disp': rec_y[:, sl['unsprung_disp']].copy(),
+        'tyre_force': rec_y[:, sl['tyre_force']].copy(),
+        'q': rec_y[:, q_sl].copy(),
+        'q_ddot': rec_y[:, qdd_sl].copy(),
+    }
+    run.update(rec)
+    ks: Any
+    if plant.model_name == 'full_car':
+        ks = list(ctrl.params.k_corner)
+    else:
+        ks = float(ctrl.params.ks)
+    run['meta'] = {
+        'scenario': scn.name, 'variant': scn.variant, 'model': plant.model_name,
+        'law': ctrl.params.law, 'exchange_rate': rate, 'controller_rate': vals_ctrl['rate'],
+        'duration': n_steps / rate, 'steps': n_steps, 'record_every': record_every,
+        'wall_time': wall, 'rtf': (n_steps / rate) / wall if wall > 0 else math.inf,
+        'drives_integrated': [CORNER_NS[j] for j in act_idx], 'supply': supply,
+        'friction_enabled': fric, 'ks': ks, 'engine': 'batch',
+        'mu': [p.mu for p in dparams],
+    }
+    return run
+
+
+# ------------------------------------------------------------------------------ benchmark
+_BENCH = {'full_car': ('full_car_random_50', None), 'quarter_car': ('quarter_car_random_50',
+                                                                     None),
+          'one_dof': ('quarter_car_random_50', None)}
+
+
+def batch_rtf(model: str = 'full_car', seconds: float = 2.0, *, repeats: int = 1) -> float:
+    """Real-time factor of the batch engine for ``model`` (best of ``repeats``).
+
+    ``full_car``: the shipped ``full_car_random_50`` scenario (multivariable law, four
+    drives integrated); ``quarter_car``: ``quarter_car_random_50`` (switched state feedback,
+    one drive integrated: the three other corners cannot act on a quarter car); ``one_dof``:
+    the same with the pilot-rig plant. Only the stepping loop is timed.
+    """
+    if model not in _BENCH:
+        raise BatchError(f'model: {model!r} is not one of {", ".join(_BENCH)}')
+    name, variant = _BENCH[model]
+    if model == 'one_dof':
+        scn = load(name, variant, {'plant': {'model': 'one_dof', 'preset': 'pilot_rig'}},
+                   duration=seconds)
+    else:
+        scn = load(name, variant, duration=seconds)
+    best = 0.0
+    for _ in range(max(1, repeats)):
+        run = simulate(scn)
+        best = max(best, float(run['meta']['rtf']))
+    return best
+
+
+def bench_batch(seconds: float = 2.0, repeats: int = 2) -> dict[str, float]:
+    """Benchmark figures for ``fdsim bench``: real-time factors on one core.
+
+    Returns
+    -------
+    dict
+        ``{'batch_rtf_full_car': x, 'batch_rtf_quarter_car': y}`` (simulated seconds per
+        wall-clock second, exchange rate 500 Hz, controller 100 Hz, drive substep 1e-4 s).
+    """
+    return {'batch_rtf_full_car': batch_rtf('full_car', seconds, repeats=repeats),
+            'batch_rtf_quarter_car': batch_rtf('quarter_car', seconds, repeats=repeats)}
+
+
+def rms_summary(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, float]:
+    """RMS values used by the cross-validation (SI units): CG acceleration and displacement,
+    pitch, roll, and per corner working space, tyre force (about the mean) and friction
+    force, over ``t >= t_start``."""
+    t = np.asarray(run['t'])
+    m = t >= t_start
+    out: dict[str, float] = {}
+
+    def r(x: np.ndarray, remove_mean: bool = False) -> float:
+        x = np.asarray(x, dtype=float)[m]
+        if remove_mean:
+            x = x - x.mean()
+        return float(np.sqrt(np.mean(x * x)))
+
+    for key in ('cg_acc', 'cg_disp', 'pitch', 'roll'):
+        if run.get(key) is not None:
+            out[f'rms_{key}'] = r(run[key])
+    for key, rm in (('working_space', False), ('tyre_force', True), ('friction_force', False)):
+        arr = run.get(key)
+        if arr is None:
+            continue
+        arr = np.asarray(arr, dtype=float)
+        for j, c in enumerate(CORNER_NS):
+            col = arr[:, j]
+            if np.all(np.isfinite(col[m])):
+                out[f'rms_{key}_{c}'] = r(col, rm)
+    return out

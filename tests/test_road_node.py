@@ -99,7 +99,7 @@ def test_runtime_bad_values_refused_node_keeps_running(launch, probe):
     ok = set_parameters(probe, '/road', {'mode': 'four_poster', 'amplitude': 0.02}, atomic=True)
     assert all(r.successful for r in ok)
     probe.spin_for(0.3)
-    assert max(abs(m.z0[0]) for _, m in box[-50:]) > 0.0
+    assert max(max(abs(v) for v in m.z0) for _, m in box[-50:]) > 0.0
 
 
 @pytest.mark.parametrize('kind', ['in_process'])

@@ -53,8 +53,10 @@ def _lockstep_profiles(launch, probe, n_steps: int, name: str) -> list[tuple]:
         ns = k * 2_000_000
         pub.publish(Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9)))
         # the road runs `lookahead` (20) steps ahead of the clock; take them before the next
-        assert probe.spin_until(lambda k=k: len(box) >= min(k + 21, n_steps), 30.0), len(box)
+        assert probe.spin_until(lambda k=k: len(box) >= min(k + 21, n_steps), 30.0), (
+            k, sorted(set(range(k + 21)) - {m.step for _, m in box}), len(box))
     assert probe.spin_until(lambda: len(box) >= n_steps, 30.0), len(box)
+    probe.node.destroy_publisher(pub)  # its latched history must not reach the next road
     return [(m.step, tuple(m.z0), tuple(m.z0_dot)) for _, m in box[:n_steps]]
 
 

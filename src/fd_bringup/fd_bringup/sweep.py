@@ -43,7 +43,7 @@ from typing import Any, TextIO
 
 from fd_bringup import batch
 
-__all__ = ['Job', 'run_job', 'run_jobs', 'Progress', 'default_jobs', 'rms_of']
+__all__ = ['Job', 'run_job', 'run_jobs', 'map_parallel', 'Progress', 'default_jobs', 'rms_of']
 
 
 @dataclass
@@ -180,25 +180,35 @@ def run_jobs(jobs: Sequence[Job] | Iterable[Job], jobs_n: int | None = None, *,
         ``run_job(job)`` of every job, in the order of ``jobs``. An exception in a job is
         raised here (the pool is stopped).
     """
-    jobs = list(jobs)
+    return map_parallel(run_job, list(jobs), jobs_n, progress=progress, label=label,
+                        stream=stream)
+
+
+def map_parallel(fn: Callable[[Any], Any], items: Sequence[Any], jobs_n: int | None = None,
+                 *, progress: bool = True, label: str = 'sweep',
+                 stream: TextIO | None = None) -> list[Any]:
+    """``[fn(x) for x in items]`` on a spawn pool (``fn`` must be a module-level function
+    and ``items`` picklable); results in input order, progress bar on ``stream``."""
+    items = list(items)
     n = default_jobs() if jobs_n is None else max(1, int(jobs_n))
-    n = min(n, max(1, len(jobs)))
-    bar = Progress(len(jobs), label, stream, progress)
+    n = min(n, max(1, len(items)))
+    bar = Progress(len(items), label, stream, progress)
     if n == 1:
         out = []
-        for j in jobs:
-            out.append(run_job(j))
+        for x in items:
+            out.append(fn(x))
             bar.update()
         return out
     ctx = mp.get_context('spawn')
-    results: list[Any] = [None] * len(jobs)
+    results: list[Any] = [None] * len(items)
     with ctx.Pool(processes=n) as pool:
-        for i, res in pool.imap_unordered(_indexed, list(enumerate(jobs)), chunksize=1):
+        for i, res in pool.imap_unordered(_indexed, [(fn, i, x) for i, x in enumerate(items)],
+                                          chunksize=1):
             results[i] = res
             bar.update()
     return results
 
 
-def _indexed(item: tuple[int, Job]) -> tuple[int, Any]:
-    i, job = item
-    return i, run_job(job)
+def _indexed(item: tuple[Callable[[Any], Any], int, Any]) -> tuple[int, Any]:
+    fn, i, x = item
+    return i, fn(x)

@@ -1,0 +1,385 @@
+"""ROS node ``recorder``: every graph topic into a rosbag2 bag of rolling segments.
+
+Subscribes serialised (``raw=True``: no deserialisation) to the ``topics`` list (default:
+every topic of the graph; fnmatch patterns are matched against the live graph) and writes
+them with ``rosbags`` through :class:`fd_bringup.bagio.SegmentedWriter` (layout and SIGKILL
+bound in :mod:`fd_bringup.bagio`). Stored with the bag: the run metadata (``metadata_json``
+/ ``metadata_file``: scenario, seed, parameters of every node) plus the git revision and the
+recorder's own parameters, as ``run_metadata.json``, in every segment's metadata.yaml
+``custom_data`` and as the latched ``/fd/run_metadata`` message.
+
+Lockstep mode: subscriptions use the lockstep stream QoS (transient-local, depth
+``queue_depth``); after writing each ``plant/state`` the recorder publishes ``recorder/ack``
+(std_msgs/UInt64, the highest state step written), which the lockstep master waits for.
+
+Stopping: as its own process (``main``) SIGINT/SIGTERM stop the spin, the recorder keeps
+taking what DDS already delivered for ``drain_time`` (at most ``drain_max``), then closes the
+open segment: nothing received is lost. In the composed process ``close()`` runs after the
+context is shut down (no drain).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import importlib
+import json
+import os
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from fd_common.node import QOS_LATCHED, FdNode, make_executor, stream_qos
+from fd_common.schema import FdError, ParameterError
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String, UInt64
+
+from fd_bringup import bagio
+from fd_bringup.recorder_params import is_pattern, recorder_specs, topic_list
+
+#: last name component(s) of a graph topic -> its type
+KNOWN_TYPES = {
+    'road/profile': 'fd_msgs/msg/RoadProfile',
+    'plant/working_space': 'fd_msgs/msg/WorkingSpace',
+    'plant/state': 'fd_msgs/msg/VehicleState',
+    'controller/status': 'fd_msgs/msg/ControllerStatus',
+    'damper_motion': 'fd_msgs/msg/DamperMotion',
+    'valve_current': 'fd_msgs/msg/ValveCommand',
+    'friction_force': 'fd_msgs/msg/FrictionForce',
+    'drive_state': 'fd_msgs/msg/DriveState',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'recorder/ack': 'std_msgs/msg/UInt64',
+    'lockstep/done': 'std_msgs/msg/UInt64',
+}
+
+#: diagnostic levels as ints (fd_common.node.publish_diagnostics does bytes([level]))
+OK, WARN, ERROR = 0, 1, 2
+
+#: never recorded from the graph (the recorder writes the metadata itself)
+EXCLUDED = (bagio.METADATA_TOPIC,)
+
+
+def known_type(topic: str) -> str | None:
+    """Type of a graph topic from its name (None if not a known graph topic)."""
+    parts = topic.strip('/').split('/')
+    for n in (2, 1):
+        key = '/'.join(parts[-n:])
+        if len(parts) >= n and key in KNOWN_TYPES:
+            return KNOWN_TYPES[key]
+    return None
+
+
+def message_class(msgtype: str) -> Any:
+    """Python class of a ROS message type ``pkg/msg/Name``."""
+    pkg, sub, name = msgtype.split('/')
+    try:
+        return getattr(importlib.import_module(f'{pkg}.{sub}'), name)
+    except (ImportError, AttributeError):
+        raise ParameterError(f'topics: message type {msgtype} is not importable') from None
+
+
+def _bag_qos(q: QoSProfile) -> Any:
+    return bagio.qos(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
+                     transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                     depth=100)
+
+
+def build_metadata(values: dict[str, Any], fqn: str) -> dict[str, Any]:
+    """The run metadata document stored with the bag (see the module docstring)."""
+    doc: dict[str, Any] = {}
+    if values['metadata_file']:
+        p = Path(values['metadata_file'])
+        try:
+            doc.update(json.loads(p.read_text()))
+        except OSError as e:
+            raise ParameterError(f'metadata_file: cannot read {p} ({e.strerror})') from None
+        except ValueError as e:
+            raise ParameterError(f'metadata_file: {p} is not JSON ({e})') from None
+    if values['metadata_json']:
+        try:
+            extra = json.loads(values['metadata_json'])
+        except ValueError as e:
+            raise ParameterError(f'metadata_json: not JSON ({e})') from None
+        if not isinstance(extra, dict):
+            raise ParameterError('metadata_json: expected a JSON object')
+        doc.update(extra)
+    doc.setdefault('fd_run_metadata', 1)
+    scn = doc.get('scenario')
+    if 'seed' not in doc and isinstance(scn, dict) and 'seed' in scn:
+        doc['seed'] = scn['seed']
+    doc.setdefault('mode', values['time_mode'])
+    if not doc.get('git_rev'):
+        doc['git_rev'] = bagio.git_revision()
+    own = {k: (list(v) if isinstance(v, tuple) else v) for k, v in values.items()
+           if k != 'metadata_json'}
+    nodes = doc.setdefault('nodes', {})
+    if isinstance(nodes, dict):
+        nodes[fqn] = {'kind': 'recorder', 'pkg': 'fd_bringup', 'exe': 'recorder',
+                      'params': own}
+    doc['recorder'] = {'started_wall': time.strftime('%Y-%m-%dT%H:%M:%S%z'),
+                       'host': socket.gethostname(), 'pid': os.getpid()}
+    return doc
+
+
+class RecorderNode(FdNode):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('recorder', recorder_specs(), default_rate=500.0, **kwargs)
+        v = self.values
+        self.closed = False
+        self.finished = False
+        self.exit_code = 0
+        if self.lockstep and not self.get_parameter('use_sim_time').value:
+            # stamps of header-less topics and of our own diagnostics in sim time
+            self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        mode = v['log_time']
+        self.header_time = mode == 'header' or (mode == 'auto' and self.lockstep)
+        out = v['output'] or time.strftime('fd_bag_%Y%m%d_%H%M%S')
+        self.path = Path(out).expanduser().resolve()
+        self.doc = build_metadata(v, self.get_fully_qualified_name())
+        meta_text = json.dumps(self.doc, sort_keys=True, default=str)
+        try:
+            self.writer = bagio.SegmentedWriter(
+                self.path, storage=v['storage'], segment_duration=v['segment_duration'],
+                custom_data={bagio.CUSTOM_KEY: meta_text})
+        except bagio.BagError as e:
+            raise ParameterError(f'output: {e}') from None
+        (self.path / bagio.RUN_METADATA_FILE).write_text(json.dumps(self.doc, indent=1,
+                                                                   default=str))
+        self.meta_text = meta_text
+        self.meta_handle = self.writer.add_topic(bagio.METADATA_TOPIC, bagio.METADATA_TYPE,
+                                                 [bagio.qos(transient_local=True, depth=1)])
+        self.meta_written = False
+        self.meta_pub = self.create_publisher(String, bagio.METADATA_TOPIC, QOS_LATCHED)
+        self.meta_pub.publish(String(data=meta_text))
+        self.ack_pub = self.create_publisher(UInt64, 'recorder/ack', stream_qos(True))
+        self.ack = -1
+        self.state_handle = -1
+        self.handles: dict[str, int] = {}
+        self.counts: list[int] = []
+        self.use_header: list[bool] = []
+        self.subs: list[Any] = []
+        self.last_rx = time.monotonic()
+        self.t_start = time.monotonic()
+        self.cpu_start = time.process_time()
+        self.write_errors = 0
+        self.patterns: list[str] = []
+        self.pending: list[str] = []
+        for item in topic_list(v['topics']):
+            if is_pattern(item):
+                self.patterns.append(item)
+                continue
+            name = self.resolve_topic_name(item)
+            mt = known_type(name)
+            if mt is None:
+                self.pending.append(name)     # type from the graph once it appears
+            else:
+                self._record(name, mt)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.patterns or self.pending:
+            self.create_timer(v['discovery_period'], self._discover, clock=steady)
+        period = v['segment_duration'] / 4 if v['segment_duration'] > 0 else 0.5
+        self.create_timer(min(0.25, max(0.02, period)), self._on_timer, clock=steady)
+        self.get_logger().info(
+            f'recording {len(self.handles)} topic(s)'
+            + (f' + patterns {self.patterns}' if self.patterns else '')
+            + (f' + {len(self.pending)} pending' if self.pending else '')
+            + f' to {self.path} ({v["storage"]}, segments of {v["segment_duration"]:g} s, '
+              f'{"header" if self.header_time else "receive"} time)')
+
+    # subscriptions ----------------------------------------------------------------------
+    def _qos_for(self, name: str, msgtype: str) -> QoSProfile:
+        depth = self.values['queue_depth']
+        if msgtype.startswith('fd_msgs/') or name.endswith(('recorder/ack', 'lockstep/done')):
+            base = stream_qos(self.lockstep)
+            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                              reliability=base.reliability, durability=base.durability)
+        if name == '/clock':
+            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        # other topics: as reliable / durable as every publisher offers
+        infos = self.get_publishers_info_by_topic(name)
+        reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+        durable = bool(infos) and all(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=depth,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
+
+    def _record(self, name: str, msgtype: str) -> None:
+        if name in self.handles or name in EXCLUDED:
+            return
+        cls = message_class(msgtype)
+        q = self._qos_for(name, msgtype)
+        try:
+            h = self.writer.add_topic(name, msgtype, [_bag_qos(q)])
+        except bagio.BagError as e:
+            self.set_status(f'topic {name}', WARN, f'not recorded: {e}')
+            return
+        while len(self.counts) <= h:
+            self.counts.append(0)
+            self.use_header.append(False)
+        self.use_header[h] = self.header_time and bagio.has_header(msgtype)
+        self.handles[name] = h
+        if name == self.resolve_topic_name('plant/state'):
+            self.state_handle = h
+        self.subs.append(self.create_subscription(
+            cls, name, lambda data, h=h: self._on_msg(h, data), q, raw=True))
+
+    def _discover(self) -> None:
+        if self.closed:
+            return
+        for name, types in self.get_topic_names_and_types():
+            if name in self.handles or name in EXCLUDED or not types:
+                continue
+            hit = name in self.pending or any(fnmatch.fnmatchcase(name, p)
+                                              for p in self.patterns)
+            if hit:
+                try:
+                    self._record(name, types[0])
+                except ParameterError as e:
+                    self.set_status(f'topic {name}', WARN, str(e))
+                if name in self.pending:
+                    self.pending.remove(name)
+
+    # the hot path ------------------------------------------------------------------------
+    def _on_msg(self, h: int, data: bytes) -> None:
+        if self.closed:
+            return
+        self.last_rx = time.monotonic()
+        if self.use_header[h]:
+            ts = bagio.header_stamp_ns(data)
+        elif self.header_time:
+            ts = self.get_clock().now().nanoseconds
+        else:
+            ts = time.time_ns()
+        w = self.writer
+        if not self.meta_written:
+            self._write_meta(ts)
+        try:
+            w.write(h, ts, data)
+        except Exception as e:  # a write error must not kill the graph: count, report
+            self.write_errors += 1
+            self.set_status('writer', ERROR, f'write failed: {e}')
+            return
+        self.counts[h] += 1
+        if h == self.state_handle:
+            step = bagio.header_step(data)
+            if step > self.ack:
+                self.ack = step
+                self.ack_pub.publish(UInt64(data=step))
+        if w.due(self.last_rx):
+            self._rotate()
+
+    def _write_meta(self, ts: int) -> None:
+        store = bagio.typestore()
+        msg = store.types[bagio.METADATA_TYPE](data=self.meta_text)
+        self.writer.write(self.meta_handle, ts, store.serialize_cdr(msg, bagio.METADATA_TYPE))
+        self.meta_written = True
+
+    def _rotate(self) -> None:
+        try:
+            self.writer.maybe_rotate()
+        except Exception as e:
+            self.write_errors += 1
+            self.set_status('writer', ERROR, f'segment rotation failed: {e}')
+
+    def _on_timer(self) -> None:
+        if self.closed:
+            return
+        if self.writer.due():
+            self._rotate()
+        # the periodic status goes straight into the diagnostics table (set_status would log
+        # every change of the message count)
+        vals = {'messages': self.writer.total, 'segments': self.writer.index + 1,
+                'ack': self.ack, 'cpu_s': f'{time.process_time() - self.cpu_start:.2f}',
+                'path': self.path}
+        self._diag_status['recording'] = (ERROR if self.write_errors else OK,
+                                          f'{self.writer.total} messages',
+                                          {k: str(x) for k, x in vals.items()})
+
+    # shutdown ----------------------------------------------------------------------------
+    def stats(self) -> dict[str, Any]:
+        wall = time.monotonic() - self.t_start
+        cpu = time.process_time() - self.cpu_start
+        return {'messages': self.writer.total, 'segments': len(self.writer.segments),
+                'wall_s': wall, 'cpu_s': cpu, 'cpu_fraction': cpu / wall if wall > 0 else 0.0,
+                'topics': {n: self.counts[h] for n, h in self.handles.items()},
+                'write_errors': self.write_errors, 'path': str(self.path)}
+
+    def close(self) -> None:
+        """Finalise the bag: close the open segment, write the top-level metadata."""
+        if self.closed:
+            return
+        self.closed = True
+        if not self.meta_written:
+            self._write_meta(self.get_clock().now().nanoseconds if self.header_time
+                             else time.time_ns())
+        self.writer.close()
+        s = self.stats()
+        line = (f'recorder: {s["messages"]} messages in {s["segments"]} segment(s) to '
+                f'{s["path"]} (cpu {s["cpu_s"]:.2f} s over {s["wall_s"]:.1f} s wall)')
+        try:
+            self.get_logger().info(line)
+        except Exception:  # the logger may be gone at interpreter shutdown
+            pass
+        print(line, flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run fd_bringup recorder``: SIGINT/SIGTERM drain, then close (nothing lost)."""
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[float] = []
+
+    def on_signal(signum, frame):  # noqa: ARG001
+        stop.append(time.monotonic())
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    code = 0
+    try:
+        node = RecorderNode()
+        ex = make_executor(node.values['executor'])
+        ex.add_node(node)
+        while rclpy.ok() and not stop and not node.finished:
+            ex.spin_once(timeout_sec=0.1)
+        if stop:
+            t0 = stop[0]
+            quiet, cap = node.values['drain_time'], node.values['drain_max']
+            while rclpy.ok() and len(stop) < 2:
+                now = time.monotonic()
+                if now - t0 >= cap or now - max(t0, node.last_rx) >= quiet:
+                    break
+                ex.spin_once(timeout_sec=0.01)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except FdError as e:
+        print(f'error: recorder: {e}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except Exception as e:  # pragma: no cover
+                print(f'error: recorder: while closing the bag: {e}', file=sys.stderr)
+                code = code or 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
+    return code
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

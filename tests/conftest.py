@@ -13,9 +13,9 @@ import os
 from pathlib import Path
 
 import pytest
+from fd_bringup.probe import Probe
 
 from fd_bringup import procs
-from fd_bringup.probe import Probe
 
 
 @pytest.fixture

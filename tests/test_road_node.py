@@ -7,11 +7,11 @@ import time
 
 import pytest
 from builtin_interfaces.msg import Time
+from fd_bringup.probe import get_parameters, set_parameters
+from fd_common.node import QOS_CLOCK, stream_qos
 from rosgraph_msgs.msg import Clock
 
 from fd_bringup import procs
-from fd_bringup.probe import get_parameters, set_parameters
-from fd_common.node import QOS_CLOCK, stream_qos
 from fd_msgs.msg import RoadProfile
 
 
@@ -108,10 +108,9 @@ def test_runtime_bad_values_refused_node_keeps_running(launch, probe):
 def test_in_process_road_and_probe(kind, domain):
     """Several nodes in one executor and a private Context (fast variant of the harness)."""
     import rclpy
+    from fd_road.node import RoadNode
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-
-    from fd_road.node import RoadNode
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)

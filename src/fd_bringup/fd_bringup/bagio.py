@@ -85,7 +85,7 @@ def msg_dirs(pkg: str = 'fd_msgs') -> list[Path]:
 @lru_cache(maxsize=1)
 def typestore():
     """rosbags typestore of ROS 2 Jazzy with fd_msgs registered from their ``.msg`` files."""
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
     dirs = msg_dirs('fd_msgs')
     if not dirs:
@@ -560,6 +560,20 @@ def topic_counts(path: str | os.PathLike) -> dict[str, tuple[str, int]]:
     return out
 
 
+def topic_qos(path: str | os.PathLike) -> dict[str, tuple[str, list[Any]]]:
+    """topic -> (msgtype, offered QoS profiles as rosbags ``Qos``) from the bag metadata."""
+    out: dict[str, tuple[str, list[Any]]] = {}
+    for part in resolve(path).parts:
+        r = _open_reader(part)
+        try:
+            for c in r.connections:
+                if c.topic not in out:
+                    out[c.topic] = (c.msgtype, list(getattr(c.ext, 'offered_qos_profiles', [])))
+        finally:
+            r.close()
+    return out
+
+
 def iterate(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
             require: bool = True) -> Iterator[Record]:
     """Serialised messages of a bag (all parts in order; each part in time order).
@@ -627,13 +641,15 @@ def read_run_metadata(path: str | os.PathLike) -> dict[str, Any]:
                 return json.loads(f.read_text())
             except (OSError, ValueError) as e:
                 raise BagError(f'{f}: unreadable run metadata ({_one_line(e)})') from None
-    r = _open_reader(lay.parts[0])
-    try:
-        custom = r.metadata.custom or {}
-        text = custom.get(CUSTOM_KEY)
-        has_topic = any(c.topic == METADATA_TOPIC for c in r.connections)
-    finally:
-        r.close()
+    text = None
+    part = lay.parts[0]
+    if part.is_dir():
+        try:
+            info = _yaml_load((part / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+            text = (info.get('custom_data') or {}).get(CUSTOM_KEY)
+        except Exception as e:
+            raise BagError(f'{part}: unreadable metadata.yaml ({_one_line(e)})') from None
+    has_topic = METADATA_TOPIC in topic_counts(path)
     if text:
         try:
             return json.loads(text)

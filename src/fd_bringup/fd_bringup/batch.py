@@ -30,15 +30,18 @@ Run dict (the format of :func:`fd_bringup.analysis.report.write_report`, plus th
 signals of this engine); row ``i`` is exchange step ``k = i * record_every``:
 
 ``t`` (N,) [s]; ``cg_acc`` (N,) [m/s^2]; ``cg_disp`` (N,) [m]; ``pitch``, ``roll`` (N,)
-[rad]; ``working_space``, ``working_space_rate`` (N,4) [m, m/s]; ``ws_measured`` (N,4) [m]
-(what the controller saw); ``corner_acc`` (N,4) [m/s^2]; ``unsprung_disp`` (N,4) [m];
-``tyre_force`` (N,4) [N]; ``road``, ``road_rate`` (N,4) [m, m/s]; ``friction_force``,
+[rad]; ``pitch_acc``, ``roll_acc`` (N,) [rad/s^2]; ``working_space``, ``working_space_rate``
+(N,4) [m, m/s]; ``working_space_measured`` (N,4) [m] (the sensor output);
+``corner_acc`` (N,4) [m/s^2]; ``unsprung_disp`` (N,4) [m]; ``unsprung_vel``,
+``corner_vel`` (N,4) [m/s] (as in ``plant/state``, computed after the run);
+``tyre_force`` (N,4) [N]; ``road``, ``road_rate`` (N,4) [m, m/s] (the road
+of step k; note that ``plant/state`` of step k carries the road of step k-1); ``friction_force``,
 ``normal_force`` (N,4) [N] (friction force applied to the plant at step k and the pad
 normal force at t_k); ``current`` (N,4) [A] (the current the valve saw over [t_k, t_k+1]);
 ``fn_demand`` (N,4) [N]; ``actuator_pressure``, ``supply_pressure`` (N,4) [Pa] and
 ``hydraulic_power`` (N,4) [W] (the drive state after advancing over [t_k, t_k+1], i.e.
 what the drive node publishes in ``drive_state`` stamped k); ``q``, ``q_ddot`` (N,n)
-[m, rad, m/s^2, rad/s^2]; ``meta`` (dict).
+[m, rad, m/s^2, rad/s^2]; ``step`` (N,) exchange-step indices; ``meta`` (dict).
 
 Drives that cannot influence the plant (``friction_enabled`` false, or a corner that the
 quarter car / 1-DOF rig does not occupy, whose input columns of the plant's transition
@@ -57,7 +60,7 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -351,13 +354,14 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
     n_rec = (n_steps + record_every - 1) // record_every
     ny = lm.c.shape[0]
     rec_y = np.empty((n_rec, ny))
+    rec_held = np.empty((n_rec, 4))
     rec = {key: np.full((n_rec, 4), np.nan) for key in (
         'road', 'road_rate', 'friction_force', 'normal_force', 'current', 'fn_demand',
-        'actuator_pressure', 'supply_pressure', 'hydraulic_power', 'ws_measured')}
+        'actuator_pressure', 'supply_pressure', 'hydraulic_power', 'working_space_measured')}
     r_road, r_road_rate = rec['road'], rec['road_rate']
     r_fd, r_fn, r_cur = rec['friction_force'], rec['normal_force'], rec['current']
     r_dem, r_pa, r_ps = rec['fn_demand'], rec['actuator_pressure'], rec['supply_pressure']
-    r_pw, r_meas = rec['hydraulic_power'], rec['ws_measured']
+    r_pw, r_meas = rec['hydraulic_power'], rec['working_space_measured']
 
     # --- loop --------------------------------------------------------------------------
     dt_plant = 1.0 / float(vals_plant['rate'])
@@ -475,6 +479,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             rec_y[i_rec] = y
             r_road[i_rec] = z0
             r_road_rate[i_rec] = zd
+            rec_held[i_rec] = road_dot_prev
             r_cur[i_rec] = applied
             r_dem[i_rec] = fn_dem
             if not ideal_sensor:
@@ -509,8 +514,16 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             r_fd[:, j] = 0.0      # the plant saw no force from a drive it ignores / disabled
     if ideal_sensor:
         r_meas[:] = rec_y[:, ws_sl]
+    steps = np.arange(n_rec, dtype=np.int64) * record_every
+    # road rate the plant held when it published step k: that of step k-1 (0 at k = 0)
+    uv = rec_y[:, qd_sl] @ cu.T + rec_held @ du.T
     run: dict[str, Any] = {
-        't': np.arange(n_rec) * (record_every * step_ns * 1e-9),
+        't': steps * (step_ns * 1e-9),
+        'step': steps,
+        'pitch_acc': rec_y[:, sl['pitch_acc'].start].copy(),
+        'roll_acc': rec_y[:, sl['roll_acc'].start].copy(),
+        'unsprung_vel': uv,
+        'corner_vel': uv + rec_y[:, wsr_sl],
         'cg_acc': rec_y[:, sl['cg_acc'].start].copy(),
         'cg_disp': rec_y[:, sl['cg_disp'].start].copy(),
         'pitch': rec_y[:, sl['pitch'].start].copy(),

@@ -31,6 +31,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'error: fdsim: unknown command {cmd!r} (commands: {", ".join(COMMANDS)})',
               file=sys.stderr)
         return 2
+    from fd_bringup.procs import install_sigterm_as_interrupt
+    install_sigterm_as_interrupt()
     try:
         mod = importlib.import_module(COMMANDS[cmd])
         return int(mod.main(rest) or 0)

@@ -93,6 +93,24 @@ def apply_ros_env(domain: int) -> None:
     os.environ.update(ros_env(domain))
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launching process dies (even by SIGKILL),
+    so a killed bring-up never leaves orphan nodes (PR_SET_PDEATHSIG survives the exec)."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG = 1
+    except OSError:  # pragma: no cover - not Linux
+        pass
+
+
+def install_sigterm_as_interrupt() -> None:
+    """Let SIGTERM unwind like Ctrl-C, so ``finally`` blocks stop the nodes."""
+    def handler(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, handler)
+
+
 class NodeProcess:
     """One node executable as its own process (process group), logs to ``log_dir``."""
 
@@ -117,7 +135,8 @@ class NodeProcess:
         else:
             out = subprocess.DEVNULL
         self.proc = subprocess.Popen(self.cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     preexec_fn=_die_with_parent)
         return self
 
     @property

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -162,7 +163,7 @@ class FdNode(Node):
         self.rate: float = self.values['rate']
         self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._diag_status: dict[str, tuple[int, str, dict[str, str]]] = {}
+        self._diag_status: dict[str, tuple[bytes, str, dict[str, str]]] = {}
         if self.values['diagnostics_period'] > 0:
             self.create_timer(self.values['diagnostics_period'], self.publish_diagnostics)
 
@@ -213,6 +214,31 @@ class FdNode(Node):
         self._candidate = None
         self.apply_values(dict(cand), changed)
 
+    # realtime pacing ------------------------------------------------------------------
+    def start_realtime(self, callback, max_burst: int = 250) -> None:
+        """Call ``callback()`` at ``rate`` on the wall clock, catching up missed periods.
+
+        rcl timers skip periods a loaded machine misses; here every period is served (up to
+        ``max_burst`` at once), so the achieved rate equals the set rate on average and sim
+        time keeps pace with wall time.
+        """
+        self._rt_cb = callback
+        self._rt_burst = max_burst
+        self._rt_t0 = time.monotonic()
+        self._rt_done = 0
+        self.skipped_periods = 0
+        self.create_timer(1.0 / self.rate, self._rt_tick)
+
+    def _rt_tick(self) -> None:
+        due = int((time.monotonic() - self._rt_t0) * self.rate) + 1 - self._rt_done
+        if due > self._rt_burst:
+            self.skipped_periods += due - self._rt_burst
+            self._rt_done += due - self._rt_burst
+            due = self._rt_burst
+        for _ in range(due):
+            self._rt_done += 1
+            self._rt_cb()
+
     # time and stamps --------------------------------------------------------------------
     def stamp_for_step(self, step: int):
         """Stamp of exchange step ``step`` in lockstep (exact integer nanoseconds), else now."""
@@ -223,8 +249,10 @@ class FdNode(Node):
         return self.get_clock().now().to_msg()
 
     # diagnostics ------------------------------------------------------------------------
-    def set_status(self, key: str, level: int, message: str, **values: Any) -> None:
+    def set_status(self, key: str, level: int | bytes, message: str, **values: Any) -> None:
         """Record a diagnostic status (``level``: DiagnosticStatus.OK/WARN/ERROR/STALE)."""
+        if isinstance(level, int):
+            level = bytes([level])
         prev = self._diag_status.get(key)
         self._diag_status[key] = (level, message, {k: str(v) for k, v in values.items()})
         if prev is None or prev[0] != level:
@@ -239,7 +267,7 @@ class FdNode(Node):
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         for key, (level, msg, vals) in sorted(self._diag_status.items()):
-            st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_fully_qualified_name()}:'
+            st = DiagnosticStatus(level=level, name=f'{self.get_fully_qualified_name()}:'
                                   f' {key}', message=msg, hardware_id=self.get_name())
             st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
             arr.status.append(st)

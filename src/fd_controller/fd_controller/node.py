@@ -70,7 +70,7 @@ class ControllerNode(FdNode):
         self.inbox = StepInbox(('ws',))
         self._ensure_inputs(cp.law)
         if not self.lockstep:
-            self.create_timer(self.dt_sample, self._on_timer)
+            self.start_realtime(self._on_timer)
         self.get_logger().info(f'controller: {cp.law}, {self.rate:g} Hz, {self.mode}')
 
     # inputs the law needs ---------------------------------------------------------------

@@ -57,7 +57,7 @@ class DriveNode(FdNode):
                                     self.values['recover_count'])
         self.inbox = StepInbox(('motion', 'current'))
         if not self.lockstep:
-            self.create_timer(self.dt, self._on_timer)
+            self.start_realtime(self._on_timer)
             self.set_status('command', DiagnosticStatus.WARN,
                             'no valve command yet: safe state (vent)')
         self.get_logger().info(

@@ -79,7 +79,7 @@ class PlantNode(FdNode):
         if self.lockstep:
             self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
         else:
-            self.create_timer(self.dt, self._on_timer)
+            self.start_realtime(self._on_timer)
         self.get_logger().info(f'plant: {self.plant.model_name}, {self.rate:g} Hz, {self.mode}')
 
     # parameters -------------------------------------------------------------------------

@@ -40,8 +40,7 @@ class RoadNode(FdNode):
         if self.lockstep:
             self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
         else:
-            self._t0 = self.get_clock().now()
-            self.create_timer(1.0 / self.rate, self._on_timer)
+            self.start_realtime(self._on_timer)
         self.get_logger().info(f'road: {self.values["mode"]}, {self.rate:g} Hz, {self.mode}')
 
     @staticmethod
@@ -80,8 +79,7 @@ class RoadNode(FdNode):
         self.published = max(self.published, last)
 
     def _on_timer(self) -> None:
-        t = (self.get_clock().now() - self._t0).nanoseconds * 1e-9
-        self._publish(self.step, t)
+        self._publish(self.step, self.step / self.rate)   # evenly spaced samples
         self.step += 1
 
 

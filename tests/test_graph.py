@@ -1,0 +1,150 @@
+"""The whole graph as real processes: bring-up, lockstep, realtime, failures."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fd_bringup.graph import GraphError, run_graph
+from fd_bringup.probe import Probe
+from fd_bringup.scenario import load_scenario
+from fd_common.node import stream_qos
+
+from fd_msgs.msg import ValveCommand, VehicleState, WorkingSpace
+
+pytestmark = pytest.mark.graph
+
+
+def _procs_mentioning(text: str) -> list[int]:
+    out = []
+    for pid in os.listdir('/proc'):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f'/proc/{pid}/cmdline', 'rb') as f:
+                if text.encode() in f.read():
+                    out.append(int(pid))
+        except OSError:
+            continue
+    return out
+
+
+class BackgroundProbe:
+    """A Probe spinning in a thread while the graph runs (the test thread blocks in
+    run_graph)."""
+
+    def __init__(self, domain: int, topics: dict[str, type], lockstep: bool) -> None:
+        self.probe = Probe(domain)
+        self.boxes = {t: self.probe.subscribe(ty, t, stream_qos(lockstep))
+                      for t, ty in topics.items()}
+        self._stop = False
+        self._th = threading.Thread(target=self._run, daemon=True)
+        self._th.start()
+
+    def _run(self) -> None:
+        while not self._stop:
+            self.probe.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self._th.join(5.0)
+        self.probe.close()
+
+
+def test_lockstep_per_node_runs_and_leaves_nothing(domain, tmp_path: Path):
+    scn = load_scenario('full_car_random_50', duration=5.0)
+    bp = BackgroundProbe(domain, {'plant/state': VehicleState,
+                                  '/rr/valve_current': ValveCommand}, lockstep=True)
+    try:
+        res = run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'r',
+                        domain=domain)
+        time.sleep(0.5)
+    finally:
+        bp.close()
+    assert res.sim_time == 5.0
+    states = [m for _, m in bp.boxes['plant/state']]
+    steps = sorted({int(m.step) for m in states})
+    assert steps[-1] >= 2500 and steps[:3] == [0, 1, 2]
+    cmds = [m for _, m in bp.boxes['/rr/valve_current']]
+    assert {int(m.step) % 5 for m in cmds} == {0}     # 100 Hz controller on a 500 Hz graph
+    assert _procs_mentioning(str(tmp_path / 'r')) == []
+
+
+def test_killing_a_node_stops_the_rest_and_names_it(domain, tmp_path: Path):
+    scn = load_scenario('full_car_random_50', duration=60.0)
+
+    def killer(running):
+        def later():
+            time.sleep(8.0)
+            running['/rr/drive'].signal(9)
+        threading.Thread(target=later, daemon=True).start()
+
+    with pytest.raises(GraphError) as ei:
+        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'k',
+                  domain=domain, on_started=killer)
+    assert '/rr/drive' in str(ei.value) and 'died' in str(ei.value)
+    time.sleep(0.5)
+    assert _procs_mentioning(str(tmp_path / 'k')) == []
+
+
+def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
+    scn = load_scenario('full_car_random_50', duration=12.0, mode='realtime')
+    topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand}
+    bp = BackgroundProbe(domain, topics, lockstep=False)
+    counts: dict[str, float] = {}
+
+    def measure(running):
+        def later():
+            box = bp.boxes['plant/working_space']
+            t_end = time.monotonic() + 60
+            while (len(box) < 200 or not all(bp.boxes.values())) and time.monotonic() < t_end:
+                time.sleep(0.1)
+            time.sleep(1.0)
+            # the publisher's own sample counter (step) over a 5 s window: the achieved rate,
+            # independent of how many samples this observer happened to take
+            ws, vc = bp.boxes['plant/working_space'], bp.boxes['/fl/valve_current']
+            s0, n0, t0 = ws[-1][1].step, len(vc), time.monotonic()
+            time.sleep(5.0)
+            dt = time.monotonic() - t0
+            counts['plant'] = (ws[-1][1].step - s0) / dt
+            counts['controller'] = (len(vc) - n0) / dt   # 100 Hz: this observer keeps up
+        threading.Thread(target=later, daemon=True).start()
+
+    try:
+        run_graph(scn, mode='realtime', process_model='per-node', out_dir=tmp_path / 'rt',
+                  domain=domain, on_started=measure)
+    finally:
+        bp.close()
+    assert abs(counts['plant'] - 500.0) <= 10.0, counts
+    assert abs(counts['controller'] - 100.0) <= 2.0, counts
+
+
+def test_currents_depend_on_working_spaces(domain, tmp_path: Path):
+    """Controller, plant, four drives and road: currents on all four corners at 100 Hz that
+    follow the balance logic of the measured working spaces."""
+    scn = load_scenario('full_car_random_50', duration=3.0)
+    topics = {f'/{c}/valve_current': ValveCommand for c in ('fl', 'fr', 'rl', 'rr')}
+    topics['plant/working_space'] = WorkingSpace
+    bp = BackgroundProbe(domain, topics, lockstep=True)
+    try:
+        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'c',
+                  domain=domain)
+        time.sleep(0.3)
+    finally:
+        bp.close()
+    ws = {int(m.step): np.array(m.x) for _, m in bp.boxes['plant/working_space']}
+    for i, c in enumerate(('fl', 'fr', 'rl', 'rr')):
+        cmds = {int(m.step): m for _, m in bp.boxes[f'/{c}/valve_current']}
+        assert len(cmds) >= 300 and all(k % 5 == 0 for k in cmds)
+        demands = np.array([m.normal_force_demand for m in cmds.values()])
+        currents = np.array([m.current for m in cmds.values()])
+        assert demands.max() > 10.0 and np.ptp(currents) > 0.1
+        # structure on only in quadrants 2 and 4: demand b*k*|x| <= cap, zero otherwise
+        on = [k for k, m in cmds.items() if m.normal_force_demand > 0 and k in ws]
+        assert on, c
+        k0 = on[len(on) // 2]
+        assert abs(ws[k0][i]) > 0

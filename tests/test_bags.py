@@ -59,10 +59,13 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
     bag = tmp_path / 'bag'
     meta = {'scenario': {'name': 'roundtrip', 'seed': 5}, 'nodes': {'/plant': {'params': {
         'model': 'full_car'}}}}
-    rec = launch('recorder', 'fd_bringup', 'recorder', [
-        '-p', f'output:={bag}', '-p', 'time_mode:=lockstep', '-p', 'segment_duration:=0.3',
-        '-p', 'topics:=plant/state,plant/working_space,/fl/friction_force,/custom/*',
-        '-p', f'metadata_json:={json.dumps(meta)}'])
+    import yaml
+    pf = tmp_path / 'recorder.yaml'      # as the bring-up passes it: a parameters file
+    pf.write_text(yaml.safe_dump({'/recorder': {'ros__parameters': {
+        'output': str(bag), 'time_mode': 'lockstep', 'segment_duration': 0.3,
+        'topics': 'plant/state,plant/working_space,/fl/friction_force,/custom/*',
+        'metadata_json': json.dumps(meta)}}}))
+    rec = launch('recorder', 'fd_bringup', 'recorder', ['--params-file', str(pf)])
     q = stream_qos(True)
     node = probe.node
     pubs = {'/plant/state': node.create_publisher(VehicleState, '/plant/state', q),
@@ -72,8 +75,9 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
             '/custom/chatter': node.create_publisher(String, '/custom/chatter', QOS_LATCHED)}
     acks = probe.subscribe(UInt64, '/recorder/ack', q)
     metas = probe.subscribe(String, bagio.METADATA_TOPIC, QOS_LATCHED)
-    _wait(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 30.0,
-          'the recorder subscriptions (incl. the /custom/* pattern)', probe)
+    _wait(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
+          or not rec.alive(), 30.0, 'the recorder subscriptions (incl. /custom/*)', probe)
+    assert rec.alive(), rec.log_text()[-2000:]
     sent: dict[str, list[tuple[int, bytes]]] = {t: [] for t in pubs}
     rng = np.random.default_rng(3)
     n = 300
@@ -112,6 +116,9 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
     rc = rec.stop(timeout=10.0)
     assert rc in (0, -2, 130), rec.log_text()[-2000:]
 
+    from rclpy.serialization import deserialize_message
+    classes = {'/plant/state': VehicleState, '/plant/working_space': WorkingSpace,
+               '/fl/friction_force': FrictionForce, '/custom/chatter': String}
     got: dict[str, list[bagio.Record]] = {}
     for r in bagio.iterate(bag):
         got.setdefault(r.topic, []).append(r)
@@ -119,9 +126,12 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
         assert len(got[topic]) == len(items), topic
         if topic != '/custom/chatter':      # header stamps are the bag time in lockstep
             assert [r.timestamp for r in got[topic]] == [t for t, _ in items], topic
-        assert sorted(r.data for r in got[topic]) == sorted(d for _, d in items), topic
-        if topic == '/plant/working_space':
-            assert [r.data for r in got[topic]] == [d for _, d in items]
+        # payloads: the wire CDR may differ from rmw_serialize in trailing padding only, so
+        # compare what they decode to (rclpy message equality, every field)
+        cls = type(deserialize_message(items[0][1], classes[topic]))
+        want = sorted((deserialize_message(d, cls) for _, d in items), key=repr)
+        have = sorted((deserialize_message(r.data, cls) for r in got[topic]), key=repr)
+        assert have == want, topic
     assert len(bagio.resolve(bag).parts) >= 2              # rotated segments
     doc = bagio.read_run_metadata(bag)
     assert doc['seed'] == 5 and doc['git_rev'] and doc['mode'] == 'lockstep'
@@ -138,7 +148,6 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
                 decoded.setdefault(ch.topic, []).append((msg.log_time, dec))
     ws_dec = decoded['/plant/working_space']
     assert len(ws_dec) == n
-    from rclpy.serialization import deserialize_message
     for (t, dec), (ns, data) in zip(ws_dec, sent['/plant/working_space']):
         orig = deserialize_message(data, WorkingSpace)
         assert t == ns and dec.step == orig.step and list(dec.x) == list(orig.x)
@@ -271,9 +280,7 @@ def test_replay_keeps_recorded_timing(launch, probe, tmp_path: Path) -> None:
     launch('replay', 'fd_bringup', 'replay',
            extra_args=[str(bag), '--rate', '1', '--wait-subscribers', '2', '--delay', '0.3'])
     assert probe.spin_until(lambda: len(ws) == 200 and len(vc) == 50, 20.0), (len(ws), len(vc))
-    raw = {r.topic: [r.data for r in bagio.iterate(bag, [r.topic], require=False)]
-           for r in bagio.iterate(bag, ['/fl/valve_current'], require=False)}
-    assert [d for _, d in vc] == raw['/fl/valve_current']
+    assert [d for _, d in vc] == [r.data for r in bagio.iterate(bag, ['/fl/valve_current'])]
     for box, topic in ((ws, '/plant/working_space'), (vc, '/fl/valve_current')):
         rec_dt = np.median(np.diff(np.array(stamps[topic]) * 1e-9))
         got_dt = np.median(np.diff([t for t, _ in box]))

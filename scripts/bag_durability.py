@@ -30,14 +30,15 @@ from typing import Any
 SIGNALS = {'SIGINT': signal.SIGINT, 'SIGTERM': signal.SIGTERM, 'SIGKILL': signal.SIGKILL}
 
 
-def trial(sig: str, out_dir: Path, *, rate: float = 1000.0, pre: tuple[float, float] = (0.3, 1.2),
-          post: float = 0.3, segment: float = 1.0, slack: float = 0.5, storage: str = 'mcap',
+def trial(sig: str, out_dir: Path, *, rate: float = 1000.0,
+          pre: tuple[float, float] = (0.5, 3.0), post: float = 0.3, segment: float = 1.0,
+          slack: float = 0.5, storage: str = 'mcap',
           rng: random.Random | None = None, domain: int | None = None) -> dict[str, Any]:
     """One trial; returns published / recorded / lost counts and whether the bound held."""
+    from fd_bringup.probe import Probe
     from fd_common.node import QOS_STREAM
 
     from fd_bringup import bagio, procs
-    from fd_bringup.probe import Probe
     from fd_msgs.msg import WorkingSpace
 
     rng = rng or random.Random()

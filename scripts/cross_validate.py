@@ -45,10 +45,9 @@ def _graph_side_available() -> str | None:
         return (f'fd_bringup.bagio.load_run_arrays is not importable yet '
                 f'({type(e).__name__}: {e})')
     try:
-        import rclpy  # noqa: F401
-
         import fd_bringup.graph  # noqa: F401
         import fd_bringup.recorder  # noqa: F401
+        import rclpy  # noqa: F401
     except Exception as e:
         return f'the ROS graph / recorder cannot be imported ({type(e).__name__}: {e})'
     return None
@@ -92,8 +91,9 @@ def _compare(a: dict[str, float], b: dict[str, float]) -> tuple[float, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from fd_bringup import batch
     from fd_bringup.scenario import list_scenarios, load_scenario
+
+    from fd_bringup import batch
 
     ap = argparse.ArgumentParser(prog='cross_validate.py', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -157,14 +157,15 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
 
 
 # ---------------------------------------------------------------------------- durability
-def _trials(signals: dict[str, int], domain: int, tmp: Path, segment: float) -> list[dict]:
+def _trials(signals: dict[str, int], domain: int, tmp: Path, segment: float,
+            pre: tuple[float, float]) -> list[dict]:
     mod = _durability()
     rng = random.Random(7)
     out = []
     for sig, n in signals.items():
         for i in range(n):
             r = mod.trial(sig, tmp / f'{sig}_{i}', rate=1000.0, segment=segment, rng=rng,
-                          domain=domain, pre=(0.3, 0.9), post=0.2)
+                          domain=domain, pre=pre, post=0.2)
             out.append(r)
     return out
 
@@ -182,13 +183,14 @@ def _check(results: list[dict], segment: float) -> None:
 
 
 def test_signals_lose_nothing_and_sigkill_is_bounded(domain, tmp_path: Path) -> None:
-    res = _trials({'SIGINT': 2, 'SIGTERM': 2, 'SIGKILL': 2}, domain, tmp_path, 0.5)
+    res = _trials({'SIGINT': 2, 'SIGTERM': 2, 'SIGKILL': 2}, domain, tmp_path, 0.5, (0.3, 1.2))
     _check(res, 0.5)
 
 
 @pytest.mark.slow
 def test_signal_trials_many(domain, tmp_path: Path) -> None:
-    res = _trials({'SIGINT': 10, 'SIGTERM': 10, 'SIGKILL': 10}, domain, tmp_path, 1.0)
+    res = _trials({'SIGINT': 10, 'SIGTERM': 10, 'SIGKILL': 10}, domain, tmp_path, 1.0,
+                  (0.5, 3.0))
     _check(res, 1.0)
 
 

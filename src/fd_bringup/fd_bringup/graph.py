@@ -14,6 +14,7 @@ node if any node fails.
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -42,10 +43,13 @@ class RunResult:
     mode: str
     process_model: str
     logs: dict[str, str] = field(default_factory=dict)
+    lockstep_wall: float | None = None   # master's wall time from t_0 to the last step
 
     @property
     def rtf(self) -> float:
-        return self.sim_time / self.wall_time if self.wall_time > 0 else float('inf')
+        """Sim time over wall time (lockstep: from t_0 to the last step, start-up excluded)."""
+        wall = self.lockstep_wall if self.lockstep_wall else self.wall_time
+        return self.sim_time / wall if wall > 0 else float('inf')
 
 
 def ready_topics(record: bool) -> str:
@@ -171,9 +175,15 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     bag = None
     if record is not None and record.get('output'):
         bag = Path(record['output'])
+    logs = {n: p.log_text() for n, p in running.items()}
+    lock_wall = None
+    for text in logs.values():
+        m = re.search(r'lockstep run done at step \d+: sim=([\d.]+) s wall=([\d.]+) s', text)
+        if m:
+            lock_wall = float(m.group(2))
     return RunResult(out_dir=out_dir, bag=bag, wall_time=wall, sim_time=scn.duration,
                      mode=mode, process_model=process_model,
-                     logs={n: p.log_text()[-2000:] for n, p in running.items()})
+                     logs={n: t[-2000:] for n, t in logs.items()}, lockstep_wall=lock_wall)
 
 
 def finisher_name(process_model: str) -> str:

@@ -12,6 +12,7 @@ the same at any machine load and in either process model.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from fd_common.node import QOS_CLOCK, QOS_LATCHED, FdNode, run_node, stream_qos
@@ -85,6 +86,7 @@ class LockstepMaster(FdNode):
             self.started = True
             self._poll.cancel()
             self.get_logger().info(f'graph ready: running {self.n_steps} steps')
+            self._t_start = time.monotonic()
             self._tick(0)
             return
         waited = (self.get_clock().now() - self._t_wait).nanoseconds * 1e-9
@@ -114,7 +116,10 @@ class LockstepMaster(FdNode):
             return
         self.done = True
         self.done_pub.publish(UInt64(data=self.step))
-        self.get_logger().info(f'lockstep run done at step {self.step}')
+        wall = time.monotonic() - self._t_start
+        sim = self.step * self.exchange_dt_ns * 1e-9
+        self.get_logger().info(f'lockstep run done at step {self.step}: sim={sim:.6f} s '
+                               f'wall={wall:.6f} s rtf={sim / wall if wall > 0 else 0:.3f}')
         self.finished = True
 
     def _advance(self) -> None:

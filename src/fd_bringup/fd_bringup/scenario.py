@@ -216,7 +216,8 @@ def resolve_path(name_or_path: str) -> Path:
 
 def load_scenario(name_or_path: str, *, variant: str | None = None,
                   params_file: str | None = None, seed: int | None = None,
-                  duration: float | None = None, mode: str = 'lockstep') -> Scenario:
+                  duration: float | None = None, mode: str = 'lockstep',
+                  exchange_rate: float | None = None) -> Scenario:
     """Read, merge (file < variant < --params file < command line) and validate."""
     path = resolve_path(name_or_path)
     data = _read_yaml(path)
@@ -234,7 +235,8 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
     if params_file:
         layers.append(_node_sections(_read_yaml(Path(params_file)), params_file))
     try:
-        exchange_rate = float(meta.get('exchange_rate', 500.0))
+        exchange_rate = float(exchange_rate if exchange_rate is not None
+                              else meta.get('exchange_rate', 500.0))
         controller_rate = float(meta.get('controller_rate', 100.0))
         dur = float(duration if duration is not None else meta.get('duration', 10.0))
         sd = int(seed if seed is not None else meta.get('seed', 1))
@@ -264,6 +266,8 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         merged['time_mode'] = mode
         merged['exchange_rate'] = exchange_rate
         merged.setdefault('rate', controller_rate if kind == 'controller' else exchange_rate)
+        if kind == 'drive':
+            merged.setdefault('command_rate', controller_rate)
         if 'seed' in names:
             merged['seed'] = sd
         merged.pop('use_sim_time', None)

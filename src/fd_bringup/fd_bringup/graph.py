@@ -65,7 +65,7 @@ def ready_topics(record: bool) -> str:
 
 
 def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
-             ready_timeout: float = 60.0) -> dict[str, Any]:
+             ready_timeout: float = 60.0, ready_extra: str = '') -> dict[str, Any]:
     """Graph description: node fqn -> kind, package, executable, parameters."""
     nodes: dict[str, Any] = {}
     for fqn, (kind, pkg, exe) in NODES.items():
@@ -83,7 +83,8 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
         nodes['/lockstep_master'] = {
             'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
             'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
-                       'ready_topics': ready_topics(record is not None),
+                       'ready_topics': ','.join(x for x in (ready_topics(record is not None),
+                                                            ready_extra) if x),
                        'ready_timeout': float(ready_timeout),
                        'wait_recorder': record is not None, 'time_mode': 'lockstep'}}
     return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}
@@ -100,16 +101,20 @@ def _write_params(path: Path, fqn: str, params: dict[str, Any]) -> None:
 def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'per-node',
               out_dir: Path, record: dict[str, Any] | None = None, domain: int | None = None,
               wall_timeout: float | None = None, log: Callable[[str], None] = print,
-              on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None
-              ) -> RunResult:
-    """Run one scenario through the ROS graph; see the module docstring."""
+              on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None,
+              ready_extra: str = '') -> RunResult:
+    """Run one scenario through the ROS graph; see the module docstring.
+
+    ``ready_extra`` adds ``topic:publishers:subscribers`` conditions to the lockstep start
+    (observers in other processes that must see the run from t_0).
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     own_domain = domain is None
     if own_domain:
         domain = procs.allocate_domain()
     env = procs.ros_env(domain)
-    graph = describe(scn, mode=mode, record=record)
+    graph = describe(scn, mode=mode, record=record, ready_extra=ready_extra)
     (out_dir / 'graph.json').write_text(json.dumps(graph, indent=1, default=_plain))
     pdir = out_dir / 'params'
     pdir.mkdir(exist_ok=True)

@@ -168,6 +168,7 @@ class RecorderNode(FdNode):
         self.use_header: list[bool] = []
         self.subs: list[Any] = []
         self.last_rx = time.monotonic()
+        self.rx = 0
         self.t_start = time.monotonic()
         self.cpu_start = time.process_time()
         self.write_errors = 0
@@ -257,6 +258,7 @@ class RecorderNode(FdNode):
         if self.closed:
             return
         self.last_rx = time.monotonic()
+        self.rx += 1
         if self.use_header[h]:
             ts = bagio.header_stamp_ns(data)
         elif self.header_time:
@@ -358,10 +360,13 @@ def main(args: list[str] | None = None) -> int:
             t0 = stop[0]
             quiet, cap = node.values['drain_time'], node.values['drain_max']
             while rclpy.ok() and len(stop) < 2:
+                before = node.rx
+                ex.spin_once(timeout_sec=0.01)
+                if node.rx != before and time.monotonic() - t0 < cap:
+                    continue        # still taking messages: never stop right after one
                 now = time.monotonic()
                 if now - t0 >= cap or now - max(t0, node.last_rx) >= quiet:
                     break
-                ex.spin_once(timeout_sec=0.01)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except FdError as e:

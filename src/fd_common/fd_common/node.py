@@ -6,7 +6,10 @@ Cores never import this module; nodes do.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import re
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -23,6 +26,12 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.duration import Duration
+from rclpy.event_handler import (
+    PublisherEventCallbacks,
+    QoSLivelinessChangedInfo,
+    QoSRequestedDeadlineMissedInfo,
+    SubscriptionEventCallbacks,
+)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -79,7 +88,18 @@ QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 
 
 def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> QoSProfile:
-    """:data:`QOS_STREAM` with a deadline (and MANUAL_BY_TOPIC liveliness) for watchdogs."""
+    """:data:`QOS_STREAM` with a deadline (and MANUAL_BY_TOPIC liveliness) for watchdogs.
+
+    The watched streams of a realtime graph (valve commands, working spaces, friction forces)
+    use ``watched_qos(stale_timeout, stale_timeout)`` on both sides. DDS matches a reader only
+    with writers that offer at least what it requests (offered deadline and lease <= requested),
+    so a subscriber's ``stale_timeout`` must be >= its publisher's; when it is not the stream
+    does not connect, the subscriber stays in its safe state and reports ``incompatible QoS``
+    as an ERROR on /diagnostics (fail safe). A foreign publisher feeding a realtime node
+    (a test, a relay) must offer this profile too. MANUAL_BY_TOPIC: every publish asserts
+    liveliness, so a hung publisher (process alive, executor blocked) loses it; AUTOMATIC
+    liveliness would be asserted by the DDS threads and miss it.
+    """
     q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                    reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
@@ -131,11 +151,20 @@ class FdNode(Node):
     :meth:`apply_values` (swap the new values into the core).
     """
 
+    #: parameters of every node that are read-only at runtime although the schema lets a
+    #: YAML file set them: the watchdog configuration (the QoS deadline and liveliness lease
+    #: are fixed when the subscriptions are created; a runtime change could disable a watchdog)
+    RUNTIME_READ_ONLY: frozenset[str] = frozenset({'stale_timeout', 'recover_count'})
+
     def __init__(self, name: str, specs: Sequence[ParamSpec], *, default_rate: float,
-                 **kwargs: Any) -> None:
+                 runtime_read_only: Iterable[str] = (), **kwargs: Any) -> None:
+        ensure_security_capable()   # fail closed before any participant exists
         super().__init__(name, **kwargs)
         self.specs: dict[str, ParamSpec] = {}
+        ro = set(self.RUNTIME_READ_ONLY) | set(runtime_read_only)
         for s in list(common_specs(default_rate)) + list(specs):
+            if s.name in ro and not s.read_only:
+                s = dataclasses.replace(s, read_only=True)
             self.specs[s.name] = s
         self.values: dict[str, Any] = {}
         bad: list[str] = []
@@ -239,6 +268,76 @@ class FdNode(Node):
             self._rt_done += 1
             self._rt_cb()
 
+    # watched streams (realtime watchdogs) -------------------------------------------------
+    def now_s(self) -> float:
+        """Node-clock time [s]."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def watched_publisher(self, msg_type: Any, topic: str) -> Any:
+        """Publisher of a watched stream: :func:`stream_qos` in lockstep (the barrier is the
+        watchdog there), :func:`watched_qos` with this node's ``stale_timeout`` in realtime."""
+        if self.lockstep:
+            return self.create_publisher(msg_type, topic, stream_qos(True))
+        t = self.values['stale_timeout']
+        cbs = PublisherEventCallbacks(
+            incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
+        return self.create_publisher(msg_type, topic, watched_qos(t, t), event_callbacks=cbs)
+
+    def watched_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
+                             watch: InputWatch) -> Any:
+        """Subscription of a watched stream; in realtime its QoS deadline and liveliness events
+        put ``watch`` into the stale state at once (the age check of the timer is the
+        backstop)."""
+        if self.lockstep:
+            return self.create_subscription(msg_type, topic, callback, stream_qos(True))
+        t = self.values['stale_timeout']
+
+        def deadline(e: QoSRequestedDeadlineMissedInfo) -> None:
+            watch.deadline_missed = int(e.total_count)
+            watch.force_stale(self.now_s(), 'QoS deadline missed')
+
+        def liveliness(e: QoSLivelinessChangedInfo) -> None:
+            if e.not_alive_count_change > 0 and e.alive_count == 0:
+                watch.liveliness_lost += 1
+                watch.force_stale(self.now_s(), 'publisher liveliness lost')
+
+        cbs = SubscriptionEventCallbacks(
+            deadline=deadline, liveliness=liveliness,
+            incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
+        return self.create_subscription(msg_type, topic, callback, watched_qos(t, t),
+                                        event_callbacks=cbs)
+
+    def _incompatible(self, topic: str, e: Any) -> None:
+        from rclpy.qos import qos_policy_name_from_kind
+        try:
+            policy = qos_policy_name_from_kind(e.last_policy_kind)
+        except Exception:  # pragma: no cover
+            policy = str(e.last_policy_kind)
+        self.set_status(f'qos {topic}', DiagnosticStatus.ERROR,
+                        f'{topic}: incompatible QoS ({policy}); a subscriber\'s stale_timeout '
+                        'must be >= its publisher\'s: the stream is not connected (safe state)',
+                        policy=policy, count=e.total_count)
+
+    def report_watch(self, watch: InputWatch, key: str, now: float, stale_text: str,
+                     fresh_text: str) -> bool:
+        """Age check of ``watch`` and its /diagnostics report on every change; returns the
+        stale flag."""
+        stale = watch.check(now)
+        change = watch.take_change()
+        if change is True:
+            age = (now - watch.last_time) if watch.last_time is not None else float('nan')
+            self.set_status(key, DiagnosticStatus.WARN,
+                            f'{watch.name} stale ({watch.reason}): {stale_text}',
+                            reason=watch.reason, age=f'{age:.6f}', timeout=watch.timeout,
+                            deadline_missed=watch.deadline_missed,
+                            liveliness_lost=watch.liveliness_lost, rejected=watch.rejected,
+                            stale_count=watch.stale_count)
+        elif change is False:
+            self.set_status(key, DiagnosticStatus.OK, f'{watch.name} fresh: {fresh_text}',
+                            recovered_after=watch.recover_count,
+                            stale_count=watch.stale_count, rejected=watch.rejected)
+        return stale
+
     # time and stamps --------------------------------------------------------------------
     def stamp_for_step(self, step: int):
         """Stamp of exchange step ``step`` in lockstep (exact integer nanoseconds), else now."""
@@ -283,8 +382,13 @@ class FdNode(Node):
 class InputWatch:
     """Age / sequence check of one input with hysteresis.
 
-    Stale when no fresh message arrived for ``timeout`` seconds; leaves the stale state only
+    Stale when no fresh message arrived for ``timeout`` seconds (or when the node's QoS
+    deadline / liveliness events say so, :meth:`force_stale`); leaves the stale state only
     after ``recover_count`` consecutive fresh messages. Times are node-clock seconds.
+
+    Sequence: a sample whose step is below the last one is refused (out of order or replayed)
+    while the input is fresh; while it is stale a lower step is taken as a restarted publisher
+    (its counter starts again at 0) and begins a new sequence.
     """
 
     name: str
@@ -295,12 +399,20 @@ class InputWatch:
     stale: bool = True
     fresh_run: int = 0
     rejected: int = 0
+    reason: str = 'no message yet'
+    deadline_missed: int = 0
+    liveliness_lost: int = 0
+    stale_count: int = 0
     events: list[tuple[float, str]] = field(default_factory=list)
+    _reported: bool | None = None
 
-    def fresh(self, now: float, step: int | None = None) -> None:
+    def fresh(self, now: float, step: int | None = None) -> bool:
+        """Count one sample; returns False when it is refused by the sequence check."""
         if step is not None and step < self.last_step:
-            self.rejected += 1  # out-of-order or replayed sample
-            return
+            if not self.stale:
+                self.rejected += 1  # out-of-order or replayed sample
+                return False
+            self.events.append((now, 'new sequence'))
         if step is not None:
             self.last_step = step
         self.last_time = now
@@ -309,15 +421,37 @@ class InputWatch:
             if self.fresh_run >= self.recover_count:
                 self.stale = False
                 self.fresh_run = 0
+                self.reason = ''
                 self.events.append((now, 'recovered'))
+        return True
+
+    def _go_stale(self, now: float, reason: str) -> None:
+        self.stale = True
+        self.fresh_run = 0
+        self.reason = reason
+        self.stale_count += 1
+        self.events.append((now, 'stale: ' + reason))
 
     def check(self, now: float) -> bool:
         """Return True when stale (and record the transition)."""
         if not self.stale and (self.last_time is None or now - self.last_time > self.timeout):
-            self.stale = True
-            self.fresh_run = 0
-            self.events.append((now, 'stale'))
+            self._go_stale(now, f'older than {self.timeout:g} s')
         return self.stale
+
+    def force_stale(self, now: float, reason: str) -> None:
+        """Stale at once (QoS deadline missed, liveliness lost); recovery as usual."""
+        if not self.stale:
+            self._go_stale(now, reason)
+        else:
+            self.fresh_run = 0
+
+    def take_change(self) -> bool | None:
+        """The stale flag if it changed since the last call (first call: the flag), else
+        None."""
+        if self._reported is None or self._reported != self.stale:
+            self._reported = self.stale
+            return self.stale
+        return None
 
 
 def finite(values: Iterable[float]) -> bool:
@@ -348,13 +482,116 @@ def spin(executor, *nodes: Node, context=None) -> None:
         executor.spin_once(timeout_sec=0.2)
 
 
+# --------------------------------------------------------------------------------------------
+# Security: fail closed
+# --------------------------------------------------------------------------------------------
+
+class SecurityError(FdError):
+    """DDS-Security was requested but cannot be provided: refuse to run (never insecure)."""
+
+
+_FALSE = ('', '0', 'false', 'no', 'off')
+
+
+def security_requested(env: dict[str, str] | None = None) -> bool:
+    """True when ``ROS_SECURITY_ENABLE`` asks for security in any spelling (rcl itself only
+    honours the exact string ``true``; anything else truthy would silently run insecure)."""
+    env = os.environ if env is None else env
+    return env.get('ROS_SECURITY_ENABLE', '').strip().lower() not in _FALSE
+
+
+def check_security_env(env: dict[str, str] | None = None) -> None:
+    """Refuse a security request that rcl would not honour or would honour only permissively.
+
+    Raises :class:`SecurityError` (one line) when ``ROS_SECURITY_ENABLE`` is truthy but not
+    exactly ``true``, when ``ROS_SECURITY_KEYSTORE`` is unset or not a directory, or when
+    ``ROS_SECURITY_STRATEGY`` is set to anything but ``Enforce``. With security requested and
+    no strategy set, ``Enforce`` is set here (rcl's default, Permissive, runs unsecured when an
+    enclave is missing).
+    """
+    real = os.environ if env is None else env
+    if not security_requested(real):
+        return
+    val = real.get('ROS_SECURITY_ENABLE', '')
+    if val != 'true':
+        raise SecurityError(f'security: ROS_SECURITY_ENABLE={val!r}: rcl enables DDS-Security '
+                            "only for the exact value 'true'; refusing to run unsecured")
+    ks = real.get('ROS_SECURITY_KEYSTORE', '')
+    if not ks or not os.path.isdir(ks):
+        raise SecurityError(f'security: ROS_SECURITY_ENABLE=true but ROS_SECURITY_KEYSTORE='
+                            f'{ks!r} is not a keystore directory (see SECURITY.md); refusing to '
+                            'run unsecured')
+    strategy = real.get('ROS_SECURITY_STRATEGY', '')
+    if strategy and strategy != 'Enforce':
+        raise SecurityError(f'security: ROS_SECURITY_STRATEGY={strategy!r}: fd runs secured only '
+                            "with 'Enforce' (Permissive falls back to no security)")
+    real['ROS_SECURITY_STRATEGY'] = 'Enforce'
+
+
+def security_failure(exc: BaseException) -> SecurityError:
+    """One-line :class:`SecurityError` for an rcl failure while security was requested."""
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    rest = ' '.join(str(exc).split()) if 'security libraries' in str(exc) else first
+    why = re.sub(r',? at /\S+:\d+', '', rest)
+    return SecurityError(f'security: ROS_SECURITY_ENABLE=true but the middleware cannot provide '
+                         f'DDS-Security ({why}); the PyPI Fast DDS wheel is built without it: '
+                         'use a system ROS 2 install (SECURITY.md) or unset ROS_SECURITY_ENABLE')
+
+
+_security_ok: bool = False
+
+
+def ensure_security_capable(context=None) -> None:
+    """Fail closed: when security is requested, prove that a secured participant can be
+    created (a throw-away node in a private Context) before any fd node exists.
+
+    Cost: nothing when ``ROS_SECURITY_ENABLE`` is unset; one extra participant otherwise.
+    """
+    global _security_ok
+    if _security_ok or not security_requested():
+        return
+    check_security_env()
+    ctx = rclpy.Context()
+    try:
+        rclpy.init(context=ctx)
+        n = rclpy.create_node('fd_security_preflight', context=ctx,
+                              enable_rosout=False, start_parameter_services=False)
+        n.destroy_node()
+    except FdError:
+        raise
+    except Exception as e:
+        raise security_failure(e) from None
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    _security_ok = True
+
+
+def one_line(exc: BaseException) -> str:
+    """First line of an rcl/rclpy error without the C source locations."""
+    text = str(exc).strip()
+    first = text.splitlines()[0] if text else type(exc).__name__
+    return re.sub(r',? at /\S+:\d+', '', first)
+
+
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
              name: str = 'node') -> int:
-    """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line."""
-    rclpy.init(args=args)
+    """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line.
+
+    Start-up failures (a malformed ``--params-file``, security requested but unavailable, an
+    invalid parameter) print ``error: <node>: <reason>`` and return 2 without a traceback.
+    """
     node = None
     code = 0
     try:
+        try:
+            check_security_env()
+            rclpy.init(args=args)
+        except FdError:
+            raise
+        except Exception as e:
+            if security_requested():
+                raise security_failure(e) from None
+            raise FdError(f'cannot start: {one_line(e)}') from None
         node = factory()
         kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
         executor = make_executor(kind)
@@ -364,6 +601,11 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         pass
     except FdError as e:
         print(f'error: {node.get_name() if node is not None else name}: {e}', file=sys.stderr)
+        code = 2
+    except Exception as e:
+        if not security_requested() or node is not None:
+            raise
+        print(f'error: {name}: {security_failure(e)}', file=sys.stderr)
         code = 2
     else:
         code = int(getattr(node, 'exit_code', 0) or 0)

@@ -11,6 +11,19 @@ Law and gains are parameters, changeable at runtime and validated; a change is b
 ``recover_count`` fresh samples arrive. Lockstep mode: the sample of step k is computed once
 the working spaces of step k (and the extras the law needs: plant state of step k, drive
 states of step k-1) are in.
+
+Realtime watchdog: ``plant/working_space`` is a watched stream (QoS deadline and
+MANUAL_BY_TOPIC liveliness, ``fd_common.node.watched_qos``): a missed deadline or a lost plant
+gives zero demand at the next sample; the valve commands are published with the same profile
+for the drives' watchdogs.
+
+Malformed inputs (NaN or inf in any float field) are refused and counted (``inputs`` on
+/diagnostics): working-space corners become invalid (zero demand there), a plant state is
+replaced by the last good one, a non-finite pressure is passed on as unknown (NaN); no
+non-finite value reaches the differentiator or the published currents.
+
+Runtime read-only (safety): ``current_saturation`` and the drive constants the inverse map
+mirrors (``drive.rated_current``, ``drive.underlap``, ``drive.pad_area``) are start-up only.
 """
 
 from __future__ import annotations
@@ -34,6 +47,28 @@ from fd_controller.params import (
 )
 from fd_msgs.msg import ControllerStatus, DriveState, ValveCommand, VehicleState, WorkingSpace
 
+#: start-up only: the current limit and the drive constants that must match the drives
+RUNTIME_READ_ONLY = frozenset({'current_saturation', 'drive.rated_current', 'drive.underlap',
+                               'drive.pad_area'})
+
+_STATE_FLOATS = ('q', 'q_dot', 'q_ddot', 'working_space', 'working_space_rate', 'corner_acc',
+                 'unsprung_disp', 'corner_vel', 'unsprung_vel', 'tyre_force', 'friction_force',
+                 'road', 'cg_disp', 'cg_acc', 'pitch', 'roll', 'pitch_acc', 'roll_acc')
+_DRIVE_STATE_FLOATS = ('supply_pressure', 'actuator_pressure', 'spool_position', 'current',
+                       'flow_supply', 'flow_tank', 'flow_relief', 'hydraulic_power')
+
+
+def message_finite(msg: Any, fields: tuple[str, ...]) -> bool:
+    """True when every listed float (or float array) field of ``msg`` is finite."""
+    for f in fields:
+        v = getattr(msg, f)
+        if isinstance(v, float):
+            if not math.isfinite(v):
+                return False
+        elif not all(math.isfinite(x) for x in v):
+            return False
+    return True
+
 
 def build_controller(values: dict[str, Any]) -> tuple[ControllerParams, DriveParams]:
     cp = build(ControllerParams, values)
@@ -46,20 +81,21 @@ class ControllerNode(FdNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('controller', controller_node_specs(), default_rate=100.0, **kwargs)
+        super().__init__('controller', controller_node_specs(), default_rate=100.0,
+                         runtime_read_only=RUNTIME_READ_ONLY, **kwargs)
         self.qos = stream_qos(self.lockstep)
         cp, dp = build_controller(self.values)
         self.ctrl = Controller(cp, dp)
         self.decim = decimation(self.values['exchange_rate'], self.rate)
         self.dt_sample = 1.0 / self.rate
-        self.pub_cmd = [self.create_publisher(ValveCommand, f'{c}/valve_current', self.qos)
+        self.pub_cmd = [self.watched_publisher(ValveCommand, f'{c}/valve_current')
                         for c in CORNERS]
         self.pub_status = self.create_publisher(ControllerStatus, 'controller/status',
                                                 self.qos)
-        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_ws, self.qos)
         self._state_sub = None
         self._pressure_subs: list[Any] = []
         self.latest_state: VehicleState | None = None
+        self._good_state: VehicleState | None = None
         self.pressure = np.full(4, np.nan)
         self.x = np.zeros(4)
         self.valid = np.zeros(4, dtype=bool)
@@ -67,6 +103,8 @@ class ControllerNode(FdNode):
         self.bad_inputs = 0
         self.ws_watch = InputWatch('plant/working_space', self.values['stale_timeout'],
                                    self.values['recover_count'])
+        self.watched_subscription(WorkingSpace, 'plant/working_space', self._on_ws,
+                                  self.ws_watch)
         self.inbox = StepInbox(('ws',))
         self._ensure_inputs(cp.law)
         if not self.lockstep:
@@ -127,23 +165,29 @@ class ControllerNode(FdNode):
             if step % self.decim == 0:
                 self.inbox.put('ws', step, (x, valid))
                 self._try_sample()
-        else:
-            self.ws_watch.fresh(self._now(), step)
+        elif self.ws_watch.fresh(self._now(), step):
             self.x, self.valid = x, valid
             self.ws_step = step
 
     def _on_state(self, msg: VehicleState) -> None:
+        step = int(msg.step)
+        if not message_finite(msg, _STATE_FLOATS):
+            self._refuse('plant/state with non-finite values (previous state held)')
+            msg = self._good_state if self._good_state is not None else VehicleState(
+                corner_acc=[0.0] * 4, corner_vel=[0.0] * 4, unsprung_vel=[0.0] * 4)
+        else:
+            self._good_state = msg
         if self.lockstep:
-            if int(msg.step) % self.decim == 0:
-                self.inbox.put('state', int(msg.step), msg)
+            if step % self.decim == 0:
+                self.inbox.put('state', step, msg)
                 self._try_sample()
         else:
             self.latest_state = msg
 
     def _on_drive_state(self, i: int, msg: DriveState) -> None:
         pa = float(msg.actuator_pressure)
-        if not math.isfinite(pa):
-            self._refuse(f'{CORNERS[i]}/drive_state pressure not finite')
+        if not message_finite(msg, _DRIVE_STATE_FLOATS):
+            self._refuse(f'{CORNERS[i]}/drive_state with non-finite values (pressure unknown)')
             pa = float('nan')
         if self.lockstep:
             nxt = int(msg.step) + 1    # the state after step j is the input of step j+1
@@ -188,17 +232,11 @@ class ControllerNode(FdNode):
 
     def _on_timer(self) -> None:
         now = self._now()
-        was = self.ws_watch.stale
-        stale = self.ws_watch.check(now)
+        stale = self.report_watch(self.ws_watch, 'working_space', now,
+                                  'zero demand (passive-safe)', 'control on')
         if stale:
-            if not was or self.sample_k == 0:
-                self.set_status('working_space', DiagnosticStatus.WARN,
-                                'plant/working_space stale: zero demand (passive-safe)')
             out = self.ctrl.stale()
         else:
-            if was:
-                self.set_status('working_space', DiagnosticStatus.OK,
-                                'plant/working_space fresh: control on')
             law = self.ctrl.params.law
             extras = self._extras(self.latest_state if needs_plant_state(law) else None,
                                   self.pressure.copy() if needs_pressure(law) else None)

@@ -13,6 +13,16 @@ commands the vent position (``-rated_current``: spool at -u, the actuator pressu
 the back-pressure level), flags ``safe_state`` and reports on /diagnostics; it leaves the
 safe state after ``recover_count`` fresh commands. Lockstep runs have no staleness: the
 barrier waits for every command.
+
+Realtime watchdog: ``valve_current`` is a watched stream (QoS deadline and MANUAL_BY_TOPIC
+liveliness of ``stale_timeout``, see ``fd_common.node.watched_qos``): a missed deadline or a
+lost publisher puts the drive into the safe state at once; the age check of the exchange timer
+is the backstop. ``friction_force`` is published with the same profile for the plant's
+watchdog. A refused (non-finite) command is not fresh and selects the safe current at once.
+
+Runtime read-only (safety): ``rated_current`` (it sets the spool gain kz and the safe vent
+current), ``underlap`` (kz) and ``pad_area`` (force per pressure) must agree with the
+controller's inverse map (``drive.*`` there), so they can only be set at start-up.
 """
 
 from __future__ import annotations
@@ -29,12 +39,17 @@ from fd_drive.core.drive import Drive
 from fd_drive.params import command_current, drive_node_specs, effective_drive_params
 from fd_msgs.msg import DamperMotion, DriveState, FrictionForce, ValveCommand
 
+#: drive parameters the controller's inverse static map mirrors: changing one of them under a
+#: running controller would make the commanded normal force wrong (start-up only)
+RUNTIME_READ_ONLY = frozenset({'rated_current', 'underlap', 'pad_area'})
+
 
 class DriveNode(FdNode):
     """See the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('drive', drive_node_specs(), default_rate=500.0, **kwargs)
+        super().__init__('drive', drive_node_specs(), default_rate=500.0,
+                         runtime_read_only=RUNTIME_READ_ONLY, **kwargs)
         self.qos = stream_qos(self.lockstep)
         self.p = effective_drive_params(self.values)
         self.drive = Drive(self.p)
@@ -48,18 +63,18 @@ class DriveNode(FdNode):
         self.step_k = 0
         self.bad_inputs = 0
         self.safe = not self.lockstep
-        self.pub_force = self.create_publisher(FrictionForce, 'friction_force', self.qos)
+        self.pub_force = self.watched_publisher(FrictionForce, 'friction_force')
         self.pub_state = self.create_publisher(DriveState, 'drive_state', self.qos)
-        qos = self.qos
-        self.create_subscription(ValveCommand, 'valve_current', self._on_command, qos)
-        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, self.qos)
         self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
                                     self.values['recover_count'])
+        self.watched_subscription(ValveCommand, 'valve_current', self._on_command,
+                                  self.cmd_watch)
+        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, self.qos)
         self.inbox = StepInbox(('motion', 'current'))
         if not self.lockstep:
             self.start_realtime(self._on_timer)
-            self.set_status('command', DiagnosticStatus.WARN,
-                            'no valve command yet: safe state (vent)')
+            self.report_watch(self.cmd_watch, 'command', self.now_s(), 'safe state (vent)',
+                              'normal')
         self.get_logger().info(
             f'drive {self.get_namespace()}: mu={self.p.mu:g}, supply '
             f'{self.values["supply_mode"]}, {self.rate:g} Hz, {self.mode}')
@@ -89,15 +104,17 @@ class DriveNode(FdNode):
 
     def _on_command(self, msg: ValveCommand) -> None:
         i = float(msg.current)
-        if not math.isfinite(i):
-            self._refuse('valve_current not finite (safe current used)')
+        ok = math.isfinite(i) and math.isfinite(float(msg.normal_force_demand))
+        if not ok:
+            self._refuse('valve_current with non-finite fields (safe current used)')
             i = self.safe_current
         i = max(-self.p.rated_current, min(self.p.rated_current, i))
         if self.lockstep:
             self.inbox.put('current', int(msg.step), i)
             self._try_step()
-        else:
-            self.cmd_watch.fresh(self._now(), int(msg.step))
+        elif not ok:
+            self.current_cmd = self.safe_current   # refused: not fresh, safe at once
+        elif self.cmd_watch.fresh(self._now(), int(msg.step)):
             self.current_cmd = i
 
     def _on_motion(self, msg: DamperMotion) -> None:
@@ -127,15 +144,8 @@ class DriveNode(FdNode):
         self._exchange(self.current_cmd)
 
     def _on_timer(self) -> None:
-        now = self._now()
-        was = self.safe
-        self.safe = self.cmd_watch.check(now)
-        if self.safe and not was:
-            self.set_status('command', DiagnosticStatus.WARN,
-                            f'valve_current stale for more than {self.cmd_watch.timeout:g} s: '
-                            'safe state (vent)')
-        elif was and not self.safe:
-            self.set_status('command', DiagnosticStatus.OK, 'valve_current fresh: normal')
+        self.safe = self.report_watch(self.cmd_watch, 'command', self._now(),
+                                      'safe state (vent)', 'normal')
         self._exchange(self.safe_current if self.safe else self.current_cmd)
 
     def _exchange(self, current: float) -> None:

@@ -12,6 +12,16 @@ corner whose friction force is older than ``stale_timeout`` is taken as zero (on
 a diagnostic, ``friction_stale`` in the state) until ``recover_count`` fresh samples arrive.
 Lockstep mode: step k is integrated once the road profile and the four friction forces of
 step k are in; the outputs are stamped k+1.
+
+Realtime watchdog: the four ``friction_force`` inputs are watched streams (QoS deadline and
+MANUAL_BY_TOPIC liveliness, ``fd_common.node.watched_qos``): a killed or hung drive makes its
+corner stale at once (zero force there, ``<corner>_friction`` WARN on /diagnostics); a
+restarted drive (its step counter starts again) rejoins after ``recover_count`` samples.
+``plant/working_space`` is published with the same profile for the controller's watchdog.
+
+Malformed inputs (a NaN or inf in any float field) are refused and counted (``inputs`` on
+/diagnostics, ``bad_inputs``): a road profile is replaced by the last good one, a friction
+force by 0 and, in realtime, does not count as fresh; the model state never sees them.
 """
 
 from __future__ import annotations
@@ -66,14 +76,14 @@ class PlantNode(FdNode):
         self.bad_inputs = 0
         self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', self.qos)
                            for c in CORNERS]
-        self.pub_ws = self.create_publisher(WorkingSpace, 'plant/working_space', self.qos)
+        self.pub_ws = self.watched_publisher(WorkingSpace, 'plant/working_space')
         self.pub_state = self.create_publisher(VehicleState, 'plant/state', self.qos)
         self.create_subscription(RoadProfile, 'road/profile', self._on_road, self.qos)
-        for i, c in enumerate(CORNERS):
-            self.create_subscription(FrictionForce, f'{c}/friction_force',
-                                     lambda m, i=i: self._on_friction(i, m), self.qos)
         self.watch = [InputWatch(f'{c}/friction_force', self.values['stale_timeout'],
                                  self.values['recover_count']) for c in CORNERS]
+        for i, c in enumerate(CORNERS):
+            self.watched_subscription(FrictionForce, f'{c}/friction_force',
+                                      lambda m, i=i: self._on_friction(i, m), self.watch[i])
         self.inbox = StepInbox(('road',) + CORNERS)
         self.started = False
         if self.lockstep:
@@ -141,14 +151,16 @@ class PlantNode(FdNode):
 
     def _on_friction(self, i: int, msg: FrictionForce) -> None:
         f = float(msg.friction_force)
-        if not math.isfinite(f) or not math.isfinite(float(msg.normal_force)):
+        ok = math.isfinite(f) and math.isfinite(float(msg.normal_force))
+        if not ok:
             self._refuse(f'{CORNERS[i]}/friction_force not finite (taken as 0)')
             f = 0.0
         if self.lockstep:
             self.inbox.put(CORNERS[i], int(msg.step), f)
             self._try_step()
-        else:
-            self.watch[i].fresh(self._now(), int(msg.step))
+        elif not ok:
+            self.fd[i] = 0.0    # refused: not fresh, zero force at once
+        elif self.watch[i].fresh(self._now(), int(msg.step)):
             self.fd[i] = f
 
     def _now(self) -> float:
@@ -179,16 +191,9 @@ class PlantNode(FdNode):
         now = self._now()
         fd = self.fd.copy()
         for i, w in enumerate(self.watch):
-            was = w.stale
-            if w.check(now):
+            if self.report_watch(w, f'{CORNERS[i]}_friction', now, 'friction force taken as 0',
+                                 'friction force applied'):
                 fd[i] = 0.0
-                if not was:
-                    self.set_status(f'{CORNERS[i]}_friction', DiagnosticStatus.WARN,
-                                    f'{CORNERS[i]}/friction_force stale for more than '
-                                    f'{w.timeout:g} s: taken as 0')
-            elif was:
-                self.set_status(f'{CORNERS[i]}_friction', DiagnosticStatus.OK,
-                                f'{CORNERS[i]}/friction_force fresh again')
         self.plant.step(self.road, self.road_dot, fd, self.dt)
         self.step_k += 1
         self.publish_outputs(self.step_k, fd)

@@ -1,0 +1,100 @@
+"""Lockstep determinism: identical payloads run to run and composed == per-node; and the
+lockstep graph against the cores run directly (the batch engine, no ROS)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fd_bringup.graph import run_graph
+from fd_bringup.scenario import load_scenario
+from fd_msgs.msg import FrictionForce, ValveCommand, VehicleState, WorkingSpace
+
+from test_graph import BackgroundProbe  # noqa: E402  (same folder)
+
+pytestmark = pytest.mark.graph
+
+TOPICS = {'plant/state': VehicleState, 'plant/working_space': WorkingSpace,
+          '/rr/valve_current': ValveCommand, '/fl/friction_force': FrictionForce}
+
+
+def canonical(msg):
+    """Field values of a message as bytes/str (the wire form has uninitialised CDR padding,
+    so equal messages need not be byte-equal on the wire)."""
+    if hasattr(msg, 'get_fields_and_field_types'):
+        return tuple((f, canonical(getattr(msg, f))) for f in msg.get_fields_and_field_types())
+    if isinstance(msg, np.ndarray):
+        return msg.tobytes()
+    if isinstance(msg, (list, tuple)):
+        return tuple(canonical(v) for v in msg)
+    if isinstance(msg, float):
+        return np.float64(msg).tobytes()
+    return msg
+
+
+def _payloads(domain: int, tmp: Path, process_model: str, name: str,
+              scenario: str = 'full_car_random_50', duration: float = 2.0):
+    scn = load_scenario(scenario, duration=duration)
+    bp = BackgroundProbe(domain, {}, lockstep=True)
+    from fd_common.node import stream_qos
+    boxes = {t: bp.probe.subscribe(ty, t, stream_qos(True)) for t, ty in TOPICS.items()}
+    try:
+        run_graph(scn, mode='lockstep', process_model=process_model, out_dir=tmp / name,
+                  domain=domain, ready_extra=','.join(f'{t}:1:2' for t in TOPICS))
+        time.sleep(0.5)
+    finally:
+        bp.close()
+    n_steps = int(round(duration * scn.exchange_rate))
+    out = {}
+    for t, box in boxes.items():
+        # header stamps are sim time (step * dt), so whole serialized payloads must match;
+        # steps past the end are cut (nodes may run a few lookahead steps while stopping)
+        out[t] = {int(m.step): canonical(m) for _, m in box if m.step <= n_steps}
+    return out
+
+
+def _same(a: dict, b: dict, n_min: int) -> bool:
+    """Equal payloads on every step both observers saw (an observer in another process may
+    miss samples when the composed graph outruns it; the recorder, which the master waits
+    for, does not)."""
+    common = sorted(set(a) & set(b))
+    assert len(common) >= n_min, (len(a), len(b), len(common))
+    return all(a[k] == b[k] for k in common)
+
+
+def test_two_lockstep_runs_identical_and_composed_equals_per_node(domain, tmp_path):
+    a = _payloads(domain, tmp_path, 'per-node', 'a')
+    b = _payloads(domain, tmp_path, 'per-node', 'b')
+    c = _payloads(domain, tmp_path, 'composed', 'c')
+    for t in TOPICS:
+        n_min = 150 if 'valve_current' in t else 500
+        assert _same(a[t], b[t], n_min), f'{t}: per-node runs differ'
+        assert _same(a[t], c[t], n_min), f'{t}: composed differs from per-node'
+
+
+def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
+    """Same scenario through the ROS graph and through the cores directly (batch engine):
+    RMS accelerations within 1 % (they are in fact bit-identical)."""
+    from fd_bringup.batch import simulate
+    scn = load_scenario('full_car_random_50', duration=3.0)
+    bp = BackgroundProbe(domain, {'plant/state': VehicleState}, lockstep=True)
+    try:
+        run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
+                  domain=domain, ready_extra='plant/state:1:2')
+        time.sleep(0.5)
+    finally:
+        bp.close()
+    states = {int(m.step): m for _, m in bp.boxes['plant/state']}
+    run = simulate(scn)
+    batch_acc = np.asarray(run['cg_acc'])
+    steps = [k for k in sorted(states) if k < len(batch_acc)]
+    assert len(steps) >= 700
+    graph_acc = np.array([states[k].cg_acc for k in steps])
+    rms_g = float(np.sqrt(np.mean(graph_acc ** 2)))
+    rms_b = float(np.sqrt(np.mean(batch_acc[steps] ** 2)))
+    assert np.array_equal(graph_acc, batch_acc[steps])   # bit-identical: same cores, order
+    assert rms_g > 0
+    assert abs(rms_g - rms_b) <= 0.01 * rms_b, (rms_g, rms_b)

@@ -8,12 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fd_bringup.graph import run_graph
 from fd_bringup.scenario import load_scenario
-from fd_msgs.msg import FrictionForce, ValveCommand, VehicleState, WorkingSpace
-
 from test_graph import BackgroundProbe  # noqa: E402  (same folder)
+
+from fd_msgs.msg import FrictionForce, ValveCommand, VehicleState, WorkingSpace
 
 pytestmark = pytest.mark.graph
 

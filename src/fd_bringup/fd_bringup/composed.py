@@ -65,7 +65,17 @@ def main(argv: list[str] | None = None) -> int:
     args, ros_args = ap.parse_known_args(argv if argv is not None else sys.argv[1:])
     with open(args.graph_json) as f:
         graph = json.load(f)
-    rclpy.init(args=[sys.argv[0]] + ros_args)
+    from fd_common.node import check_security_env, ensure_security_capable, one_line
+    try:
+        check_security_env()        # fail closed: never run insecure when security is asked
+        ensure_security_capable()
+        rclpy.init(args=[sys.argv[0]] + ros_args)
+    except FdError as e:
+        print(f'error: composed: {e}', file=sys.stderr)
+        return 2
+    except Exception as e:
+        print(f'error: composed: cannot start: {one_line(e)}', file=sys.stderr)
+        return 2
     nodes: list[Any] = []
     code = 0
     try:

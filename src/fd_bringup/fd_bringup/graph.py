@@ -102,12 +102,18 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
               out_dir: Path, record: dict[str, Any] | None = None, domain: int | None = None,
               wall_timeout: float | None = None, log: Callable[[str], None] = print,
               on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None,
-              ready_extra: str = '') -> RunResult:
+              ready_extra: str = '',
+              extra_ros_args: dict[str, list[str]] | None = None) -> RunResult:
     """Run one scenario through the ROS graph; see the module docstring.
 
     ``ready_extra`` adds ``topic:publishers:subscribers`` conditions to the lockstep start
-    (observers in other processes that must see the run from t_0).
+    (observers in other processes that must see the run from t_0). ``extra_ros_args``
+    appends ROS arguments to named per-node processes (e.g. the remaps of the fault relays,
+    ``fd_bringup.faults``). With ``ROS_SECURITY_ENABLE`` set the run fails closed before any
+    node starts when DDS-Security is unavailable (``fd_common.node.ensure_security_capable``).
     """
+    from fd_common.node import ensure_security_capable
+    ensure_security_capable()   # raises SecurityError (one line) instead of running insecure
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     own_domain = domain is None
@@ -140,6 +146,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                 ros_args = ['--params-file', str(pf), '-r', f'__node:={name}']
                 if ns:
                     ros_args += ['-r', f'__ns:={ns}']
+                ros_args += list((extra_ros_args or {}).get(fqn, ()))
                 p = procs.NodeProcess(fqn, spec['pkg'], spec['exe'], ros_args, env=env,
                                       log_dir=logdir)
                 running[fqn] = p.start()

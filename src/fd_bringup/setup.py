@@ -29,7 +29,8 @@ setup(
             'recorder = fd_bringup.recorder:main',
             'replay = fd_bringup.replay:main',
             'composed = fd_bringup.composed:main',
-            'fdsim = fd_bringup.cli:main'
+            'fdsim = fd_bringup.cli:main',
+            'fault_relay = fd_bringup.relay:main',
         ],
     },
 )

@@ -1,0 +1,68 @@
+"""The `ros2_ws/fdsim` entry point as a user calls it."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+
+import pytest
+
+from fd_bringup.procs import REPO
+
+FDSIM = str(REPO / 'ros2_ws' / 'fdsim')
+
+
+def _run(*args: str, timeout: float = 300.0, env: dict | None = None):
+    return subprocess.run([FDSIM, *args], cwd=REPO, capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def test_setup_is_idempotent_and_says_so():
+    out = _run('setup')
+    assert out.returncode == 0, out.stderr
+    assert 'up to date' in out.stdout
+
+
+@pytest.mark.parametrize('cmd', ['setup', 'env', 'test', 'demo', 'run', 'replay', 'regress',
+                                 'report', 'study', 'bench', 'reliability'])
+def test_every_command_has_help(cmd):
+    out = _run(cmd, '--help', timeout=120)
+    assert out.returncode == 0, (cmd, out.stderr[-500:])
+    assert 'usage' in (out.stdout + out.stderr).lower()
+
+
+def test_env_makes_rclpy_and_the_executables_work_by_hand():
+    env = dict(os.environ)
+    for k in ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'VIRTUAL_ENV', '_ROS_WHEELS_BOOTSTRAP_COMPLETE',
+              'LD_LIBRARY_PATH'):
+        env.pop(k, None)
+    script = (f'eval "$({FDSIM} env)" && python -c "import rclpy, fd_msgs.msg, fd_road.core; '
+              f'print(\'ok\')" && test -x "$(dirname {FDSIM})/install/fd_road/lib/fd_road/road" '
+              '&& echo $ROS_AUTOMATIC_DISCOVERY_RANGE $FASTRTPS_DEFAULT_PROFILES_FILE')
+    out = subprocess.run(['bash', '-c', script], capture_output=True, text=True, timeout=300,
+                         env=env, cwd='/')
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert 'ok' in out.stdout and 'LOCALHOST' in out.stdout and 'fastdds_localhost.xml' in out.stdout
+
+
+def test_run_list_shows_every_scenario():
+    out = _run('run', '--list')
+    assert out.returncode == 0, out.stderr
+    for name in ('quarter_car_random_50', 'quarter_car_bump_20', 'full_car_random_50',
+                 'full_car_bump_rr_20', 'full_car_road_sine_2cm', 'full_car_roll_sine_2cm',
+                 'car_rr_sine_7mm'):
+        assert name in out.stdout
+
+
+def test_bad_scenario_and_bad_yaml_are_one_line_errors(tmp_path):
+    out = _run('run', '--scenario', 'no_such_scenario')
+    assert out.returncode == 2 and 'unknown scenario' in out.stderr
+    assert 'Traceback' not in out.stderr
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('road: {ros__parameters: {speed: [unclosed\n')
+    out = _run('run', '--params', str(bad))
+    assert out.returncode == 2 and 'malformed YAML' in out.stderr and 'Traceback' not in out.stderr
+    worse = tmp_path / 'worse.yaml'
+    worse.write_text('road:\n  ros__parameters: {speed: -5.0}\n')
+    out = _run('run', '--params', str(worse))
+    assert out.returncode == 2 and 'speed' in out.stderr and 'Traceback' not in out.stderr

@@ -12,7 +12,7 @@ import sys
 from typing import Any
 
 import rclpy
-from fd_common.node import make_executor
+from fd_common.node import make_executor, spin
 from fd_common.schema import FdError
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
@@ -83,8 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         ex = make_executor(args.executor)
         for n in nodes:
             ex.add_node(n)
-        while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
-            ex.spin_once(timeout_sec=0.2)
+        spin(ex, *nodes)
         code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

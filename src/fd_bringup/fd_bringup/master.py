@@ -97,8 +97,7 @@ class LockstepMaster(FdNode):
             self.get_logger().error('graph not ready: ' + ', '.join(missing))
             print('error: lockstep_master: graph not ready after '
                   f'{self.values["ready_timeout"]:g} s: ' + ', '.join(missing), flush=True)
-            self.exit_code = 3
-            self.finished = True
+            self.finish(3)
 
     def _tick(self, step: int) -> None:
         self.step = step
@@ -120,7 +119,7 @@ class LockstepMaster(FdNode):
         sim = self.step * self.exchange_dt_ns * 1e-9
         self.get_logger().info(f'lockstep run done at step {self.step}: sim={sim:.6f} s '
                                f'wall={wall:.6f} s rtf={sim / wall if wall > 0 else 0:.3f}')
-        self.finished = True
+        self.finish(0)
 
     def _advance(self) -> None:
         if not self.started or self.done:

@@ -161,7 +161,9 @@ def run_controller(inp: dict[str, Any], timeout: float) -> tuple[dict[int, list]
         last = max(inp['cmds'])
         for k in range(0, last + 1, decim):
             if k not in inp['ws']:
-                raise RegressError(f'the recording lacks plant/working_space of step {k}')
+                why = '' if inp['mode'] == 'lockstep' else \
+                    ' (a realtime recording may start late: regress a lockstep recording)'
+                raise RegressError(f'the recording lacks plant/working_space of step {k}{why}')
             if pub_drive is not None and k > 0:
                 for c in CORNERS:
                     data = inp['drive'][c].get(k - 1)

@@ -193,6 +193,10 @@ def map_parallel(fn: Callable[[Any], Any], items: Sequence[Any], jobs_n: int | N
     n = default_jobs() if jobs_n is None else max(1, int(jobs_n))
     n = min(n, max(1, len(items)))
     bar = Progress(len(items), label, stream, progress)
+    if n > 1 and not _spawn_can_import_main():
+        print('sweep: the main program is not an importable file (stdin / -c): running '
+              'serially (spawned workers could not re-import it)', file=sys.stderr)
+        n = 1
     if n == 1:
         out = []
         for x in items:
@@ -207,6 +211,16 @@ def map_parallel(fn: Callable[[Any], Any], items: Sequence[Any], jobs_n: int | N
             results[i] = res
             bar.update()
     return results
+
+
+def _spawn_can_import_main() -> bool:
+    """True if spawned workers can prepare this program's ``__main__`` (a module run with
+    ``-m``, a script file, or an interactive session without a file)."""
+    main = sys.modules.get('__main__')
+    if main is None or getattr(getattr(main, '__spec__', None), 'name', None):
+        return True
+    path = getattr(main, '__file__', None)
+    return path is None or os.path.isfile(path)
 
 
 def _indexed(item: tuple[Callable[[Any], Any], int, Any]) -> tuple[int, Any]:

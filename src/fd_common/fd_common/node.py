@@ -243,6 +243,14 @@ class FdNode(Node):
         self._candidate = None
         self.apply_values(dict(cand), changed)
 
+    def finish(self, code: int = 0) -> None:
+        """End the spin loop of this node's process (``run_node`` / ``spin``) with ``code``."""
+        self.finished = True
+        self.exit_code = code
+        stop = getattr(self, '_fd_stop', None)
+        if stop is not None and not stop.done():
+            stop.set_result(True)
+
     # realtime pacing ------------------------------------------------------------------
     def start_realtime(self, callback, max_burst: int = 250) -> None:
         """Call ``callback()`` at ``rate`` on the wall clock, catching up missed periods.
@@ -459,30 +467,6 @@ def finite(values: Iterable[float]) -> bool:
 
 
 # --------------------------------------------------------------------------------------------
-# Executors and main()
-# --------------------------------------------------------------------------------------------
-
-def make_executor(kind: str, context=None):
-    """``events`` → rclpy.experimental.EventsExecutor (2-4x cheaper here); ``single`` →
-    SingleThreadedExecutor. MultiThreadedExecutor is deliberately not offered (it loses
-    messages and adds ~18 ms latency on these machines)."""
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
-
-
-def spin(executor, *nodes: Node, context=None) -> None:
-    """Spin until shutdown or until a node sets ``finished`` (its ``exit_code`` is kept).
-
-    ``executor.spin()`` of the EventsExecutor busy-waits a core and ignores SIGINT on these
-    wheels (measured: 100 % CPU, no exit); bounded ``spin_once`` calls do neither.
-    """
-    while rclpy.ok(context=context) and not any(getattr(n, 'finished', False) for n in nodes):
-        executor.spin_once(timeout_sec=0.2)
-
-
-# --------------------------------------------------------------------------------------------
 # Security: fail closed
 # --------------------------------------------------------------------------------------------
 
@@ -571,6 +555,37 @@ def one_line(exc: BaseException) -> str:
     text = str(exc).strip()
     first = text.splitlines()[0] if text else type(exc).__name__
     return re.sub(r',? at /\S+:\d+', '', first)
+
+
+# --------------------------------------------------------------------------------------------
+# Executors and main()
+# --------------------------------------------------------------------------------------------
+
+def make_executor(kind: str, context=None):
+    """``events`` → rclpy.experimental.EventsExecutor (2-4x cheaper here); ``single`` →
+    SingleThreadedExecutor. MultiThreadedExecutor is deliberately not offered (it loses
+    messages and adds ~18 ms latency on these machines)."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def spin(executor, *nodes: Node, context=None) -> None:
+    """Spin until shutdown or until a node calls :meth:`FdNode.finish`.
+
+    ``executor.spin()`` of the EventsExecutor busy-waits a core and ignores SIGINT on these
+    wheels (measured: 100 % CPU, no exit); ``spin_until_future_complete`` with a timeout does
+    neither and, unlike ``spin_once``, serves many events per call.
+    """
+    from rclpy.task import Future
+    stop = Future()
+    for n in nodes:
+        n._fd_stop = stop
+        if getattr(n, 'finished', False):
+            stop.set_result(True)
+    while rclpy.ok(context=context) and not stop.done():
+        executor.spin_until_future_complete(stop, timeout_sec=0.5)
 
 
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,

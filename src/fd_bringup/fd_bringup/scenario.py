@@ -203,6 +203,33 @@ def _plain(values: dict[str, Any]) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
 
 
+def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
+                                exchange_rate: float, controller_rate: float) -> None:
+    """Refuse settings with which the lockstep barrier would wait for ever."""
+    for fqn in ('/road', '/plant', *[f'/{c}/drive' for c in CORNER_NS]):
+        if abs(nodes[fqn]['rate'] - exchange_rate) > 1e-9:
+            raise ScenarioError(f'{where}: {fqn}: rate {nodes[fqn]["rate"]} Hz must equal the '
+                                f'exchange rate {exchange_rate} Hz')
+    ctrl = nodes['/controller']
+    if abs(ctrl['rate'] - controller_rate) > 1e-9:
+        raise ScenarioError(f'{where}: /controller: rate {ctrl["rate"]} Hz must equal '
+                            f'fdsim.controller_rate {controller_rate} Hz')
+    for c in CORNER_NS:
+        d = nodes[f'/{c}/drive']
+        if abs(d['command_rate'] - controller_rate) > 1e-9:
+            raise ScenarioError(f'{where}: /{c}/drive: command_rate {d["command_rate"]} Hz must '
+                                f'equal the controller rate {controller_rate} Hz')
+    from fd_controller.params import needs_plant_state, needs_pressure
+    law = ctrl['law']
+    if needs_plant_state(law) and nodes['/plant']['state_decimation'] != 1:
+        raise ScenarioError(f'{where}: law {law} needs plant/state at every step: '
+                            '/plant state_decimation must be 1')
+    if needs_pressure(law) and any(nodes[f'/{c}/drive']['state_decimation'] != 1
+                                   for c in CORNER_NS):
+        raise ScenarioError(f'{where}: law {law} needs the drive pressures at every step: '
+                            'drive state_decimation must be 1')
+
+
 def resolve_path(name_or_path: str) -> Path:
     p = Path(name_or_path)
     if p.suffix in ('.yaml', '.yml') or p.exists():
@@ -289,6 +316,7 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
             decimation(exchange_rate, nodes[fqn]['rate'], f'{fqn} rate')
         except ParameterError as e:
             raise ScenarioError(f'{where}: {e}') from None
+    _check_lockstep_consistency(nodes, where, exchange_rate, controller_rate)
     return Scenario(name=path.stem, description=str(meta.get('description', '')),
                     duration=dur, seed=sd, exchange_rate=exchange_rate,
                     controller_rate=controller_rate, variant=variant or 'default', nodes=nodes,

@@ -1,0 +1,698 @@
+"""``fdsim reliability``: watchdog, fault, fuzz and bad-input trials with counts and outcomes.
+
+Trials (each prints its counts and a PASS/FAIL outcome; ``--json`` prints one object):
+
+``stale``
+    one drive process in realtime fed by this process at the command rate; the commands
+    stop; the time from the last command sent to the first ``drive_state`` in the safe state
+    (its header stamp, same system clock) must be within the QoS deadline (``stale_timeout``)
+    plus one drive period; the drive must leave the safe state after ``recover_count`` fresh
+    commands. N trials.
+``kill``
+    the whole graph in realtime; ``/rr/drive`` is SIGKILLed mid-run and restarted after 1 s
+    (:mod:`fd_bringup.faults`): the plant must report the stale corner and apply 0 N there,
+    and the restarted drive must rejoin (plant sees fresh friction forces) within 2 s.
+``fuzz``
+    every parameter of every node (road, plant, four drives, controller, recorder, lockstep
+    master in one composed process, the fault relay in its own) through the parameter
+    service: out of range, NaN, +-inf, wrong type, NOT_SET, read-only: 100 % must be refused
+    with a one-line reason, the values unchanged, the nodes alive; and the same values
+    through a parameters YAML (``load_scenario(..., params_file=...)``).
+``nan``
+    NaN / +-inf in every float field of every input message of plant, drive and controller
+    (realtime, in this process): each refused and counted exactly once, the plant state,
+    the drive state and the published commands stay finite.
+
+``--quick`` runs few trials of each (about a minute); ``scripts/watchdog_trials.py`` runs
+the stale-command trials alone with more options.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from fd_bringup import procs
+
+CORNERS = ('fl', 'fr', 'rl', 'rr')
+
+
+# --------------------------------------------------------------------------------------------
+# Stale command -> safe state
+# --------------------------------------------------------------------------------------------
+
+def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
+                         stale_timeout: float = 0.05, command_rate: float = 100.0,
+                         on_time: float = 0.2, log: Callable[[str], None] = print
+                         ) -> dict[str, Any]:
+    """``n`` stale-command trials against one realtime drive process (see module doc)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from fd_common.node import QOS_STREAM, watched_qos
+
+    from fd_bringup.probe import Probe
+    from fd_msgs.msg import DriveState, ValveCommand
+
+    own = domain is None
+    if own:
+        domain = procs.allocate_domain()
+    log_dir = Path(log_dir or tempfile.mkdtemp(prefix='fd_wd_'))
+    rate = 500.0
+    recover = 5
+    proc = procs.NodeProcess('/wd/drive', 'fd_drive', 'drive', [
+        '-p', 'time_mode:=realtime', '-p', f'stale_timeout:={stale_timeout}',
+        '-p', f'recover_count:={recover}', '-p', f'command_rate:={command_rate}',
+        '-r', '__ns:=/wd', '-r', '__node:=drive'], env=procs.ros_env(domain), log_dir=log_dir)
+    probe = Probe(domain, name='fd_watchdog_trials')
+    trials: list[dict[str, Any]] = []
+    try:
+        proc.start()
+        pub = probe.node.create_publisher(ValveCommand, '/wd/valve_current',
+                                          watched_qos(stale_timeout, stale_timeout))
+        states = probe.subscribe(DriveState, '/wd/drive_state', QOS_STREAM)
+        diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+        if not probe.spin_until(lambda: len(states) > 0 and pub.get_subscription_count() > 0,
+                                60.0):
+            raise RuntimeError(f'drive did not come up: {proc.last_error()}')
+        period = 1.0 / command_rate
+        step = 0
+        for k in range(n):
+            # fresh commands until the drive has left the safe state
+            sent: list[float] = []
+            n0 = len(states)
+            t_end = time.monotonic() + max(on_time, 2.0 * recover * period) + 2.0
+            next_pub = time.monotonic()
+            recovered_at = None
+            while time.monotonic() < t_end:
+                now = time.monotonic()
+                if now >= next_pub:
+                    step += 5
+                    msg = ValveCommand(step=step, current=0.3)
+                    msg.header.stamp = probe.node.get_clock().now().to_msg()
+                    pub.publish(msg)
+                    sent.append(time.time())
+                    next_pub += period
+                probe.executor.spin_once(timeout_sec=max(0.0, min(0.002, next_pub - now)))
+                if recovered_at is None:
+                    for _, s in states[n0:]:
+                        if not s.safe_state:
+                            recovered_at = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+                            break
+                if recovered_at is not None and len(sent) * period >= on_time:
+                    break
+            if recovered_at is None:
+                trials.append({'trial': k, 'ok': False, 'why': 'never left the safe state'})
+                continue
+            recovery_cmds = sum(1 for t in sent if t <= recovered_at)
+            t_last = sent[-1]
+            n1 = len(states)
+            nd = len(diags)
+            got = probe.spin_until(lambda: any(s.safe_state for _, s in states[n1:]), 2.0)
+            if not got:
+                trials.append({'trial': k, 'ok': False, 'why': 'no safe state after the stop'})
+                continue
+            first = next(s for _, s in states[n1:] if s.safe_state)
+            t_safe = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
+            probe.spin_for(0.02)
+            reason, age = '', None
+            for _, arr in diags[nd:]:
+                for st in arr.status:
+                    if st.name.endswith(': command') and st.level != b'\x00':
+                        kv = {v.key: v.value for v in st.values}
+                        reason, age = kv.get('reason', ''), float(kv.get('age', 'nan'))
+            lat = t_safe - t_last
+            bound = stale_timeout + 1.0 / rate
+            trials.append({'trial': k, 'ok': lat <= bound and first.current < 0,
+                           'latency': lat, 'bound': bound, 'detected_by': reason,
+                           'age_at_detection': age, 'recovery_commands': recovery_cmds,
+                           'safe_current': first.current})
+            probe.spin_for(0.05)
+    finally:
+        probe.close()
+        proc.stop(timeout=5.0)
+        if own:
+            procs.release_domain(domain)
+    lats = [t['latency'] for t in trials if 'latency' in t]
+    out: dict[str, Any] = {'trials': len(trials), 'passed': sum(t['ok'] for t in trials),
+                           'stale_timeout': stale_timeout, 'drive_period': 1.0 / rate,
+                           'bound': stale_timeout + 1.0 / rate, 'per_trial': trials}
+    if lats:
+        out.update(latency_min=min(lats), latency_median=statistics.median(lats),
+                   latency_max=max(lats),
+                   recovery_commands=sorted({t['recovery_commands'] for t in trials
+                                             if 'recovery_commands' in t}),
+                   detected_by=sorted({t['detected_by'] for t in trials if t.get('detected_by')}))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Kill and restart a drive in realtime
+# --------------------------------------------------------------------------------------------
+
+def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 6.0, kill_at: float = 2.0,
+                        restart_after: float = 1.0, rejoin_bound: float = 2.0,
+                        log: Callable[[str], None] = print) -> dict[str, Any]:
+    """``n`` runs of the realtime graph with ``/rr/drive`` killed and restarted."""
+    from fd_bringup.faults import run_with_faults
+    from fd_bringup.scenario import load_scenario
+
+    runs = []
+    for k in range(n):
+        scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
+        faults = [{'at': kill_at, 'kill': '/rr/drive', 'restart_after': restart_after}]
+        try:
+            _, rep = run_with_faults(scn, faults, mode='realtime', out_dir=Path(out_dir) /
+                                     f'kill{k}', log=lambda s: None, print_table=False)
+        except Exception as e:
+            runs.append({'trial': k, 'ok': False, 'why': str(e).splitlines()[0]})
+            continue
+        r = rep['faults'][0]
+        ok = (r['detected'] is not None and r['safe'] is not None
+              and r['rejoin_latency'] is not None and r['rejoin_latency'] <= rejoin_bound)
+        runs.append({'trial': k, 'ok': ok, 'detection_latency': r['detection_latency'],
+                     'safe_latency': r['safe_latency'], 'rejoin_latency': r['rejoin_latency'],
+                     'detected_by': r['detected_by'], 'safe_by': r['safe_by']})
+    rj = [r['rejoin_latency'] for r in runs if r.get('rejoin_latency') is not None]
+    sl = [r['safe_latency'] for r in runs if r.get('safe_latency') is not None]
+    return {'trials': len(runs), 'passed': sum(r['ok'] for r in runs),
+            'rejoin_bound': rejoin_bound, 'rejoin_max': max(rj) if rj else None,
+            'rejoin_median': statistics.median(rj) if rj else None,
+            'safe_latency_max': max(sl) if sl else None, 'per_trial': runs}
+
+
+# --------------------------------------------------------------------------------------------
+# Parameter fuzz
+# --------------------------------------------------------------------------------------------
+
+NOT_SET = object()   # a ParameterValue of type NOT_SET (would undeclare the parameter)
+
+
+def _below(spec) -> float:
+    return spec.lo - max(1.0, abs(spec.lo))
+
+
+def _above(spec) -> float:
+    return spec.hi + max(1.0, abs(spec.hi))
+
+
+def fuzz_cases(spec, *, read_only: bool, service: bool) -> list[tuple[str, Any]]:
+    """Bad values for one parameter: (category, value). ``service``: values only the
+    parameter service can carry (ints for doubles, NOT_SET); YAML gets the rest."""
+    k = spec.kind
+    if read_only and service:
+        return [('read-only', spec.default if k != 'float_array' else list(spec.default))]
+    cases: list[tuple[str, Any]] = []
+    if k == 'float':
+        cases += [('nan', math.nan), ('+inf', math.inf), ('-inf', -math.inf),
+                  ('type', 'text'), ('type', True), ('type', [1.0, 2.0])]
+        if spec.lo is not None:
+            cases.append(('range', _below(spec)))
+        if spec.hi is not None:
+            cases.append(('range', _above(spec)))
+        if service:
+            cases.append(('type', 1))
+    elif k == 'int':
+        cases += [('type', 1.5), ('type', math.nan), ('type', 'text'), ('type', True),
+                  ('type', [1, 2])]
+        if spec.lo is not None:
+            cases.append(('range', int(spec.lo) - 1))
+        if spec.hi is not None:
+            cases.append(('range', int(spec.hi) + 1))
+    elif k == 'bool':
+        cases += [('type', 'true'), ('type', 1), ('type', 0.0), ('type', [True])]
+    elif k == 'str':
+        cases += [('type', 5), ('type', 1.5), ('type', True), ('type', ['a'])]
+        if spec.choices:
+            cases.append(('choice', 'no_such_' + spec.choices[0]))
+    elif k == 'float_array':
+        n = spec.length or max(1, len(spec.default))
+        good = [float(v) for v in spec.default] or [0.0] * n
+        for label, bad in (('nan', math.nan), ('+inf', math.inf), ('-inf', -math.inf)):
+            cases.append((label, [bad] + good[1:]))
+        if spec.length is not None:
+            cases.append(('length', good + [good[-1]]))
+        if not spec.allow_empty:
+            cases.append(('length', []))
+        if spec.lo is not None:
+            cases.append(('range', [_below(spec)] + good[1:]))
+        if spec.hi is not None:
+            cases.append(('range', [_above(spec)] + good[1:]))
+        cases += [('type', 'text'), ('type', [True] * n)]
+        if service:
+            cases.append(('type', [1] * n))
+    if service:
+        cases.append(('unset', NOT_SET))
+    if read_only:   # YAML at start-up may set read-only values; the bad values stay bad
+        cases = [c for c in cases if c[0] != 'read-only']
+    return cases
+
+
+def _param_msg(name: str, value: Any):
+    from rcl_interfaces.msg import Parameter as PMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    v = ParameterValue()
+    if value is NOT_SET:
+        v.type = ParameterType.PARAMETER_NOT_SET
+    elif isinstance(value, bool):
+        v.type, v.bool_value = ParameterType.PARAMETER_BOOL, value
+    elif isinstance(value, int):
+        v.type, v.integer_value = ParameterType.PARAMETER_INTEGER, value
+    elif isinstance(value, float):
+        v.type, v.double_value = ParameterType.PARAMETER_DOUBLE, value
+    elif isinstance(value, str):
+        v.type, v.string_value = ParameterType.PARAMETER_STRING, value
+    elif isinstance(value, list):
+        if value and all(isinstance(x, bool) for x in value):
+            v.type, v.bool_array_value = ParameterType.PARAMETER_BOOL_ARRAY, value
+        elif value and all(isinstance(x, int) for x in value):
+            v.type, v.integer_array_value = ParameterType.PARAMETER_INTEGER_ARRAY, value
+        elif value and all(isinstance(x, str) for x in value):
+            v.type, v.string_array_value = ParameterType.PARAMETER_STRING_ARRAY, value
+        else:
+            v.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+            v.double_array_value = [float(x) for x in value]
+    else:
+        raise TypeError(f'no parameter type for {value!r}')
+    return PMsg(name=name, value=v)
+
+
+def _call(probe, srv, name: str, req, timeout: float = 20.0):
+    cli = probe.node.create_client(srv, name)
+    try:
+        if not probe.spin_until(cli.service_is_ready, timeout):
+            raise TimeoutError(f'{name} not available')
+        fut = cli.call_async(req)
+        if not probe.spin_until(fut.done, timeout):
+            raise TimeoutError(f'{name} did not answer')
+        return fut.result()
+    finally:
+        probe.node.destroy_client(cli)
+
+
+def _live_params(probe, fqn: str) -> dict[str, Any]:
+    """name -> (descriptor, python value) of every parameter of a running node."""
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
+    from rclpy.parameter import parameter_value_to_python
+    names = list(_call(probe, ListParameters, f'{fqn}/list_parameters',
+                       ListParameters.Request()).result.names)
+    desc = _call(probe, DescribeParameters, f'{fqn}/describe_parameters',
+                 DescribeParameters.Request(names=names)).descriptors
+    vals = _call(probe, GetParameters, f'{fqn}/get_parameters',
+                 GetParameters.Request(names=names)).values
+    return {n: (d, parameter_value_to_python(v)) for n, d, v in zip(names, desc, vals)}
+
+
+def _builtin_spec(name: str, value: Any):
+    from fd_common.schema import ParamSpec
+    kind = {bool: 'bool', int: 'int', float: 'float', str: 'str'}.get(type(value), 'str')
+    return ParamSpec(name, kind, value)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+def fuzz_node_service(probe, fqn: str, specs: list) -> dict[str, Any]:
+    """Every bad value for every live parameter of ``fqn`` through ``set_parameters``."""
+    from rcl_interfaces.srv import SetParameters
+    by_name = {s.name: s for s in specs}
+    live = _live_params(probe, fqn)
+    cases: list[tuple[str, str, Any]] = []
+    for name, (d, value) in live.items():
+        spec = by_name.get(name) or _builtin_spec(name, value)
+        for cat, bad in fuzz_cases(spec, read_only=d.read_only, service=True):
+            cases.append((name, cat, bad))
+    failures: list[str] = []
+    results = []
+    chunk = 200
+    for i in range(0, len(cases), chunk):
+        part = cases[i:i + chunk]
+        req = SetParameters.Request(parameters=[_param_msg(n, v) for n, _, v in part])
+        res = _call(probe, SetParameters, f'{fqn}/set_parameters', req).results
+        results += list(res)
+    by_cat: dict[str, int] = {}
+    for (name, cat, bad), r in zip(cases, results):
+        by_cat[cat] = by_cat.get(cat, 0) + 1
+        if r.successful:
+            failures.append(f'{fqn} {name}={bad!r} ({cat}): accepted')
+        elif not r.reason or '\n' in r.reason:
+            failures.append(f'{fqn} {name}={bad!r} ({cat}): reason {r.reason!r} not one line')
+    after = _live_params(probe, fqn)
+    for name, (_d, value) in live.items():
+        if not _same(after[name][1], value):
+            failures.append(f'{fqn} {name}: changed from {value!r} to {after[name][1]!r}')
+    reasons = sorted({r.reason for r in results if not r.successful})
+    return {'node': fqn, 'parameters': len(live), 'cases': len(cases),
+            'refused': sum(not r.successful for r in results), 'by_category': by_cat,
+            'failures': failures, 'sample_reasons': reasons[:3]}
+
+
+def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
+                       log: Callable[[str], None] = print) -> dict[str, Any]:
+    """The service fuzz of every node: road, plant, four drives, controller, recorder and
+    lockstep master in one composed process (lockstep, idle: no clock), the fault relay in
+    its own process."""
+    from fd_bringup.master import MASTER_SPECS
+    from fd_bringup.probe import Probe
+    from fd_bringup.relay import RELAY_SPECS
+    from fd_bringup.scenario import NODES, load_scenario, node_specs
+    from fd_common.params import common_specs
+
+    from fd_bringup.graph import describe
+
+    own = domain is None
+    if own:
+        domain = procs.allocate_domain()
+    work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_'))
+    work.mkdir(parents=True, exist_ok=True)
+    scn = load_scenario('full_car_random_50', mode='lockstep', duration=1.0)
+    graph = describe(scn, mode='lockstep', record={'output': str(work / 'bag')})
+    graph['nodes']['/lockstep_master']['params'].update(ready_topics='/never:1:1',
+                                                        ready_timeout=3600.0)
+    (work / 'graph.json').write_text(json.dumps(graph, default=list))
+    env = procs.ros_env(domain)
+    comp = procs.NodeProcess('composed', 'fd_bringup', 'composed', env=env,
+                             log_dir=work / 'logs',
+                             extra_args=['--graph-json', str(work / 'graph.json')])
+    relay = procs.NodeProcess('/fault_relay', 'fd_bringup', 'fault_relay', [
+        '-p', 'input:=/x', '-p', 'output:=/y', '-p', 'msg_type:=fd_msgs/msg/ValveCommand',
+        '-p', 'time_mode:=realtime'], env=env, log_dir=work / 'logs')
+    specs = {fqn: node_specs(kind) for fqn, (kind, _p, _e) in NODES.items()}
+    specs['/recorder'] = node_specs('recorder')
+    specs['/lockstep_master'] = list(common_specs(500.0)) + list(MASTER_SPECS)
+    specs['/fault_relay'] = list(common_specs(1000.0)) + list(RELAY_SPECS)
+    probe = Probe(domain, name='fd_param_fuzz')
+    nodes: list[dict[str, Any]] = []
+    alive = True
+    try:
+        comp.start()
+        relay.start()
+        for fqn, sp in specs.items():
+            nodes.append(fuzz_node_service(probe, fqn, sp))
+            log(f'  fuzz {fqn}: {nodes[-1]["refused"]}/{nodes[-1]["cases"]} refused')
+        from rcl_interfaces.srv import ListParameters
+        for fqn in specs:   # still answering after the fuzz
+            _call(probe, ListParameters, f'{fqn}/list_parameters', ListParameters.Request())
+        alive = comp.alive() and relay.alive()
+    finally:
+        probe.close()
+        for p in (comp, relay):
+            p.stop(timeout=5.0)
+        if own:
+            procs.release_domain(domain)
+    failures = [f for n in nodes for f in n['failures']]
+    if not alive:
+        failures.append('a node process died during the fuzz')
+    cases = sum(n['cases'] for n in nodes)
+    refused = sum(n['refused'] for n in nodes)
+    return {'nodes': len(nodes), 'parameters': sum(n['parameters'] for n in nodes),
+            'cases': cases, 'refused': refused, 'alive': alive,
+            'refused_percent': 100.0 * refused / cases if cases else 0.0,
+            'failures': failures, 'per_node': nodes}
+
+
+def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
+              ) -> dict[str, Any]:
+    """Every bad value of every node's schema through a parameters YAML → ScenarioError."""
+    from fd_bringup.scenario import NODES, ScenarioError, load_scenario, node_specs
+    work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_yaml_'))
+    work.mkdir(parents=True, exist_ok=True)
+    pf = work / 'bad.yaml'
+    kinds = sorted({k for k, _p, _e in NODES.values()})
+    computed = {'time_mode', 'exchange_rate', 'seed'}   # set by the scenario loader itself
+    cases = refused = 0
+    failures: list[str] = []
+    by_cat: dict[str, int] = {}
+    for kind in kinds:
+        for spec in node_specs(kind):
+            if spec.name in computed:
+                continue
+            for cat, bad in fuzz_cases(spec, read_only=spec.read_only, service=False):
+                cases += 1
+                by_cat[cat] = by_cat.get(cat, 0) + 1
+                pf.write_text(yaml.safe_dump({kind: {'ros__parameters': {spec.name: bad}}}))
+                try:
+                    load_scenario(scenario, params_file=str(pf))
+                except ScenarioError as e:
+                    msg = str(e)
+                    if '\n' in msg or spec.name not in msg:
+                        failures.append(f'{kind} {spec.name}={bad!r}: message {msg!r}')
+                    else:
+                        refused += 1
+                    continue
+                except Exception as e:
+                    failures.append(f'{kind} {spec.name}={bad!r}: {type(e).__name__}: {e}')
+                    continue
+                failures.append(f'{kind} {spec.name}={bad!r} ({cat}): accepted')
+    return {'cases': cases, 'refused': refused, 'by_category': by_cat,
+            'refused_percent': 100.0 * refused / cases if cases else 0.0,
+            'failures': failures}
+
+
+# --------------------------------------------------------------------------------------------
+# Malformed messages
+# --------------------------------------------------------------------------------------------
+
+def _float_fields(msg_cls) -> list[tuple[str, int | None]]:
+    """(field, element index or None) of every float field of a message type."""
+    out = []
+    for name, typ in msg_cls.get_fields_and_field_types().items():
+        if typ == 'double':
+            out.append((name, None))
+        elif typ.startswith('double[') or typ == 'sequence<double>':
+            out.append((name, 0))
+    return out
+
+
+def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str, Any]:
+    """NaN, +inf and -inf in every float field of every input message of the plant, a drive
+    and two controllers (one law reading plant/state, one reading drive pressures), in
+    realtime in this process; see the module docstring."""
+    import numpy as np
+    import rclpy
+    from fd_common.node import QOS_STREAM, watched_qos
+    from fd_controller.node import ControllerNode
+    from fd_drive.node import DriveNode
+    from fd_plant.node import PlantNode
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from fd_msgs.msg import (
+        DamperMotion,
+        DriveState,
+        FrictionForce,
+        RoadProfile,
+        ValveCommand,
+        VehicleState,
+        WorkingSpace,
+    )
+
+    own = domain is None
+    if own:
+        domain = procs.allocate_domain()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    rt = [Parameter('time_mode', value='realtime')]
+    out: dict[str, Any] = {'cases': 0, 'refused': 0, 'failures': [], 'per_topic': {}}
+    try:
+        plant = PlantNode(context=ctx, parameter_overrides=rt + [
+            Parameter('model', value='full_car')])
+        drive = DriveNode(context=ctx, namespace='/rr', parameter_overrides=rt)
+        ctl_sky = ControllerNode(context=ctx, namespace='/sky', parameter_overrides=rt + [
+            Parameter('law', value='skyhook_on_off')])
+        ctl_ft = ControllerNode(context=ctx, namespace='/ft', parameter_overrides=rt + [
+            Parameter('law', value='force_tracking_smc')])
+        src = rclpy.create_node('fd_msg_fuzz', context=ctx)
+        cmds: list[Any] = []
+        for ns in ('/sky', '/ft'):
+            src.create_subscription(ValveCommand, f'{ns}/rr/valve_current', cmds.append,
+                                    QOS_STREAM)
+        ex = SingleThreadedExecutor(context=ctx)
+        for n in (plant, drive, ctl_sky, ctl_ft, src):
+            ex.add_node(n)
+        w = watched_qos(0.05, 0.05)
+        # (topic, type, receiving nodes, QoS, base message factory)
+        feeds = [
+            ('road/profile', RoadProfile, [plant], QOS_STREAM,
+             lambda: RoadProfile(z0=[0.0] * 4, z0_dot=[0.0] * 4)),
+            ('rr/friction_force', FrictionForce, [plant], w,
+             lambda: FrictionForce(friction_force=1.0, normal_force=2.0)),
+            ('/rr/valve_current', ValveCommand, [drive], w,
+             lambda: ValveCommand(current=0.1, normal_force_demand=10.0)),
+            ('/rr/damper_motion', DamperMotion, [drive], QOS_STREAM,
+             lambda: DamperMotion(x=0.0, x_dot=0.0)),
+            ('/sky/plant/working_space', WorkingSpace, [ctl_sky], w,
+             lambda: WorkingSpace(x=[0.0] * 4, valid=[True] * 4)),
+            ('/sky/plant/state', VehicleState, [ctl_sky], QOS_STREAM,
+             lambda: VehicleState(q=[0.0] * 7, q_dot=[0.0] * 7, q_ddot=[0.0] * 7)),
+            ('/ft/rr/drive_state', DriveState, [ctl_ft], QOS_STREAM,
+             lambda: DriveState(supply_pressure=6e6, actuator_pressure=1e5)),
+        ]
+        pubs = {t: src.create_publisher(ty, t, q) for t, ty, _n, q, _b in feeds}
+
+        def spin_until(pred, limit=timeout) -> bool:
+            end = time.monotonic() + limit
+            while time.monotonic() < end:
+                if pred():
+                    return True
+                ex.spin_once(timeout_sec=0.01)
+            return pred()
+
+        spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20.0)
+        # wrong array sizes cannot be published through the typed publishers
+        try:
+            WorkingSpace(x=[0.0] * 3)
+            out['failures'].append('WorkingSpace accepted a 3-element x')
+        except (AssertionError, ValueError, TypeError):
+            out['wrong_size_refused_by_type'] = True
+        for topic, ty, receivers, _q, base in feeds:
+            n_ok = 0
+            fields = _float_fields(ty)
+            for fname, idx in fields:
+                for bad in (math.nan, math.inf, -math.inf):
+                    msg = base()
+                    if idx is None:
+                        setattr(msg, fname, bad)
+                    else:
+                        arr = list(getattr(msg, fname)) or [0.0] * 4
+                        arr[idx] = bad
+                        setattr(msg, fname, arr)
+                    before = [r.bad_inputs for r in receivers]
+                    pubs[topic].publish(msg)
+                    out['cases'] += 1
+                    got = spin_until(lambda b=before: all(
+                        r.bad_inputs >= x + 1 for r, x in zip(receivers, b)))
+                    if got and all(r.bad_inputs == x + 1 for r, x in zip(receivers, before)):
+                        n_ok += 1
+                        out['refused'] += 1
+                    else:
+                        out['failures'].append(f'{topic} {fname}={bad}: not refused/counted '
+                                               'exactly once')
+            out['per_topic'][topic] = f'{n_ok}/{3 * len(fields)}'
+        ex.spin_once(timeout_sec=0.05)
+        spin_until(lambda: False, 0.2)   # let the timers integrate with the held inputs
+        st = plant.plant.state
+        ds = drive.drive.state()
+        finite = {
+            'plant_state': bool(np.all(np.isfinite(st))),
+            'drive_state': all(math.isfinite(float(getattr(ds, f)))
+                               for f in ('ps', 'pa', 'z')),
+            'commands': bool(cmds) and all(math.isfinite(m.current) and
+                                           math.isfinite(m.normal_force_demand)
+                                           for m in cmds),
+            'controllers': all(bool(np.all(np.isfinite(c.x))) for c in (ctl_sky, ctl_ft)),
+        }
+        out['finite'] = finite
+        for k, v in finite.items():
+            if not v:
+                out['failures'].append(f'non-finite value reached the {k}')
+        out['counted'] = {'plant': plant.bad_inputs, 'drive': drive.bad_inputs,
+                          'controller_sky': ctl_sky.bad_inputs,
+                          'controller_ft': ctl_ft.bad_inputs}
+        ex.shutdown()
+        for n in (plant, drive, ctl_sky, ctl_ft, src):
+            n.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        if own:
+            procs.release_domain(domain)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Command
+# --------------------------------------------------------------------------------------------
+
+def _line(name: str, res: dict[str, Any], extra: str) -> str:
+    total = res.get('trials', res.get('cases', 0))
+    ok = res.get('passed', res.get('refused', 0))
+    verdict = 'PASS' if ok == total and total > 0 and not res.get('failures') else 'FAIL'
+    return f'{name:8s} {ok:>5}/{total:<5} {verdict}  {extra}'
+
+
+def _ms(v: float | None) -> str:
+    return '-' if v is None else f'{1000 * v:.1f} ms'
+
+
+def main(argv: list[str]) -> int:
+    from fd_bringup.cli import parser
+    ap = parser('reliability', __doc__)
+    ap.add_argument('--trials', type=int, default=None,
+                    help='stale-command trials (default 30; kill trials: max(1, N/10))')
+    ap.add_argument('--quick', action='store_true', help='few trials of each (about a minute)')
+    ap.add_argument('--only', default='stale,kill,fuzz,nan',
+                    help='comma list of trials to run (stale, kill, fuzz, nan)')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--out', default=None, help='work directory (default: a temporary one)')
+    args = ap.parse_args(argv)
+    n = args.trials if args.trials is not None else (5 if args.quick else 30)
+    n_kill = 1 if args.quick else max(1, n // 10)
+    only = {s.strip() for s in args.only.split(',') if s.strip()}
+    work = Path(args.out or tempfile.mkdtemp(prefix='fd_reliability_'))
+    work.mkdir(parents=True, exist_ok=True)
+    say = (lambda s: print(s, file=sys.stderr)) if args.json else print
+    results: dict[str, Any] = {}
+    lines = []
+    if 'stale' in only:
+        say(f'reliability: {n} stale-command trials (one realtime drive)')
+        r = stale_command_trials(n, log_dir=work / 'stale', log=say)
+        results['stale'] = r
+        lines.append(_line('stale', r, f'latency min/median/max {_ms(r.get("latency_min"))} / '
+                           f'{_ms(r.get("latency_median"))} / {_ms(r.get("latency_max"))}, '
+                           f'bound {_ms(r["bound"])} (deadline + one drive period); '
+                           f'recovered after {r.get("recovery_commands")} commands'))
+    if 'kill' in only:
+        say(f'reliability: {n_kill} kill/restart trial(s) of /rr/drive (realtime graph)')
+        r = kill_restart_trials(n_kill, out_dir=work / 'kill', log=say)
+        results['kill'] = r
+        lines.append(_line('kill', r, f'plant safe (0 N at rr) after max '
+                           f'{_ms(r.get("safe_latency_max"))}; rejoin median/max '
+                           f'{_ms(r.get("rejoin_median"))} / {_ms(r.get("rejoin_max"))} '
+                           f'(bound {r["rejoin_bound"]:g} s)'))
+    if 'fuzz' in only:
+        say('reliability: parameter fuzz through the parameter services')
+        r = fuzz_graph_service(work=work / 'fuzz', log=say)
+        results['fuzz_service'] = r
+        lines.append(_line('param', r, f'{r["nodes"]} nodes, {r["parameters"]} parameters; '
+                           f'{r["refused_percent"]:.1f} % refused, values unchanged, nodes '
+                           f'{"alive" if r["alive"] else "DEAD"}'))
+        say('reliability: parameter fuzz through a parameters YAML')
+        r = fuzz_yaml(work=work / 'fuzz_yaml')
+        results['fuzz_yaml'] = r
+        lines.append(_line('yaml', r, f'{r["refused_percent"]:.1f} % refused with a one-line '
+                           'error naming the parameter'))
+    if 'nan' in only:
+        say('reliability: NaN/inf in every float field of every input message')
+        r = message_fuzz()
+        results['nan'] = r
+        lines.append(_line('nan', r, f'finite: {r.get("finite")}; counted {r.get("counted")}'))
+    failed = any(ln.split()[2] == 'FAIL' for ln in lines)
+    if args.json:
+        print(json.dumps(results, indent=1, default=str))
+    else:
+        print('trial    passed/total  outcome')
+        for ln in lines:
+            print(ln)
+        for key, r in results.items():
+            for f in (r.get('failures') or [])[:10]:
+                print(f'  {key}: {f}')
+            for t in r.get('per_trial', []):
+                if not t.get('ok'):
+                    print(f'  {key} trial {t["trial"]}: {t.get("why") or t}')
+        print(f'work directory: {work}')
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main(sys.argv[1:]))

@@ -811,6 +811,13 @@ def load_run_arrays(path: str | os.PathLike) -> dict[str, Any]:
     steps = np.array(sorted(states), dtype=np.int64)
     stamps = np.array([states[int(k)][0] for k in steps], dtype=np.int64)
     lockstep = meta.get('mode') == 'lockstep' or (stamps.size and stamps[0] < 10**15)
+    try:   # lockstep nodes may run a few lookahead steps past the end while stopping: cut
+        n_end = int(round(float(meta['duration']) * float(meta['exchange_rate'])))
+    except (KeyError, TypeError, ValueError):
+        n_end = None
+    if lockstep and n_end is not None and steps.size and steps[-1] > n_end:
+        cut = steps <= n_end
+        steps, stamps = steps[cut], stamps[cut]
     t = (stamps - (0 if lockstep else stamps[0])).astype(float) * 1e-9
     keep = np.concatenate(([True], np.diff(t) > 0)) if t.size else np.zeros(0, bool)
     if not keep.all():

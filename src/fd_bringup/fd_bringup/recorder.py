@@ -59,8 +59,8 @@ KNOWN_TYPES = {
     'lockstep/done': 'std_msgs/msg/UInt64',
 }
 
-#: diagnostic levels as ints (fd_common.node.publish_diagnostics does bytes([level]))
-OK, WARN, ERROR = 0, 1, 2
+#: diagnostic levels (diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR)
+OK, WARN, ERROR = b'\x00', b'\x01', b'\x02'
 
 #: never recorded from the graph (the recorder writes the metadata itself)
 EXCLUDED = (bagio.METADATA_TOPIC,)

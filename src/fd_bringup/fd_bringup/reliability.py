@@ -550,12 +550,14 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
             return pred()
 
         spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 20.0)
-        # wrong array sizes cannot be published through the typed publishers
-        try:
-            WorkingSpace(x=[0.0] * 3)
-            out['failures'].append('WorkingSpace accepted a 3-element x')
-        except (AssertionError, ValueError, TypeError):
-            out['wrong_size_refused_by_type'] = True
+        # wrong array sizes: the typed message accepts a short fixed-size array and the
+        # Python typesupport serializes it without a check (reading past its end: measured);
+        # the wire format of a fixed array has no length, so a receiver always gets exactly
+        # 4 values and can only check them for finiteness (done above for every field)
+        from rclpy.serialization import deserialize_message, serialize_message
+        back = deserialize_message(serialize_message(WorkingSpace(x=[0.0] * 3)), WorkingSpace)
+        out['wrong_size'] = (f'a 3-element WorkingSpace.x is published without error and '
+                             f'arrives with {len(back.x)} elements')
         for topic, ty, receivers, _q, base in feeds:
             n_ok = 0
             fields = _float_fields(ty)

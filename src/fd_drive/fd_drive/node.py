@@ -176,7 +176,9 @@ class DriveNode(FdNode):
             s.flow_supply = float(st.q1_mean)
             s.flow_tank = float(st.q3_mean)
             s.flow_relief = float(st.qrv_mean)
-            s.hydraulic_power = float(st.hydraulic_power)
+            # a corner without a friction damper (the passive car) draws no hydraulic power
+            s.hydraulic_power = float(st.hydraulic_power) if self.values['friction_enabled'] \
+                else 0.0
             s.safe_state = bool(self.safe)
             self.pub_state.publish(s)
         self.step_k = k + 1

@@ -378,7 +378,7 @@ def _flagged(values: Any) -> list[int]:
 
 def expectation(f: Fault, scn: Scenario | None) -> Expect:
     """Detection and safe-state signatures of one fault (see the module docstring)."""
-    if f.kind == 'kill' or (f.kind == 'topic' and f.drop_rate > 0):
+    if f.kind in ('kill', 'topic'):
         if f.kind == 'kill':
             publisher = f.target
         else:
@@ -395,7 +395,7 @@ def expectation(f: Fault, scn: Scenario | None) -> Expect:
         i = _corner_of(publisher) if publisher else None
         if publisher and publisher.endswith('/drive') and i is not None:
             c = CORNERS[i]
-            return Expect(
+            return _topic_note(f, Expect(
                 diag=lambda n, c=c: n.startswith('/plant:') and f'{c}_friction' in n,
                 detect=lambda t, m, i=i: t == 'plant/state' and m.friction_stale[i],
                 detect_text=f'plant/state friction_stale[{c}]',
@@ -403,11 +403,11 @@ def expectation(f: Fault, scn: Scenario | None) -> Expect:
                                         and m.friction_force[i] == 0.0),
                 safe_text=f'plant applies 0 N at {c}',
                 rejoin=lambda t, m, i=i: t == 'plant/state' and not m.friction_stale[i],
-                topics=('plant/state',))
+                topics=('plant/state',)))
         if publisher == '/controller':
             return _drive_stale(None, f)
         if publisher == '/plant':
-            return Expect(
+            return _topic_note(f, Expect(
                 diag=lambda n: n.startswith('/controller:') and 'working_space' in n,
                 detect=lambda t, m: t == 'controller/status' and m.inputs_stale,
                 detect_text='controller/status inputs_stale',
@@ -415,12 +415,8 @@ def expectation(f: Fault, scn: Scenario | None) -> Expect:
                                    and not any(m.normal_force_demand)),
                 safe_text='controller zero demand',
                 rejoin=lambda t, m: t == 'controller/status' and not m.inputs_stale,
-                topics=('controller/status',))
+                topics=('controller/status',)))
         return Expect(note='no watchdog on road/profile: the plant holds the last profile')
-    if f.kind == 'topic':
-        return Expect(diag=lambda n: False,
-                      note=f'latency {f.latency:g} s only (watchdogs react when it exceeds '
-                      'the stale_timeout)')
     # parameter faults
     v = f.values
     if f.target == '/plant':
@@ -464,6 +460,13 @@ def expectation(f: Fault, scn: Scenario | None) -> Expect:
     return Expect(note='parameter change; no detector in the graph for it')
 
 
+def _topic_note(f: Fault, exp: Expect) -> Expect:
+    if f.kind == 'topic' and not exp.note:
+        exp.note = ('the subscriber\'s watchdog reacts only to gaps longer than its '
+                    'stale_timeout (latency above it, or runs of dropped messages)')
+    return exp
+
+
 def _drive_stale(i: int | None, f: Fault) -> Expect:
     idx = list(range(4)) if i is None else [i]
     names = tuple(f'/{CORNERS[j]}/drive_state' for j in idx)
@@ -474,14 +477,14 @@ def _drive_stale(i: int | None, f: Fault) -> Expect:
             seen[t] = bool(m.safe_state)
         return all(seen.get(n, False) for n in names)
 
-    return Expect(
+    return _topic_note(f, Expect(
         diag=lambda n: any(n.startswith(f'/{CORNERS[j]}/drive:') and 'command' in n
                            for j in idx),
         detect=lambda t, m: t in names and m.safe_state,
         detect_text='drive_state safe_state',
         safe=safe, safe_text='drive(s) in the safe state (vent current)',
         rejoin=lambda t, m: t in names and not m.safe_state,
-        topics=names)
+        topics=names))
 
 
 def _sensor_signature(freeze: list[int], noise: list[tuple[int, float]],

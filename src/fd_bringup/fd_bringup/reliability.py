@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import statistics
 import sys
 import tempfile
@@ -116,7 +115,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             t_last = sent[-1]
             n1 = len(states)
             nd = len(diags)
-            got = probe.spin_until(lambda: any(s.safe_state for _, s in states[n1:]), 2.0)
+            got = probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]), 2.0)
             if not got:
                 trials.append({'trial': k, 'ok': False, 'why': 'no safe state after the stop'})
                 continue
@@ -158,7 +157,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
 # Kill and restart a drive in realtime
 # --------------------------------------------------------------------------------------------
 
-def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 6.0, kill_at: float = 2.0,
+def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 8.0, kill_at: float = 2.0,
                         restart_after: float = 1.0, rejoin_bound: float = 2.0,
                         log: Callable[[str], None] = print) -> dict[str, Any]:
     """``n`` runs of the realtime graph with ``/rr/drive`` killed and restarted."""
@@ -363,13 +362,13 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     """The service fuzz of every node: road, plant, four drives, controller, recorder and
     lockstep master in one composed process (lockstep, idle: no clock), the fault relay in
     its own process."""
+    from fd_common.params import common_specs
+
+    from fd_bringup.graph import describe
     from fd_bringup.master import MASTER_SPECS
     from fd_bringup.probe import Probe
     from fd_bringup.relay import RELAY_SPECS
     from fd_bringup.scenario import NODES, load_scenario, node_specs
-    from fd_common.params import common_specs
-
-    from fd_bringup.graph import describe
 
     own = domain is None
     if own:
@@ -573,8 +572,8 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
                     before = [r.bad_inputs for r in receivers]
                     pubs[topic].publish(msg)
                     out['cases'] += 1
-                    got = spin_until(lambda b=before: all(
-                        r.bad_inputs >= x + 1 for r, x in zip(receivers, b)))
+                    got = spin_until(lambda b=before, rs=receivers: all(
+                        r.bad_inputs >= x + 1 for r, x in zip(rs, b)))
                     if got and all(r.bad_inputs == x + 1 for r, x in zip(receivers, before)):
                         n_ok += 1
                         out['refused'] += 1
@@ -692,6 +691,12 @@ def main(argv: list[str]) -> int:
             for t in r.get('per_trial', []):
                 if not t.get('ok'):
                     print(f'  {key} trial {t["trial"]}: {t.get("why") or t}')
+        kill = results.get('kill')
+        if kill and kill['passed'] < kill['trials'] and 'leaseAnnouncement' not in \
+                procs.DDS_PROFILE.read_text(errors='replace'):
+            print('  hint: a restarted node is matched when the running participants next '
+                  'announce themselves (Fast DDS default: every 3 s); a <leaseAnnouncement> '
+                  f'of 0.5 s in {procs.DDS_PROFILE.name} bounds the rejoin well below 2 s')
         print(f'work directory: {work}')
     return 1 if failed else 0
 

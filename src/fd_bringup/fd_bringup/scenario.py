@@ -98,12 +98,15 @@ def _read_yaml(path: Path) -> dict[str, Any]:
         text = Path(path).read_text()
     except OSError as e:
         raise ScenarioError(f'{path}: cannot read ({e.strerror})') from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f'{path}: malformed YAML (not UTF-8 text: byte {e.start})') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         mark = getattr(e, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark is not None else ''
-        raise ScenarioError(f'{path}:{where} malformed YAML ({getattr(e, "problem", e)})') from None
+        why = ' '.join(str(getattr(e, 'problem', None) or e).split())   # one line
+        raise ScenarioError(f'{path}:{where} malformed YAML ({why})') from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

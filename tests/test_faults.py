@@ -1,0 +1,265 @@
+"""Watchdogs, safe states, fault injection, kill/restart, the fault relay and fail-closed
+security, with real node processes.
+
+Wall-clock bounds here are loose on purpose (shared 2-core machines); the tight criteria
+(deadline + one period, rejoin within 2 s) are measured over many trials by
+``ros2_ws/fdsim reliability`` / ``scripts/watchdog_trials.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from fd_bringup.faults import FaultError, parse_faults, run_with_faults
+from fd_bringup.probe import set_parameters
+from fd_bringup.reliability import stale_command_trials
+from fd_bringup.scenario import load_scenario, scenario_dir
+from fd_common.node import QOS_STREAM, watched_qos
+
+from fd_bringup import procs
+from fd_msgs.msg import ValveCommand
+
+pytestmark = pytest.mark.graph
+
+
+def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path):
+    """A drive fed at 100 Hz: when the commands stop it vents (-rated current) no earlier
+    than the QoS deadline, names the cause (deadline / liveliness), and after
+    ``recover_count`` (5) fresh commands it leaves the safe state; three times."""
+    r = stale_command_trials(3, domain=domain, log_dir=tmp_path)
+    assert r['trials'] == 3
+    for t in r['per_trial']:
+        assert 'latency' in t, t
+        assert t['safe_current'] < 0, t                       # vent position
+        assert t['latency'] >= 0.99 * r['stale_timeout'], t   # never before the deadline
+        assert t['latency'] < r['stale_timeout'] + 0.5, t     # loose: see the script
+        assert t['detected_by'] in ('QoS deadline missed', 'publisher liveliness lost') or \
+            t['detected_by'].startswith('older than'), t
+        assert 5 <= t['recovery_commands'] <= 6, t
+
+
+def _fault_scenario(tmp_path: Path) -> Path:
+    """The shipped random-road scenario plus a fault schedule in its fdsim section."""
+    data = yaml.safe_load((scenario_dir() / 'full_car_random_50.yaml').read_text())
+    data['fdsim']['faults'] = [
+        {'at': 1.0, 'node': '/plant', 'set': {'fault.ws_dropout': [0, 1, 0, 0]},
+         'duration': 0.5},
+        {'at': 1.0, 'topic': '/fl/valve_current', 'drop_rate': 1.0, 'duration': 0.5},
+        {'at': 2.5, 'kill': '/rr/drive', 'restart_after': 1.0},
+    ]
+    p = tmp_path / 'faulty.yaml'
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_yaml_fault_schedule_kill_restart_dropout_and_drop(domain, tmp_path: Path):
+    """Realtime graph with faults from the scenario YAML: a working-space dropout (the
+    controller zeroes that corner), all /fl/valve_current messages dropped by the relay (the
+    fl drive reports and vents), and /rr/drive SIGKILLed mid-run (the plant reports the stale
+    corner and applies 0 N there; the restarted drive rejoins). The run itself completes."""
+    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=6.0, mode='realtime')
+    res, rep = run_with_faults(scn, mode='realtime', out_dir=tmp_path / 'run', domain=domain,
+                               log=lambda s: None, print_table=False)
+    assert res.wall_time >= 6.0
+    assert json.loads((tmp_path / 'run' / 'faults.json').read_text())['faults']
+    assert not rep['errors'], rep['errors']
+    drop, relay, kill = rep['faults']
+    assert drop['result'] == 'applied' and drop['detected_by'] == 'working_space flagged invalid'
+    assert drop['safe'] is not None and drop['cleared'] is not None
+    assert relay['result'] == 'applied' and relay['detected'] is not None
+    assert '/fl/drive: command' in relay['detected_by'] or relay['detected_by'] == \
+        'drive_state safe_state'
+    assert relay['safe_by'].startswith('drive(s) in the safe state')
+    assert kill['result'].startswith('killed')
+    assert '/plant: rr_friction' in kill['detected_by'], kill
+    assert kill['safe_by'] == 'plant applies 0 N at rr'
+    assert 0 < kill['detection_latency'] < 1.0, kill          # loose (deadline 50 ms)
+    assert kill['rejoin_latency'] is not None and kill['rejoin_latency'] < 10.0, kill
+    print(f'kill: detect {kill["detection_latency"]:.3f} s, safe {kill["safe_latency"]:.3f} s,'
+          f' rejoin {kill["rejoin_latency"]:.3f} s')
+
+
+BAD_SCHEDULES = [
+    ('not a list', {'at': 1}, 'expected a list'),
+    ('not a mapping', [3], 'expected a mapping'),
+    ('no kind', [{'at': 1.0}], 'exactly one of'),
+    ('two kinds', [{'at': 1.0, 'kill': '/rr/drive', 'topic': '/rr/valve_current'}],
+     'exactly one of'),
+    ('no time', [{'kill': '/rr/drive'}], 'at (time'),
+    ('NaN time', [{'at': float('nan'), 'kill': '/rr/drive'}], 'at: nan'),
+    ('after the end', [{'at': 99.0, 'kill': '/rr/drive'}], 'after the end'),
+    ('unknown node', [{'at': 1.0, 'kill': '/rear/drive'}], 'not a node'),
+    ('unknown key', [{'at': 1.0, 'kill': '/rr/drive', 'restart': 1}], 'unknown key'),
+    ('unknown parameter', [{'at': 1.0, 'node': '/plant', 'set': {'fault.ws_melt': [1]}}],
+     'unknown parameter'),
+    ('bad value', [{'at': 1.0, 'node': '/plant', 'set': {'fault.ws_bias': [0, 0, 0, 5]}}],
+     'above the maximum'),
+    ('read-only (schema)', [{'at': 1.0, 'node': '/plant', 'set': {'model': 'one_dof'}}],
+     'read-only'),
+    ('read-only (safety)', [{'at': 1.0, 'node': '/rr/drive', 'set': {'rated_current': 2.0}}],
+     'read-only'),
+    ('read-only (watchdog)', [{'at': 1.0, 'node': '/controller',
+                               'set': {'stale_timeout': 10.0}}], 'read-only'),
+    ('empty set', [{'at': 1.0, 'node': '/plant', 'set': {}}], 'non-empty'),
+    ('unknown topic', [{'at': 1.0, 'topic': '/rr/torque', 'drop_rate': 0.5}], 'relayable'),
+    ('drop rate > 1', [{'at': 1.0, 'topic': '/rr/valve_current', 'drop_rate': 2}],
+     'drop_rate'),
+    ('negative latency', [{'at': 1.0, 'topic': '/rr/valve_current', 'latency': -1}],
+     'latency'),
+]
+
+
+@pytest.mark.parametrize('label,raw,needle', BAD_SCHEDULES, ids=[b[0] for b in BAD_SCHEDULES])
+def test_bad_fault_schedules_are_one_line_errors(label, raw, needle):
+    scn = load_scenario('full_car_random_50', duration=10.0, mode='realtime')
+    with pytest.raises(FaultError) as ei:
+        parse_faults(raw, scn, mode='realtime')
+    msg = str(ei.value)
+    assert needle in msg and '\n' not in msg, msg
+
+
+def test_lockstep_refuses_kill_and_topic_faults():
+    scn = load_scenario('full_car_random_50', duration=10.0)
+    for raw in ([{'at': 1.0, 'kill': '/rr/drive'}],
+                [{'at': 1.0, 'topic': '/rr/valve_current', 'drop_rate': 0.1}]):
+        with pytest.raises(FaultError, match='realtime'):
+            parse_faults(raw, scn, mode='lockstep')
+    ok = parse_faults([{'at': 1.0, 'node': 'plant', 'set': {'fault': {'ws_freeze':
+                                                                       [0, 0, 0, 1]}}}],
+                      scn, mode='lockstep')
+    assert ok[0].target == '/plant' and ok[0].values == {'fault.ws_freeze': (0., 0., 0., 1.)}
+
+
+def test_relay_drops_and_delays_and_is_set_at_runtime(launch, probe):
+    """The relay forwards everything by default, drops about drop_rate of the messages and
+    delays each by at least ``latency``; both change at runtime through parameters."""
+    launch('/fault_relay', 'fd_bringup', 'fault_relay', [
+        '-p', 'input:=/t/in', '-p', 'output:=/t/out', '-p', 'time_mode:=realtime',
+        '-p', 'msg_type:=fd_msgs/msg/ValveCommand', '-r', '__node:=fault_relay'])
+    box = probe.subscribe(ValveCommand, '/t/out', watched_qos(0.05, 0.05))
+    pub = probe.node.create_publisher(ValveCommand, '/t/in', QOS_STREAM)
+    sub = probe.subs['/t/out']
+    assert probe.spin_until(lambda: pub.get_subscription_count() > 0
+                            and sub.get_publisher_count() > 0, 30.0)
+
+    def burst(n: int, start: int) -> list[float]:
+        sent = []
+        for k in range(n):
+            pub.publish(ValveCommand(step=start + k, current=0.1))
+            sent.append(time.monotonic())
+            probe.spin_for(0.002)
+        probe.spin_for(0.5)
+        return sent
+
+    burst(100, 0)
+    assert sorted(m.step for _, m in box) == list(range(100))
+    res = set_parameters(probe, '/fault_relay', {'drop_rate': 0.5, 'latency': 0.1})
+    assert all(r.successful for r in res)
+    n0 = len(box)
+    sent = burst(200, 1000)
+    got = box[n0:]
+    assert 40 <= len(got) <= 160, len(got)                 # ~100 of 200
+    steps = [m.step for _, m in got]
+    assert steps == sorted(steps)                          # never reordered
+    for t_rx, m in got:
+        assert t_rx - sent[m.step - 1000] >= 0.095         # delayed by >= latency
+    bad = set_parameters(probe, '/fault_relay', {'drop_rate': 1.5})
+    assert not bad[0].successful and '\n' not in bad[0].reason
+
+
+SECURE_ENVS = [
+    ('no keystore', {'ROS_SECURITY_ENABLE': 'true'}, 'ROS_SECURITY_KEYSTORE'),
+    ('odd spelling', {'ROS_SECURITY_ENABLE': 'TRUE'}, "exact value 'true'"),
+    ('permissive', {'ROS_SECURITY_ENABLE': 'true', 'ROS_SECURITY_STRATEGY': 'Permissive',
+                    'ROS_SECURITY_KEYSTORE': '@KS'}, 'Enforce'),
+    ('keystore, no DDS-Security', {'ROS_SECURITY_ENABLE': 'true',
+                                   'ROS_SECURITY_KEYSTORE': '@KS',
+                                   'ROS_SECURITY_ENCLAVE_OVERRIDE': '/fd'},
+     'cannot provide DDS-Security'),
+]
+
+
+def _keystore(tmp_path: Path) -> Path:
+    """A keystore layout with placeholder files (enough for rcl to try to enable security)."""
+    ks = tmp_path / 'keystore'
+    enc = ks / 'enclaves' / 'fd'
+    enc.mkdir(parents=True)
+    for f in ('identity_ca.cert.pem', 'cert.pem', 'key.pem', 'permissions_ca.cert.pem',
+              'governance.p7s', 'permissions.p7s'):
+        (enc / f).write_text('placeholder\n')
+    return ks
+
+
+def _wait(p: procs.NodeProcess, limit: float = 60.0) -> int | None:
+    end = time.monotonic() + limit
+    while p.alive() and time.monotonic() < end:
+        time.sleep(0.05)
+    return p.poll()
+
+
+@pytest.mark.parametrize('label,extra,needle', SECURE_ENVS, ids=[s[0] for s in SECURE_ENVS])
+def test_security_requested_fails_closed(label, extra, needle, domain, tmp_path: Path):
+    """A node never runs unsecured when security is asked for: it exits 2 with one line."""
+    ks = _keystore(tmp_path)
+    env = procs.ros_env(domain)
+    env.update({k: v.replace('@KS', str(ks)) for k, v in extra.items()})
+    p = procs.NodeProcess('road', 'fd_road', 'road', ['-p', 'time_mode:=realtime'], env=env,
+                          log_dir=tmp_path / 'logs').start()
+    try:
+        assert _wait(p) == 2
+    finally:
+        p.stop(timeout=3.0)
+    text = p.log_text()
+    assert 'Traceback' not in text
+    err = [ln for ln in text.splitlines() if ln.startswith('error:')]
+    assert len(err) == 1 and needle in err[0] and 'security' in err[0], text
+    assert 'road: 500 Hz' not in text and 'road: zero' not in text   # no node came up
+
+
+def test_composed_and_bringup_fail_closed(domain, tmp_path: Path, monkeypatch):
+    ks = _keystore(tmp_path)
+    env = procs.ros_env(domain)
+    env.update(ROS_SECURITY_ENABLE='true', ROS_SECURITY_KEYSTORE=str(ks),
+               ROS_SECURITY_ENCLAVE_OVERRIDE='/fd')
+    (tmp_path / 'g.json').write_text(json.dumps({'nodes': {}}))
+    p = procs.NodeProcess('composed', 'fd_bringup', 'composed', env=env,
+                          log_dir=tmp_path / 'logs',
+                          extra_args=['--graph-json', str(tmp_path / 'g.json')]).start()
+    try:
+        assert _wait(p) == 2
+    finally:
+        p.stop(timeout=3.0)
+    err = [ln for ln in p.log_text().splitlines() if ln.startswith('error:')]
+    assert len(err) == 1 and 'cannot provide DDS-Security' in err[0], p.log_text()
+    # the bring-up refuses before any process starts
+    from fd_bringup.graph import run_graph
+    from fd_common.node import SecurityError
+
+    from fd_common import node as fdnode
+    monkeypatch.setattr(fdnode, '_security_ok', False)
+    for k in ('ROS_SECURITY_ENABLE', 'ROS_SECURITY_KEYSTORE', 'ROS_SECURITY_ENCLAVE_OVERRIDE'):
+        monkeypatch.setenv(k, env[k])
+    monkeypatch.delenv('ROS_SECURITY_STRATEGY', raising=False)
+    scn = load_scenario('full_car_random_50', duration=1.0)
+    with pytest.raises(SecurityError) as ei:
+        run_graph(scn, out_dir=tmp_path / 'run', domain=domain)
+    assert 'DDS-Security' in str(ei.value) and '\n' not in str(ei.value)
+    assert not (tmp_path / 'run' / 'logs').exists()
+
+
+@pytest.mark.slow
+def test_lockstep_parameter_fault_lands_near_its_sim_time(domain, tmp_path: Path):
+    """Lockstep: a parameter fault is applied through the service when /clock has passed
+    ``at``; the report gives the sim-time window of the call (approximate by design)."""
+    scn = load_scenario('full_car_random_50', duration=3.0)
+    faults = [{'at': 1.0, 'node': '/plant', 'set': {'fault.ws_dropout': [1, 0, 0, 0]}}]
+    _, rep = run_with_faults(scn, faults, mode='lockstep', out_dir=tmp_path / 'ls',
+                             domain=domain, log=lambda s: None, print_table=False)
+    f = rep['faults'][0]
+    lo, hi = f['injected_sim']
+    assert 1.0 <= lo <= hi < 3.0
+    assert f['detected'] is not None and f['detected'] >= lo

@@ -25,6 +25,13 @@
         <transport_id>fd_udp_loopback</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
+      <!-- announce every 0.5 s (default 3 s): a restarted node is discovered, and rejoins the
+           graph, within about a second -->
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
     </rtps>
   </participant>
 </profiles>

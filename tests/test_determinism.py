@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fd_bringup.graph import run_graph
+from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
-from test_graph import BackgroundProbe  # noqa: E402  (same folder)
 
 from fd_msgs.msg import FrictionForce, ValveCommand, VehicleState, WorkingSpace
 

@@ -6,7 +6,6 @@ import os
 import subprocess
 
 import pytest
-
 from fd_bringup.procs import REPO
 
 FDSIM = str(REPO / 'ros2_ws' / 'fdsim')
@@ -42,7 +41,8 @@ def test_env_makes_rclpy_and_the_executables_work_by_hand():
     out = subprocess.run(['bash', '-c', script], capture_output=True, text=True, timeout=300,
                          env=env, cwd='/')
     assert out.returncode == 0, out.stderr[-2000:]
-    assert 'ok' in out.stdout and 'LOCALHOST' in out.stdout and 'fastdds_localhost.xml' in out.stdout
+    assert 'ok' in out.stdout and 'LOCALHOST' in out.stdout
+    assert 'fastdds_localhost.xml' in out.stdout
 
 
 def test_run_list_shows_every_scenario():

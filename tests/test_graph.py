@@ -10,9 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fd_bringup.graph import GraphError, run_graph
-from fd_bringup.probe import Probe
+from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
-from fd_common.node import stream_qos
 
 from fd_msgs.msg import ValveCommand, VehicleState, WorkingSpace
 
@@ -31,28 +30,6 @@ def _procs_mentioning(text: str) -> list[int]:
         except OSError:
             continue
     return out
-
-
-class BackgroundProbe:
-    """A Probe spinning in a thread while the graph runs (the test thread blocks in
-    run_graph)."""
-
-    def __init__(self, domain: int, topics: dict[str, type], lockstep: bool) -> None:
-        self.probe = Probe(domain)
-        self.boxes = {t: self.probe.subscribe(ty, t, stream_qos(lockstep))
-                      for t, ty in topics.items()}
-        self._stop = False
-        self._th = threading.Thread(target=self._run, daemon=True)
-        self._th.start()
-
-    def _run(self) -> None:
-        while not self._stop:
-            self.probe.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self._th.join(5.0)
-        self.probe.close()
 
 
 def test_lockstep_per_node_runs_and_leaves_nothing(domain, tmp_path: Path):

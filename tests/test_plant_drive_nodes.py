@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 from fd_bringup.graph import run_graph
+from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
-from test_graph import BackgroundProbe  # noqa: E402
 
 from fd_msgs.msg import DamperMotion, FrictionForce, WorkingSpace
 

@@ -43,8 +43,9 @@ class _Watcher:
     """Probe in a thread (the bench thread blocks in run_graph)."""
 
     def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool) -> None:
-        from fd_bringup.probe import Probe
         from fd_common.node import QOS_CLOCK, stream_qos
+
+        from fd_bringup.probe import Probe
         self.probe = Probe(domain, name='fd_bench')
         self.boxes = {}
         for t, ty in topics.items():
@@ -171,7 +172,10 @@ def main(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('bench-%Y%m%d-%H%M%S')
     dur = 2.0 if args.quick else 6.0
-    log = (lambda s: print(s, file=sys.stderr))
+
+    def log(s: str) -> None:
+        print(s, file=sys.stderr)
+
     fig: dict[str, Any] = {'machine': {'cores': os.cpu_count(), 'load_avg': os.getloadavg()}}
     for pm in ('composed', 'per-node'):
         for rate in (500.0, 1000.0):

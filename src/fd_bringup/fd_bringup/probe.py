@@ -5,6 +5,7 @@ Used by the tests, the demo and the benchmarks to watch a graph from another pro
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -102,3 +103,26 @@ def get_parameters(probe: Probe, node_fqn: str, names: list[str],
         return [parameter_value_to_python(v) for v in fut.result().values]
     finally:
         probe.node.destroy_client(cli)
+
+
+class BackgroundProbe:
+    """A :class:`Probe` spinning in a thread, for observing a graph while the calling thread
+    blocks (e.g. in :func:`fd_bringup.graph.run_graph`)."""
+
+    def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool) -> None:
+        from fd_common.node import stream_qos
+        self.probe = Probe(domain)
+        self.boxes = {t: self.probe.subscribe(ty, t, stream_qos(lockstep))
+                      for t, ty in topics.items()}
+        self._stop = False
+        self._th = threading.Thread(target=self._run, daemon=True)
+        self._th.start()
+
+    def _run(self) -> None:
+        while not self._stop:
+            self.probe.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self._th.join(5.0)
+        self.probe.close()

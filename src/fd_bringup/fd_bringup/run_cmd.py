@@ -49,6 +49,12 @@ def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, reco
     rec = recorder_params(out_dir, meta, storage) if record else None
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'scenario.json').write_text(json.dumps(meta, indent=1, default=list))
+    if scn.meta.get('faults'):
+        # the scenario schedules faults: inject them and write the fault report
+        from fd_bringup.faults import run_with_faults
+        res, _report = run_with_faults(scn, mode=mode, process_model=process_model,
+                                       out_dir=out_dir, record=rec, log=log)
+        return res
     return run_graph(scn, mode=mode, process_model=process_model, out_dir=out_dir, record=rec,
                      log=log)
 

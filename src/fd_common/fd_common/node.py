@@ -273,8 +273,15 @@ class FdNode(Node):
             self._rt_done += due - self._rt_burst
             due = self._rt_burst
         for _ in range(due):
+            if not self.context.ok():      # shutting down (SIGINT/SIGTERM): stop quietly
+                return
             self._rt_done += 1
-            self._rt_cb()
+            try:
+                self._rt_cb()
+            except Exception:
+                if self.context.ok():
+                    raise
+                return                     # publish raced the context shutdown
 
     # watched streams (realtime watchdogs) -------------------------------------------------
     def now_s(self) -> float:

@@ -20,9 +20,17 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
                   '(rclpy.experimental.EventsExecutor, fastest) or single '
                   '(SingleThreadedExecutor)', choices=('events', 'single'), read_only=True),
         ParamSpec('stale_timeout', 'float', 0.05, 'age after which an input counts as stale '
-                  '(realtime mode watchdog; also the QoS deadline)', unit='s', lo=1e-3, hi=60.0),
+                  '(realtime mode watchdog; also the QoS deadline)', unit='s', lo=1e-3, hi=60.0,
+                  read_only=True),
         ParamSpec('recover_count', 'int', 5, 'fresh messages needed to leave a stale/safe state',
-                  lo=1, hi=10000),
+                  lo=1, hi=10000, read_only=True),
         ParamSpec('diagnostics_period', 'float', 1.0, 'period of /diagnostics reports (0: off)',
                   unit='s', lo=0.0, hi=3600.0),
     ]
+
+
+def with_read_only(specs: list[ParamSpec], names) -> list[ParamSpec]:
+    """``specs`` with the named entries made read-only at runtime (safety-critical)."""
+    import dataclasses
+    names = set(names)
+    return [dataclasses.replace(s, read_only=True) if s.name in names else s for s in specs]

@@ -41,15 +41,12 @@ from fd_drive.core.params import DriveParams
 from fd_controller.core import Controller, ControllerExtras, ControllerParams
 from fd_controller.params import (
     DRIVE_PREFIX,
+    RUNTIME_READ_ONLY,
     controller_node_specs,
     needs_plant_state,
     needs_pressure,
 )
 from fd_msgs.msg import ControllerStatus, DriveState, ValveCommand, VehicleState, WorkingSpace
-
-#: start-up only: the current limit and the drive constants that must match the drives
-RUNTIME_READ_ONLY = frozenset({'current_saturation', 'drive.rated_current', 'drive.underlap',
-                               'drive.pad_area'})
 
 _STATE_FLOATS = ('q', 'q_dot', 'q_ddot', 'working_space', 'working_space_rate', 'corner_acc',
                  'unsprung_disp', 'corner_vel', 'unsprung_vel', 'tyre_force', 'friction_force',

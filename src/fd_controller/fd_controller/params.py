@@ -4,7 +4,7 @@ them from the scenario's drive section, so controller and drives agree)."""
 
 from __future__ import annotations
 
-from fd_common.params import common_specs
+from fd_common.params import common_specs, with_read_only
 from fd_common.schema import ParamSpec, specs_of
 from fd_drive.core.params import DriveParams
 
@@ -19,8 +19,14 @@ from fd_controller.core.params import (
 DRIVE_PREFIX = 'drive.'
 
 
+#: start-up only: the current limit and the drive constants that must match the drives
+RUNTIME_READ_ONLY = frozenset({'current_saturation', 'drive.rated_current', 'drive.underlap',
+                               'drive.pad_area'})
+
+
 def controller_node_specs() -> list[ParamSpec]:
-    return specs_of(ControllerParams) + specs_of(DriveParams, prefix=DRIVE_PREFIX)
+    return with_read_only(specs_of(ControllerParams) + specs_of(DriveParams, prefix=DRIVE_PREFIX),
+                          RUNTIME_READ_ONLY)
 
 
 def node_specs() -> list[ParamSpec]:

@@ -36,12 +36,16 @@ from fd_common.node import FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
 
 from fd_drive.core.drive import Drive
-from fd_drive.params import command_current, drive_node_specs, effective_drive_params
+from fd_drive.params import (
+    RUNTIME_READ_ONLY,
+    command_current,
+    drive_node_specs,
+    effective_drive_params,
+)
 from fd_msgs.msg import DamperMotion, DriveState, FrictionForce, ValveCommand
 
 #: drive parameters the controller's inverse static map mirrors: changing one of them under a
 #: running controller would make the commanded normal force wrong (start-up only)
-RUNTIME_READ_ONLY = frozenset({'rated_current', 'underlap', 'pad_area'})
 
 
 class DriveNode(FdNode):

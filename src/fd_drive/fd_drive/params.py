@@ -3,14 +3,18 @@
 
 from __future__ import annotations
 
-from fd_common.params import common_specs
+from fd_common.params import common_specs, with_read_only
 from fd_common.schema import ParamSpec, specs_of
 
 from fd_drive.core.params import DriveParams
 
+#: safety-critical: changing them at runtime would change the current-to-force scale under a
+#: running controller
+RUNTIME_READ_ONLY = frozenset({'rated_current', 'underlap', 'pad_area'})
+
 
 def drive_node_specs() -> list[ParamSpec]:
-    return specs_of(DriveParams) + [
+    return with_read_only(specs_of(DriveParams), RUNTIME_READ_ONLY) + [
         ParamSpec('friction_enabled', 'bool', True, 'false: no friction damper at this corner '
                   '(the passive car); the drive still runs and reports', read_only=True),
         ParamSpec('supply_mode', 'str', 'per_corner', 'per_corner: own pump and relief valve; '

@@ -69,7 +69,7 @@ def test_killing_a_node_stops_the_rest_and_names_it(domain, tmp_path: Path):
 
 
 def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
-    scn = load_scenario('full_car_random_50', duration=12.0, mode='realtime')
+    scn = load_scenario('full_car_random_50', duration=16.0, mode='realtime')
     topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand}
     bp = BackgroundProbe(domain, topics, lockstep=False)
     counts: dict[str, float] = {}
@@ -81,11 +81,11 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
             while (len(box) < 200 or not all(bp.boxes.values())) and time.monotonic() < t_end:
                 time.sleep(0.1)
             time.sleep(1.0)
-            # the publisher's own sample counter (step) over a 5 s window: the achieved rate,
+            # the publisher's own sample counter (step) over an 8 s window: the achieved rate,
             # independent of how many samples this observer happened to take
             ws, vc = bp.boxes['plant/working_space'], bp.boxes['/fl/valve_current']
             s0, n0, t0 = ws[-1][1].step, len(vc), time.monotonic()
-            time.sleep(5.0)
+            time.sleep(8.0)   # a long window: catch-up bursts at its edges weigh little
             dt = time.monotonic() - t0
             counts['plant'] = (ws[-1][1].step - s0) / dt
             counts['controller'] = (len(vc) - n0) / dt   # 100 Hz: this observer keeps up

@@ -18,7 +18,8 @@ def plant_specs() -> list[ParamSpec]:
         ParamSpec('model', 'str', 'full_car', 'plant model', choices=tuple(MODEL_NAMES),
                   read_only=True),
         ParamSpec('preset', 'str', '', 'named parameter preset of the model (empty: Appendix D '
-                  'defaults); explicit <model>.* values override it', choices=presets,
+                  'defaults); <model>.* values that differ from the Appendix D defaults override it',
+                  choices=presets,
                   read_only=True),
         ParamSpec('seed', 'int', 1, 'seed of the sensor noise', lo=0, hi=2**31 - 1,
                   read_only=True),

@@ -66,18 +66,20 @@ from typing import Any
 import numpy as np
 import yaml
 from fd_common.lockstep import decimation, dt_ns
-from fd_common.schema import FdError, build
-from fd_controller.core import Controller, ControllerExtras, ControllerParams
+from fd_common.schema import FdError
+from fd_controller.core import Controller, ControllerExtras
 from fd_controller.core.params import (
     NEEDS_BODY_ACC,
     NEEDS_BODY_VEL,
     NEEDS_PRESSURE,
     NEEDS_WHEEL_VEL,
 )
-from fd_drive.core import Drive, DriveParams, SharedSupplyDrives
+from fd_controller.params import build_controller
+from fd_drive.core import Drive, SharedSupplyDrives
 from fd_drive.params import command_current, effective_drive_params
-from fd_plant.core import WorkingSpaceSensor, make_plant, params_from_flat
-from fd_road.core import RoadModel, RoadParams
+from fd_plant.core import WorkingSpaceSensor, make_plant
+from fd_plant.params import apply_sensor_faults, build_model_params, build_sensor_params
+from fd_road.params import build_road
 
 from fd_bringup.scenario import CORNER_NS, Scenario, flatten, load_scenario, nest
 
@@ -96,59 +98,13 @@ class BatchError(FdError):
 
 
 # ------------------------------------------------------------------------------ builders
-# The nodes' own builders live in the node modules, which import rclpy; these are their
-# pure twins (same calls, same order), kept in step with the nodes.
-
-_PLANT_SPECS: dict[str, Any] | None = None
-
-
-def _plant_spec_map() -> dict[str, Any]:
-    global _PLANT_SPECS
-    if _PLANT_SPECS is None:
-        from fd_plant.params import plant_specs
-        _PLANT_SPECS = {s.name: s for s in plant_specs()}
-    return _PLANT_SPECS
-
-
-def plant_model_params(values: Mapping[str, Any]) -> Any:
-    """Plant model parameters from the plant node's values (twin of
-    ``fd_plant.node.build_model_params``): the preset first, then every ``<model>.*`` value
-    that differs from its schema default."""
-    specs = _plant_spec_map()
-    model = values['model']
-    preset = values['preset'] or None
-    explicit = {k: v for k, v in values.items()
-                if k.startswith(model + '.') and v != specs[k].default}
-    return params_from_flat(model, explicit, preset=preset)
-
-
-def sensor_params(values: Mapping[str, Any]) -> Any:
-    """Working-space sensor parameters (twin of ``fd_plant.node.build_sensor_params``)."""
-    return params_from_flat('sensor', values)
-
-
-def controller_params(values: Mapping[str, Any]) -> tuple[ControllerParams, DriveParams]:
-    """Controller and inverse-map drive parameters (twin of
-    ``fd_controller.node.build_controller``)."""
-    cp = build(ControllerParams, values)
-    dp = build(DriveParams, {k[len('drive.'):]: v for k, v in values.items()
-                             if k.startswith('drive.')})
-    return cp, dp
-
-
-def road_model(values: Mapping[str, Any]) -> RoadModel:
-    """Road model from the road node's values (as ``RoadNode._make_model``)."""
-    return RoadModel(build(RoadParams, values))
-
-
-def _apply_sensor_faults(sensor: WorkingSpaceSensor, values: Mapping[str, Any]) -> None:
-    # as PlantNode._apply_faults
-    sensor.clear_faults()
-    for i in range(4):
-        sensor.set_bias(i, values['fault.ws_bias'][i])
-        sensor.set_noise_burst(i, values['fault.ws_noise'][i])
-        sensor.set_freeze(i, values['fault.ws_freeze'][i] >= 0.5)
-        sensor.set_dropout(i, values['fault.ws_dropout'][i] >= 0.5)
+# The very builders the nodes use (the pure params modules of each package): one
+# implementation, so a batch run is the lockstep graph run.
+plant_model_params = build_model_params
+sensor_params = build_sensor_params
+controller_params = build_controller
+road_model = build_road
+_apply_sensor_faults = apply_sensor_faults
 
 
 # ------------------------------------------------------------------------------ scenarios

@@ -25,6 +25,7 @@ import numpy as np
 from fd_bringup import procs
 from fd_bringup.cli import parser
 from fd_bringup.graph import run_graph
+from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
@@ -37,32 +38,6 @@ def _cpu_seconds(pid: int) -> float:
         return (int(parts[11]) + int(parts[12])) / CLK_TCK
     except (OSError, IndexError, ValueError):
         return float('nan')
-
-
-class _Watcher:
-    """Probe in a thread (the bench thread blocks in run_graph)."""
-
-    def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool) -> None:
-        from fd_common.node import QOS_CLOCK, stream_qos
-
-        from fd_bringup.probe import Probe
-        self.probe = Probe(domain, name='fd_bench')
-        self.boxes = {}
-        for t, ty in topics.items():
-            q = QOS_CLOCK if t == '/clock' else stream_qos(lockstep)
-            self.boxes[t] = self.probe.subscribe(ty, t, q)
-        self._stop = False
-        self._th = threading.Thread(target=self._run, daemon=True)
-        self._th.start()
-
-    def _run(self) -> None:
-        while not self._stop:
-            self.probe.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self._th.join(5.0)
-        self.probe.close()
 
 
 def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) -> float:
@@ -81,7 +56,7 @@ def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[st
               '/fl/valve_current': ValveCommand}
     for c in ('fl', 'fr', 'rl', 'rr'):
         topics[f'/{c}/drive_state'] = DriveState
-    w = _Watcher(d, topics, lockstep=False)
+    w = BackgroundProbe(d, topics, lockstep=False)
     res: dict[str, Any] = {}
 
     def measure(running):

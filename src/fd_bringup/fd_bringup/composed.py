@@ -12,7 +12,7 @@ import sys
 from typing import Any
 
 import rclpy
-from fd_common.node import make_executor, spin
+from fd_common.node import close_nodes, make_executor, spin
 from fd_common.schema import FdError
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
@@ -91,14 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'error: composed: {e}', file=sys.stderr)
         code = 2
     finally:
-        for n in reversed(nodes):
-            closer = getattr(n, 'close', None)
-            if closer is not None:
-                try:
-                    closer()
-                except Exception as e:  # pragma: no cover
-                    print(f'error while closing {n.get_name()}: {e}', file=sys.stderr)
-            n.destroy_node()
+        close_nodes(nodes)
         rclpy.try_shutdown()
     return code
 

@@ -36,7 +36,14 @@ from typing import Any
 
 import yaml
 from fd_common.lockstep import decimation
-from fd_common.schema import FdError, ParameterError, ParamSpec, validate_mapping
+from fd_common.schema import (
+    FdError,
+    ParameterError,
+    ParamSpec,
+    flatten,
+    nest,
+    validate_mapping,
+)
 
 CORNER_NS = ('fl', 'fr', 'rl', 'rr')
 
@@ -128,29 +135,6 @@ def _node_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]
     return out
 
 
-def flatten(mapping: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Nested parameter mappings to dotted names, as ROS 2 does (``{'a': {'b': 1}}`` →
-    ``{'a.b': 1}``)."""
-    out: dict[str, Any] = {}
-    for k, v in mapping.items():
-        name = f'{prefix}{k}'
-        if isinstance(v, dict):
-            out.update(flatten(v, name + '.'))
-        else:
-            out[name] = v
-    return out
-
-
-def nest(flat: dict[str, Any]) -> dict[str, Any]:
-    """Inverse of :func:`flatten` (tuples become lists), for writing parameter files."""
-    out: dict[str, Any] = {}
-    for k, v in flat.items():
-        parts = k.split('.')
-        d = out
-        for p in parts[:-1]:
-            d = d.setdefault(p, {})
-        d[parts[-1]] = list(v) if isinstance(v, tuple) else v
-    return out
 
 
 def _matches(key: str, fqn: str) -> bool:

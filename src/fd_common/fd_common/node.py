@@ -595,6 +595,19 @@ def spin(executor, *nodes: Node, context=None) -> None:
         executor.spin_until_future_complete(stop, timeout_sec=0.5)
 
 
+def close_nodes(nodes: Sequence[Node]) -> None:
+    """``close()`` (flush, finalise) then destroy every node, last created first; a failing
+    close is reported in one line and does not stop the others."""
+    for n in reversed(list(nodes)):
+        closer = getattr(n, 'close', None)
+        if closer is not None:
+            try:
+                closer()
+            except Exception as e:  # pragma: no cover
+                print(f'error while closing {n.get_name()}: {e}', file=sys.stderr)
+        n.destroy_node()
+
+
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
              name: str = 'node') -> int:
     """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line.
@@ -632,13 +645,6 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
     else:
         code = int(getattr(node, 'exit_code', 0) or 0)
     finally:
-        if node is not None:
-            closer = getattr(node, 'close', None)
-            if closer is not None:
-                try:
-                    closer()
-                except Exception as e:  # pragma: no cover
-                    print(f'error while closing: {e}', file=sys.stderr)
-            node.destroy_node()
+        close_nodes([node] if node is not None else [])
         rclpy.try_shutdown()
     return code

@@ -220,3 +220,28 @@ def markdown_table(specs: Iterable[ParamSpec]) -> str:
         rows.append(f'| `{s.name}` | `{s.default}` | {s.unit} | {rng} | '
                     f'{"read-only" if s.read_only else "yes"} | {s.description} |')
     return '\n'.join(rows)
+
+
+def flatten(mapping: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested parameter mappings to dotted names, as ROS 2 does (``{'a': {'b': 1}}`` →
+    ``{'a.b': 1}``)."""
+    out: dict[str, Any] = {}
+    for k, v in mapping.items():
+        name = f'{prefix}{k}'
+        if isinstance(v, dict):
+            out.update(flatten(v, name + '.'))
+        else:
+            out[name] = v
+    return out
+
+
+def nest(flat: dict[str, Any]) -> dict[str, Any]:
+    """Inverse of :func:`flatten` (tuples become lists), for writing parameter files."""
+    out: dict[str, Any] = {}
+    for k, v in flat.items():
+        parts = k.split('.')
+        d = out
+        for p in parts[:-1]:
+            d = d.setdefault(p, {})
+        d[parts[-1]] = list(v) if isinstance(v, tuple) else v
+    return out

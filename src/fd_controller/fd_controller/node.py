@@ -35,13 +35,13 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import StepInbox, decimation
 from fd_common.node import CORNERS, FdNode, InputWatch, run_node, stream_qos
-from fd_common.schema import ParameterError, build
-from fd_drive.core.params import DriveParams
+from fd_common.schema import ParameterError
 
-from fd_controller.core import Controller, ControllerExtras, ControllerParams
+from fd_controller.core import Controller, ControllerExtras
 from fd_controller.params import (
     DRIVE_PREFIX,
     RUNTIME_READ_ONLY,
+    build_controller,
     controller_node_specs,
     needs_plant_state,
     needs_pressure,
@@ -65,13 +65,6 @@ def message_finite(msg: Any, fields: tuple[str, ...]) -> bool:
         elif not all(math.isfinite(x) for x in v):
             return False
     return True
-
-
-def build_controller(values: dict[str, Any]) -> tuple[ControllerParams, DriveParams]:
-    cp = build(ControllerParams, values)
-    dp = build(DriveParams, {k[len(DRIVE_PREFIX):]: v for k, v in values.items()
-                             if k.startswith(DRIVE_PREFIX)})
-    return cp, dp
 
 
 class ControllerNode(FdNode):

@@ -39,3 +39,13 @@ def needs_plant_state(law: str) -> bool:
 
 def needs_pressure(law: str) -> bool:
     return law in NEEDS_PRESSURE
+
+
+def build_controller(values: dict) -> tuple[ControllerParams, DriveParams]:
+    """Controller parameters and the drive parameters of its inverse map, from the node's
+    flat values (used by the node and the batch engine alike)."""
+    from fd_common.schema import build
+    cp = build(ControllerParams, values)
+    dp = build(DriveParams, {k[len(DRIVE_PREFIX):]: v for k, v in values.items()
+                             if k.startswith(DRIVE_PREFIX)})
+    return cp, dp

@@ -37,23 +37,15 @@ from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
 
 from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, VehicleState, WorkingSpace
-from fd_plant.core import SensorParams, WorkingSpaceSensor, make_plant, params_from_flat
-from fd_plant.params import plant_specs
+from fd_plant.core import WorkingSpaceSensor, make_plant
+from fd_plant.params import (
+    apply_sensor_faults,
+    build_model_params,
+    build_sensor_params,
+    plant_specs,
+)
 
 _FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
-
-
-def build_model_params(values: dict[str, Any], specs: dict[str, Any]):
-    """Model parameters from flat node values: preset first, explicit values over it."""
-    model = values['model']
-    preset = values['preset'] or None
-    explicit = {k: v for k, v in values.items()
-                if k.startswith(model + '.') and v != specs[k].default}
-    return params_from_flat(model, explicit, preset=preset)
-
-
-def build_sensor_params(values: dict[str, Any]) -> SensorParams:
-    return params_from_flat('sensor', values)
 
 
 class PlantNode(FdNode):
@@ -63,7 +55,7 @@ class PlantNode(FdNode):
         super().__init__('plant', plant_specs(), default_rate=500.0, **kwargs)
         self.qos = stream_qos(self.lockstep)
         self.plant = make_plant(self.values['model'],
-                                build_model_params(self.values, self.specs))
+                                build_model_params(self.values))
         self.sensor = WorkingSpaceSensor(build_sensor_params(self.values),
                                          seed=self.values['seed'])
         self._apply_faults(self.values)
@@ -94,7 +86,7 @@ class PlantNode(FdNode):
 
     # parameters -------------------------------------------------------------------------
     def check_values(self, values: dict[str, Any]) -> None:
-        build_model_params(values, self.specs)
+        build_model_params(values)
         build_sensor_params(values)
 
     def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
@@ -106,7 +98,7 @@ class PlantNode(FdNode):
             # runtime change of model constants: rebuild, keep the state
             state = self.plant.state.copy()
             t = self.plant.time
-            self.plant = make_plant(values['model'], build_model_params(values, self.specs))
+            self.plant = make_plant(values['model'], build_model_params(values))
             self.plant.reset(state, time=t)
             self._velocity_maps()
         if any(k.startswith('sensor.') for k in changed):
@@ -122,13 +114,7 @@ class PlantNode(FdNode):
         self._du = m.d[sl, :4].copy()
 
     def _apply_faults(self, values: dict[str, Any]) -> None:
-        s = self.sensor
-        s.clear_faults()
-        for i in range(4):
-            s.set_bias(i, values['fault.ws_bias'][i])
-            s.set_noise_burst(i, values['fault.ws_noise'][i])
-            s.set_freeze(i, values['fault.ws_freeze'][i] >= 0.5)
-            s.set_dropout(i, values['fault.ws_dropout'][i] >= 0.5)
+        apply_sensor_faults(self.sensor, values)
 
     # inputs -----------------------------------------------------------------------------
     def _refuse(self, what: str) -> None:

@@ -4,10 +4,12 @@ working-space sensor (``sensor.*``) and the sensor faults (``fault.*``)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec
 
-from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs
+from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs, params_from_flat
 
 GROUPS = ('one_dof', 'quarter_car', 'full_car', 'sensor')
 
@@ -18,9 +20,8 @@ def plant_specs() -> list[ParamSpec]:
         ParamSpec('model', 'str', 'full_car', 'plant model', choices=tuple(MODEL_NAMES),
                   read_only=True),
         ParamSpec('preset', 'str', '', 'named parameter preset of the model (empty: Appendix D '
-                  'defaults); <model>.* values that differ from the Appendix D defaults override it',
-                  choices=presets,
-                  read_only=True),
+                  'defaults); <model>.* values that differ from the Appendix D defaults '
+                  'override it', choices=presets, read_only=True),
         ParamSpec('seed', 'int', 1, 'seed of the sensor noise', lo=0, hi=2**31 - 1,
                   read_only=True),
         ParamSpec('state_decimation', 'int', 1, 'publish plant/state every N exchange steps',
@@ -45,3 +46,39 @@ def plant_specs() -> list[ParamSpec]:
 
 def node_specs() -> list[ParamSpec]:
     return common_specs(500.0) + plant_specs()
+
+
+_SPEC_MAP: dict[str, ParamSpec] | None = None
+
+
+def _spec_map() -> dict[str, ParamSpec]:
+    global _SPEC_MAP
+    if _SPEC_MAP is None:
+        _SPEC_MAP = {s.name: s for s in plant_specs()}
+    return _SPEC_MAP
+
+
+def build_model_params(values: dict[str, Any]):
+    """Model parameters from the node's flat values: the preset first, then every
+    ``<model>.*`` value that differs from its Appendix D default (used by the node and the
+    batch engine alike)."""
+    specs = _spec_map()
+    model = values['model']
+    explicit = {k: v for k, v in values.items()
+                if k.startswith(model + '.') and v != specs[k].default}
+    return params_from_flat(model, explicit, preset=values['preset'] or None)
+
+
+def build_sensor_params(values: dict[str, Any]):
+    """Working-space sensor parameters from the node's flat values."""
+    return params_from_flat('sensor', values)
+
+
+def apply_sensor_faults(sensor, values: dict[str, Any]) -> None:
+    """Set the sensor faults of the ``fault.ws_*`` parameters (flags are 0/1 per corner)."""
+    sensor.clear_faults()
+    for i in range(4):
+        sensor.set_bias(i, values['fault.ws_bias'][i])
+        sensor.set_noise_burst(i, values['fault.ws_noise'][i])
+        sensor.set_freeze(i, values['fault.ws_freeze'][i] >= 0.5)
+        sensor.set_dropout(i, values['fault.ws_dropout'][i] >= 0.5)

@@ -13,12 +13,12 @@ from typing import Any
 
 from fd_common.lockstep import decimation
 from fd_common.node import QOS_CLOCK, FdNode, run_node, stream_qos
-from fd_common.schema import ParameterError, build
+from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
 
 from fd_msgs.msg import RoadProfile
-from fd_road.core import RoadModel, RoadParams
-from fd_road.params import road_node_specs
+from fd_road.core import RoadModel
+from fd_road.params import build_road, road_node_specs
 
 
 class RoadNode(FdNode):
@@ -45,7 +45,7 @@ class RoadNode(FdNode):
 
     @staticmethod
     def _make_model(values: dict[str, Any]) -> RoadModel:
-        return RoadModel(build(RoadParams, values))
+        return build_road(values)
 
     def check_values(self, values: dict[str, Any]) -> None:
         self._make_model(values)  # raises FdError with a one-line reason

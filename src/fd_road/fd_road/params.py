@@ -5,7 +5,7 @@ from __future__ import annotations
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec, specs_of
 
-from fd_road.core import RoadParams
+from fd_road.core import RoadModel, RoadParams
 
 
 def road_node_specs() -> list[ParamSpec]:
@@ -18,3 +18,9 @@ def road_node_specs() -> list[ParamSpec]:
 
 def node_specs() -> list[ParamSpec]:
     return common_specs(500.0) + road_node_specs()
+
+
+def build_road(values: dict) -> RoadModel:
+    """The road model of the node's flat values (node and batch engine alike)."""
+    from fd_common.schema import build
+    return RoadModel(build(RoadParams, values))

@@ -41,6 +41,7 @@ from fd_common.schema import (
     ParameterError,
     ParamSpec,
     build,
+    flatten,
     pfield,
     specs_of,
     validate_mapping,
@@ -288,19 +289,11 @@ def params_from_flat(group: str, mapping: Mapping[str, Any],
 
 
 def flatten_nested(mapping: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Flatten nested dicts (as loaded from YAML) into dotted names, like ROS 2 does.
-
-    ``{'full_car': {'m': 1.0}}`` becomes ``{'full_car.m': 1.0}``. A top-level
-    ``{node: {'ros__parameters': {...}}}`` wrapper must be removed by the caller.
-    """
-    out: dict[str, Any] = {}
-    for key, value in mapping.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, Mapping):
-            out.update(flatten_nested(value, name + '.'))
-        else:
-            out[name] = value
-    return out
+    """Flatten nested dicts (as loaded from YAML) into dotted names, like ROS 2 does
+    (``{'full_car': {'m': 1.0}}`` → ``{'full_car.m': 1.0}``); see
+    :func:`fd_common.schema.flatten`. A ``{node: {'ros__parameters': ...}}`` wrapper must be
+    removed by the caller."""
+    return flatten(dict(mapping), prefix)
 
 
 def as_dict(params: Any) -> dict[str, Any]:

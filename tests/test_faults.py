@@ -156,11 +156,13 @@ def test_relay_drops_and_delays_and_is_set_at_runtime(launch, probe):
         return sent
 
     burst(100, 0)
+    probe.spin_until(lambda: len(box) >= 100, 20.0)        # a loaded machine may lag
     assert sorted(m.step for _, m in box) == list(range(100))
     res = set_parameters(probe, '/fault_relay', {'drop_rate': 0.5, 'latency': 0.1})
     assert all(r.successful for r in res)
     n0 = len(box)
     sent = burst(200, 1000)
+    probe.spin_for(1.0)                                    # the delayed tail
     got = box[n0:]
     assert 40 <= len(got) <= 160, len(got)                 # ~100 of 200
     steps = [m.step for _, m in got]

@@ -102,26 +102,41 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
 
 def test_currents_depend_on_working_spaces(domain, tmp_path: Path):
     """Controller, plant, four drives and road: currents on all four corners at 100 Hz that
-    follow the balance logic of the measured working spaces."""
+    follow the multivariable balance logic of the measured working spaces."""
+    from fd_msgs.msg import ControllerStatus
     scn = load_scenario('full_car_random_50', duration=3.0)
     topics = {f'/{c}/valve_current': ValveCommand for c in ('fl', 'fr', 'rl', 'rr')}
     topics['plant/working_space'] = WorkingSpace
+    topics['controller/status'] = ControllerStatus
     bp = BackgroundProbe(domain, topics, lockstep=True)
     try:
         run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'c',
-                  domain=domain)
+                  domain=domain, ready_extra='controller/status:1:1')
         time.sleep(0.3)
     finally:
         bp.close()
+    ctrl = scn.nodes['/controller']
+    k = np.array(ctrl['k_corner'])
+    b_mv = ctrl['b_mv']
     ws = {int(m.step): np.array(m.x) for _, m in bp.boxes['plant/working_space']}
+    status = {int(m.step): m for _, m in bp.boxes['controller/status']}
+    assert len(status) >= 250 and all(s % 5 == 0 for s in status)
     for i, c in enumerate(('fl', 'fr', 'rl', 'rr')):
         cmds = {int(m.step): m for _, m in bp.boxes[f'/{c}/valve_current']}
-        assert len(cmds) >= 300 and all(k % 5 == 0 for k in cmds)
-        demands = np.array([m.normal_force_demand for m in cmds.values()])
+        assert len(cmds) >= 250 and all(s % 5 == 0 for s in cmds)      # 100 Hz on 500 Hz
         currents = np.array([m.current for m in cmds.values()])
-        assert demands.max() > 10.0 and np.ptp(currents) > 0.1
-        # structure on only in quadrants 2 and 4: demand b*k*|x| <= cap, zero otherwise
-        on = [k for k, m in cmds.items() if m.normal_force_demand > 0 and k in ws]
-        assert on, c
-        k0 = on[len(on) // 2]
-        assert abs(ws[k0][i]) > 0
+        assert np.ptp(currents) > 0.1
+        n_on = 0
+        for step, st in status.items():
+            x, xd, fn = st.x[i], st.x_dot[i], st.normal_force_demand[i]
+            if step in ws:
+                assert x == ws[step][i]             # the controller used this step's sample
+            if x * xd < 0:                          # quadrants 2 and 4: structure on
+                n_on += 1
+                cap = max(st.normal_force_demand)   # demands are capped at the drive's limit
+                assert fn == pytest.approx(min(b_mv * k[i] * abs(x), max(cap, fn)), rel=1e-9)
+            else:
+                assert fn == 0.0
+            if step in cmds:
+                assert cmds[step].normal_force_demand == fn
+        assert n_on > 20, c

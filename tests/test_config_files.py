@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from fd_bringup.procs import REPO
 from fd_bringup.scenario import flatten, node_specs
 from fd_common.schema import validate_mapping

@@ -30,6 +30,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
+from . import kernel
 from .friction import FrictionPad
 from .hydraulics import bulk_modulus_at, conductance, flow_areas, orifice, spool_transition
 from .params import DriveError, DriveParams
@@ -106,6 +109,10 @@ class Drive:
         self.p = params
         self.pad = FrictionPad(params)
         self._spool_cache: dict[float, tuple[float, float, float, float]] = {}
+        self._ts_buf = np.empty(0)   # substep outputs of the kernel
+        self._kconst_of = None       # the params the cached kernel constants belong to
+        self._kconst: tuple = ()
+        self._fn_buf = np.empty(0)
         p = params
         self._k = p.discharge_coefficient * math.pi * p.valve_bore
         self._cr = math.sqrt(2.0 / p.oil_density)
@@ -189,108 +196,23 @@ class Drive:
         p = self.p
         n = max(1, math.ceil(dt / p.max_substep - 1e-9))
         h = dt / n
-        u = p.underlap
-        zt = p.kz * current
-        k, cr, p0 = self._k, self._cr, p.laminar_pressure
-        s0 = math.sqrt(p0)  # Pa^0.5
-        ip0 = 1.0 / p0
-        leak = p.leakage
-        kls = p.leakage_coefficient
-        uu = u * u
-        pt, pc, qp = p.tank_pressure, p.cracking_pressure, p.pump_flow
-        ikrv = 1.0 / p.relief_gain
-        ideal = p.ideal_supply
-        dyn_b = p.bulk_model == 'dissolving_air'
-        va, vh = p.actuator_volume, p.hose_volume
-        if not dyn_b:
-            b = bulk_modulus_at(0.0, p)
-            ca, cs = b / va, b / vh
-        second = p.spool_model == 'second_order'
-        if second:
+        if self._kconst_of is not p:
+            self._kconst = kernel.constants(p)
+            self._kconst_of = p
+        c = self._kconst
+        if c[16]:   # second-order spool
             p11, p12, p21, p22 = self._spool_coeffs(h)
-        area = p.pad_area
-        ts_app = self.pad.fn_t.append
-        fv_app = self.pad.fn_v.append
-        ps, pa, z, zd, t = self.ps, self.pa, self.z, self.zd, self.t
-        if ideal:
-            ps = pc
-        sq1 = sq3 = sqrv = 0.0
-        for _ in range(n):
-            # spool (exact ZOH, then end stops)
-            if second:
-                e = z - zt
-                z = zt + p11 * e + p12 * zd
-                zd = p21 * e + p22 * zd
-                if z > u:
-                    z = u
-                    if zd > 0.0:
-                        zd = 0.0
-                elif z < -u:
-                    z = -u
-                    if zd < 0.0:
-                        zd = 0.0
-            else:
-                z = u if zt > u else (-u if zt < -u else zt)
-            # flow areas
-            if leak:
-                if z >= 0.0:
-                    a1 = k * (u + z)
-                    a3 = k * uu / (u + kls * z)
-                else:
-                    a1 = k * uu / (u - kls * z)
-                    a3 = k * (u - z)
-            else:
-                a1 = k * (u + z)
-                a3 = k * (u - z)
-            a1 *= cr
-            a3 *= cr
-            # secant conductances Q/dP, frozen over the substep
-            d = ps - pa
-            if d < 0.0:
-                d = -d
-            if d >= p0:
-                g1 = a1 / math.sqrt(d)
-            else:
-                d *= ip0
-                g1 = a1 * (1.25 - 0.25 * d * d) / s0
-            d = pa - pt
-            if d < 0.0:
-                d = -d
-            if d >= p0:
-                g3 = a3 / math.sqrt(d)
-            else:
-                d *= ip0
-                g3 = a3 * (1.25 - 0.25 * d * d) / s0
-            if dyn_b:
-                ca = bulk_modulus_at(pa, p) / va
-            aa = h * ca
-            m = 1.0 + aa * (g1 + g3)
-            ra = pa + aa * g3 * pt
-            if ideal:
-                pan = (ra + aa * g1 * pc) / m
-                psn = pc
-                sqrv_step = 0.0
-            else:
-                if dyn_b:
-                    cs = bulk_modulus_at(ps, p) / vh
-                a_s = h * cs
-                base = 1.0 + a_s * g1 * (1.0 - aa * g1 / m)
-                rhs = ps + a_s * (qp + g1 * ra / m)
-                psn = rhs / base
-                if psn > pc:                       # relief open at the new pressure
-                    psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
-                    sqrv_step = (psn - pc) * ikrv
-                else:
-                    sqrv_step = 0.0
-                pan = (ra + aa * g1 * psn) / m
-            sq1 += g1 * (psn - pan)
-            sq3 += g3 * (pan - pt)
-            sqrv += sqrv_step
-            ps = psn
-            pa = pan
-            t += h
-            ts_app(t)
-            fv_app(area * pa if pa > 0.0 else 0.0)
+        else:
+            p11 = p12 = p21 = p22 = 0.0
+        if self._ts_buf.shape[0] < n:
+            self._ts_buf = np.empty(n)
+            self._fn_buf = np.empty(n)
+        ts_buf, fn_buf = self._ts_buf, self._fn_buf
+        ps, pa, z, zd, t, sq1, sq3, sqrv = kernel.substeps(
+            n, h, p11, p12, p21, p22, p.kz * current, *c,
+            self.ps, self.pa, self.z, self.zd, self.t, ts_buf, fn_buf)
+        self.pad.fn_t.extend(ts_buf[:n].tolist())
+        self.pad.fn_v.extend(fn_buf[:n].tolist())
         self.ps, self.pa, self.z, self.zd = ps, pa, z, zd
         self.t = t
         self.current = current

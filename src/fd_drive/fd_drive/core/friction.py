@@ -29,6 +29,7 @@ Before the first sample the histories are taken as constant.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections import deque
 
 from .params import DriveParams
@@ -57,8 +58,9 @@ class FrictionPad:
 
     def __init__(self, p: DriveParams) -> None:
         self.p = p
-        self.fn_t: deque[float] = deque()     # s, time stamps of the Fn history
-        self.fn_v: deque[float] = deque()     # N, Fn history
+        self.fn_t: list[float] = []           # s, time stamps of the Fn history
+        self.fn_v: list[float] = []           # N, Fn history
+        self._i0 = 0                          # first live entry of fn_t / fn_v
         self._v_t: deque[float] = deque()     # s, time stamps of the velocity history
         self._v_v: deque[float] = deque()     # m/s, velocity history
         self.reset(0.0, 0.0)
@@ -82,6 +84,7 @@ class FrictionPad:
         self.fn_v.clear()
         self.fn_t.append(t)
         self.fn_v.append(fn)
+        self._i0 = 0
         self._v_t.clear()
         self._v_v.clear()
         # seven-parameter state
@@ -95,27 +98,33 @@ class FrictionPad:
 
     # -- histories -----------------------------------------------------------------------
     def trim(self, t: float) -> None:
-        """Drop normal-force samples no longer needed for queries at or after ``t`` [s]."""
-        tq = t - self.p.tau_l
-        ts, vs = self.fn_t, self.fn_v
-        while len(ts) > 2 and ts[1] <= tq:
-            ts.popleft()
-            vs.popleft()
+        """Drop normal-force samples no longer needed for queries at or after ``t`` [s].
+
+        The history is a list with a moving start index (bisection, no per-sample pops);
+        the dead head is cut off in bulk now and then.
+        """
+        ts = self.fn_t
+        i = bisect_right(ts, t - self.p.tau_l, self._i0) - 1
+        i = min(i, len(ts) - 2)
+        if i > self._i0:
+            self._i0 = i
+            if i > 4096:
+                del ts[:i]
+                del self.fn_v[:i]
+                self._i0 = 0
 
     def delayed_normal_force(self, t: float) -> float:
         """Normal force at ``t - tau_l`` [N] (linear interpolation of the history)."""
+        self.trim(t)
         tq = t - self.p.tau_l
-        ts, vs = self.fn_t, self.fn_v
-        while len(ts) > 2 and ts[1] <= tq:
-            ts.popleft()
-            vs.popleft()
-        t0 = ts[0]
-        if tq <= t0 or len(ts) == 1:
-            return vs[0]
-        t1 = ts[1]
+        ts, vs, i0 = self.fn_t, self.fn_v, self._i0
+        t0 = ts[i0]
+        if tq <= t0 or len(ts) - i0 == 1:
+            return vs[i0]
+        t1 = ts[i0 + 1]
         if tq >= t1:
-            return vs[1]
-        return vs[0] + (vs[1] - vs[0]) * (tq - t0) / (t1 - t0)
+            return vs[i0 + 1]
+        return vs[i0] + (vs[i0 + 1] - vs[i0]) * (tq - t0) / (t1 - t0)
 
     def _record_velocity(self, t: float, v: float) -> None:
         vt, vv = self._v_t, self._v_v

@@ -16,8 +16,9 @@ from fd_msgs.msg import ValveCommand, WorkingSpace  # noqa: E402
 
 
 def test_runtime_law_change_is_accepted_validated_and_bumpless():
-    from fd_bringup import procs
     from fd_controller.node import ControllerNode
+
+    from fd_bringup import procs
     domain = procs.allocate_domain()
     procs.apply_ros_env(domain)
     ctx = rclpy.Context()

@@ -570,7 +570,7 @@ def one_line(exc: BaseException) -> str:
 
 def make_executor(kind: str, context=None):
     """``events`` → rclpy.experimental.EventsExecutor (2-4x cheaper here); ``single`` →
-    SingleThreadedExecutor. MultiThreadedExecutor is deliberately not offered (it loses
+    SingleThreadedExecutor. The multi-threaded executor is deliberately not offered (it loses
     messages and adds ~18 ms latency on these machines)."""
     if kind == 'events':
         from rclpy.experimental import EventsExecutor

@@ -66,3 +66,18 @@ def test_bad_scenario_and_bad_yaml_are_one_line_errors(tmp_path):
     worse.write_text('road:\n  ros__parameters: {speed: -5.0}\n')
     out = _run('run', '--params', str(worse))
     assert out.returncode == 2 and 'speed' in out.stderr and 'Traceback' not in out.stderr
+
+
+def test_run_records_a_bag_that_regresses_and_reports(tmp_path):
+    """The user's path: fdsim run (lockstep, recorded) → fdsim regress → fdsim report."""
+    out = _run('run', '--scenario', 'quarter_car_bump_20', '--duration', '1.0', '--out',
+               str(tmp_path / 'r'), timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    bag = tmp_path / 'r' / 'bag'
+    assert (bag / 'metadata.yaml').exists() and (bag / 'run_metadata.json').exists()
+    out = _run('regress', str(bag), timeout=300)
+    assert out.returncode == 0 and 'PASS' in out.stdout + out.stderr, out.stderr[-2000:]
+    out = _run('report', str(tmp_path / 'r'), timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert (tmp_path / 'r' / 'report' / 'report.md').exists()
+    assert list((tmp_path / 'r' / 'report').glob('*.png'))

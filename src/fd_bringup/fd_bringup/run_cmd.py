@@ -33,9 +33,13 @@ def git_revision() -> str:
 
 
 def run_metadata(scn: Scenario, mode: str, process_model: str) -> dict[str, Any]:
+    """What a recording stores about its run: the graph (every node's full parameter set),
+    the scenario, the seed, the mode and the git revision."""
+    from fd_bringup.graph import describe
+    graph = describe(scn, mode=mode, record=None)
     return {'scenario': scn.as_dict(), 'seed': scn.seed, 'mode': mode,
             'process_model': process_model, 'git_revision': git_revision(),
-            'created_unix': time.time()}
+            'created_unix': time.time(), 'nodes': graph['nodes']}
 
 
 def recorder_params(out_dir: Path, meta: dict[str, Any], storage: str = 'mcap') -> dict[str, Any]:

@@ -32,9 +32,11 @@ def test_realtime_rate_within_2_percent(launch, probe):
     box = probe.subscribe(RoadProfile, 'road/profile')
     assert probe.spin_until(lambda: len(box) > 10, 30.0), 'no road/profile'
     probe.spin_for(1.0)  # settle (late-joiner backlog drained)
-    n0, t0 = len(box), time.monotonic()
+    # the publisher's own sample counter over 5 s: the rate it achieved, independent of how
+    # many samples this observer took on a loaded machine
+    s0, t0 = box[-1][1].step, time.monotonic()
     probe.spin_for(5.0)
-    rate = (len(box) - n0) / (time.monotonic() - t0)
+    rate = (box[-1][1].step - s0) / (time.monotonic() - t0)
     assert abs(rate - 500.0) <= 0.02 * 500.0, rate
     msg = box[-1][1]
     assert msg.header.stamp.sec > 0 and len(msg.z0) == 4

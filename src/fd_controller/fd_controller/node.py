@@ -145,16 +145,17 @@ class ControllerNode(FdNode):
                         refused=self.bad_inputs)
 
     def _on_ws(self, msg: WorkingSpace) -> None:
+        step = int(msg.step)
+        if self.lockstep and step % self.decim:
+            return                       # not a controller sample: nothing to do
         x = np.asarray(msg.x, dtype=float)
         valid = np.asarray(msg.valid, dtype=bool) & np.isfinite(x)
         if not np.all(np.isfinite(x)):
             self._refuse('plant/working_space with non-finite values (corners set invalid)')
             x = np.where(np.isfinite(x), x, 0.0)
-        step = int(msg.step)
         if self.lockstep:
-            if step % self.decim == 0:
-                self.inbox.put('ws', step, (x, valid))
-                self._try_sample()
+            self.inbox.put('ws', step, (x, valid))
+            self._try_sample()
         elif self.ws_watch.fresh(self._now(), step):
             self.x, self.valid = x, valid
             self.ws_step = step

@@ -187,6 +187,7 @@ class FdNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self.refused: list[str] = []
+        self.bad_inputs = 0        # malformed input messages refused (refuse_input)
         self.mode: str = self.values['time_mode']
         self.lockstep = self.mode == 'lockstep'
         self.rate: float = self.values['rate']
@@ -361,6 +362,14 @@ class FdNode(Node):
             ns = step * self.exchange_dt_ns
             return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
         return self.get_clock().now().to_msg()
+
+    # malformed inputs -----------------------------------------------------------------
+    def refuse_input(self, what: str) -> None:
+        """Count a refused (malformed) input message and report it on /diagnostics."""
+        self.bad_inputs += 1
+        self.set_status('inputs', DiagnosticStatus.WARN,
+                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
+                        refused=self.bad_inputs)
 
     # diagnostics ------------------------------------------------------------------------
     def set_status(self, key: str, level: int | bytes, message: str, **values: Any) -> None:

@@ -32,7 +32,6 @@ import math
 from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import StepInbox, decimation
 from fd_common.node import CORNERS, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
@@ -90,7 +89,6 @@ class ControllerNode(FdNode):
         self.x = np.zeros(4)
         self.valid = np.zeros(4, dtype=bool)
         self.sample_k = 0
-        self.bad_inputs = 0
         self.ws_watch = InputWatch('plant/working_space', self.values['stale_timeout'],
                                    self.values['recover_count'])
         self.watched_subscription(WorkingSpace, 'plant/working_space', self._on_ws,
@@ -138,12 +136,6 @@ class ControllerNode(FdNode):
         self.get_logger().info(f'controller now {cp.law} ({", ".join(sorted(changed))})')
 
     # callbacks --------------------------------------------------------------------------
-    def _refuse(self, what: str) -> None:
-        self.bad_inputs += 1
-        self.set_status('inputs', DiagnosticStatus.WARN,
-                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
-                        refused=self.bad_inputs)
-
     def _on_ws(self, msg: WorkingSpace) -> None:
         step = int(msg.step)
         if self.lockstep and step % self.decim:
@@ -151,7 +143,7 @@ class ControllerNode(FdNode):
         x = np.asarray(msg.x, dtype=float)
         valid = np.asarray(msg.valid, dtype=bool) & np.isfinite(x)
         if not np.all(np.isfinite(x)):
-            self._refuse('plant/working_space with non-finite values (corners set invalid)')
+            self.refuse_input('plant/working_space with non-finite values (corners set invalid)')
             x = np.where(np.isfinite(x), x, 0.0)
         if self.lockstep:
             self.inbox.put('ws', step, (x, valid))
@@ -163,7 +155,7 @@ class ControllerNode(FdNode):
     def _on_state(self, msg: VehicleState) -> None:
         step = int(msg.step)
         if not message_finite(msg, _STATE_FLOATS):
-            self._refuse('plant/state with non-finite values (previous state held)')
+            self.refuse_input('plant/state with non-finite values (previous state held)')
             msg = self._good_state if self._good_state is not None else VehicleState(
                 corner_acc=[0.0] * 4, corner_vel=[0.0] * 4, unsprung_vel=[0.0] * 4)
         else:
@@ -178,7 +170,7 @@ class ControllerNode(FdNode):
     def _on_drive_state(self, i: int, msg: DriveState) -> None:
         pa = float(msg.actuator_pressure)
         if not message_finite(msg, _DRIVE_STATE_FLOATS):
-            self._refuse(f'{CORNERS[i]}/drive_state with non-finite values (pressure unknown)')
+            self.refuse_input(f'{CORNERS[i]}/drive_state with non-finite values (pressure unknown)')
             pa = float('nan')
         if self.lockstep:
             nxt = int(msg.step) + 1    # the state after step j is the input of step j+1

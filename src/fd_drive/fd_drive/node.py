@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import StepInbox, decimation
 from fd_common.node import FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
@@ -65,7 +64,6 @@ class DriveNode(FdNode):
         self.x = 0.0
         self.x_dot = 0.0
         self.step_k = 0
-        self.bad_inputs = 0
         self.safe = not self.lockstep
         self.pub_force = self.watched_publisher(FrictionForce, 'friction_force')
         self.pub_state = self.create_publisher(DriveState, 'drive_state', self.qos)
@@ -100,17 +98,11 @@ class DriveNode(FdNode):
                 f'valve stuck fault {"on" if values["fault.stuck"] else "off"}')
 
     # inputs -----------------------------------------------------------------------------
-    def _refuse(self, what: str) -> None:
-        self.bad_inputs += 1
-        self.set_status('inputs', DiagnosticStatus.WARN,
-                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
-                        refused=self.bad_inputs)
-
     def _on_command(self, msg: ValveCommand) -> None:
         i = float(msg.current)
         ok = math.isfinite(i) and math.isfinite(float(msg.normal_force_demand))
         if not ok:
-            self._refuse('valve_current with non-finite fields (safe current used)')
+            self.refuse_input('valve_current with non-finite fields (safe current used)')
             i = self.safe_current
         i = max(-self.p.rated_current, min(self.p.rated_current, i))
         if self.lockstep:
@@ -124,7 +116,7 @@ class DriveNode(FdNode):
     def _on_motion(self, msg: DamperMotion) -> None:
         x, xd = float(msg.x), float(msg.x_dot)
         if not (math.isfinite(x) and math.isfinite(xd)):
-            self._refuse('damper_motion not finite (previous motion held)')
+            self.refuse_input('damper_motion not finite (previous motion held)')
             x, xd = self.x, self.x_dot
         if self.lockstep:
             self.inbox.put('motion', int(msg.step), (x, xd))

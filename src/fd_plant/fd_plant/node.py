@@ -30,7 +30,6 @@ import math
 from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import StepInbox
 from fd_common.node import CORNERS, QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
@@ -65,7 +64,6 @@ class PlantNode(FdNode):
         self.road = np.zeros(4)
         self.road_dot = np.zeros(4)
         self.step_k = 0
-        self.bad_inputs = 0
         self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', self.qos)
                            for c in CORNERS]
         self.pub_ws = self.watched_publisher(WorkingSpace, 'plant/working_space')
@@ -117,17 +115,11 @@ class PlantNode(FdNode):
         apply_sensor_faults(self.sensor, values)
 
     # inputs -----------------------------------------------------------------------------
-    def _refuse(self, what: str) -> None:
-        self.bad_inputs += 1
-        self.set_status('inputs', DiagnosticStatus.WARN,
-                        f'refused {self.bad_inputs} malformed input(s), last: {what}',
-                        refused=self.bad_inputs)
-
     def _on_road(self, msg: RoadProfile) -> None:
         z0 = np.asarray(msg.z0, dtype=float)
         zd = np.asarray(msg.z0_dot, dtype=float)
         if not (np.all(np.isfinite(z0)) and np.all(np.isfinite(zd))):
-            self._refuse('road/profile with non-finite values (previous profile held)')
+            self.refuse_input('road/profile with non-finite values (previous profile held)')
             z0, zd = self.road.copy(), self.road_dot.copy()
         if self.lockstep:
             self.inbox.put('road', int(msg.step), (z0, zd))
@@ -139,7 +131,7 @@ class PlantNode(FdNode):
         f = float(msg.friction_force)
         ok = math.isfinite(f) and math.isfinite(float(msg.normal_force))
         if not ok:
-            self._refuse(f'{CORNERS[i]}/friction_force not finite (taken as 0)')
+            self.refuse_input(f'{CORNERS[i]}/friction_force not finite (taken as 0)')
             f = 0.0
         if self.lockstep:
             self.inbox.put(CORNERS[i], int(msg.step), f)

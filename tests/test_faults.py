@@ -61,8 +61,10 @@ def test_yaml_fault_schedule_kill_restart_dropout_and_drop(domain, tmp_path: Pat
     controller zeroes that corner), all /fl/valve_current messages dropped by the relay (the
     fl drive reports and vents), and /rr/drive SIGKILLed mid-run (the plant reports the stale
     corner and applies 0 N there; the restarted drive rejoins). The run itself completes."""
-    # 9 s: the drive killed at 2.5 s restarts at 3.5 s and needs a few seconds to start up
-    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=9.0, mode='realtime')
+    # 14 s: the drive killed at 2.5 s restarts at 3.5 s; on a loaded machine its start-up and
+    # rediscovery can take several seconds (the strict 2 s rejoin criterion is checked by
+    # scripts/watchdog_trials.py and `fdsim reliability`, not here)
+    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=14.0, mode='realtime')
     res, rep = run_with_faults(scn, mode='realtime', out_dir=tmp_path / 'run', domain=domain,
                                log=lambda s: None, print_table=False)
     assert res.wall_time >= 6.0

@@ -83,6 +83,16 @@ class _Valve:
         self.pad = FrictionPad(p)
 
 
+def _state_field(i: int, doc: str) -> property:
+    """A float attribute stored in element ``i`` of the drive's kernel state vector."""
+    def get(self: Drive) -> float:
+        return float(self._st[i])
+
+    def put(self: Drive, value: float) -> None:
+        self._st[i] = value
+    return property(get, put, doc=doc)
+
+
 def _check_dt(dt: float) -> None:
     if not (dt > 0.0 and math.isfinite(dt)):
         raise DriveError(f'dt: {dt!r} s must be a finite number > 0')
@@ -106,17 +116,55 @@ class Drive:
 
     def __init__(self, params: DriveParams, current: float | None = None) -> None:
         params.check()
+        #: state vector of the compiled kernels: ps, pa, z, z_dot, t, q1/q3/qrv means
+        self._st = np.zeros(kernel.N_STATE)
         self.p = params
         self.pad = FrictionPad(params)
-        self._spool_cache: dict[float, tuple[float, float, float, float]] = {}
-        self._ts_buf = np.empty(0)   # substep outputs of the kernel
-        self._kconst_of = None       # the params the cached kernel constants belong to
-        self._kconst: tuple = ()
-        self._fn_buf = np.empty(0)
-        p = params
+        self._spool_cache: dict[float, np.ndarray] = {}
+        self._configure(params)
+        self.reset(current)
+
+    def _configure(self, p: DriveParams) -> None:
+        self._kc = kernel.constants_array(p)
+        self._kz = p.kz
         self._k = p.discharge_coefficient * math.pi * p.valve_bore
         self._cr = math.sqrt(2.0 / p.oil_density)
-        self.reset(current)
+
+    # state, stored in the kernels' vector (floats in, floats out) ------------------------
+    ps = _state_field(0, 'Supply pressure [Pa] (gauge).')
+    pa = _state_field(1, 'Actuator pressure [Pa] (gauge).')
+    z = _state_field(2, 'Spool position [m] (+ opens supply -> actuator).')
+    zd = _state_field(3, 'Spool velocity [m/s].')
+    t = _state_field(4, 'Drive clock [s] (sum of the dt advanced since reset).')
+    _q1m = _state_field(5, 'Mean supply -> actuator flow over the last advance [m^3/s].')
+    _q3m = _state_field(6, 'Mean actuator -> tank flow over the last advance [m^3/s].')
+    _qrvm = _state_field(7, 'Mean relief flow over the last advance [m^3/s].')
+
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(st, c)``: the state and constant vectors the compiled kernels work on
+        (:mod:`fd_drive.core.kernel`); shared, not copies."""
+        return self._st, self._kc
+
+    def spool_coefficients(self, h: float) -> np.ndarray:
+        """Spool ZOH transition ``[p11, p12, p21, p22]`` for a substep ``h`` [s] (zeros for the
+        static spool), as :meth:`advance` uses it."""
+        c = self._spool_cache.get(h)
+        if c is None:
+            if len(self._spool_cache) > 64:
+                self._spool_cache.clear()
+            if self.p.spool_model == 'second_order':
+                c = np.array(spool_transition(self.p.spool_wn, self.p.spool_damping, h),
+                             dtype=float)
+            else:
+                c = np.zeros(4)
+            self._spool_cache[h] = c
+        return c
+
+    @staticmethod
+    def substep_count(p: DriveParams, dt: float) -> tuple[int, float]:
+        """``(n, h)``: the ``n = ceil(dt/max_substep)`` equal substeps of ``h = dt/n`` [s]."""
+        n = max(1, math.ceil(dt / p.max_substep - 1e-9))
+        return n, dt / n
 
     # ------------------------------------------------------------------------------------
     def reset(self, current: float | None = None, *, t: float = 0.0) -> None:
@@ -147,8 +195,7 @@ class Drive:
         self.p = params
         self.pad.p = params
         self._spool_cache.clear()
-        self._k = params.discharge_coefficient * math.pi * params.valve_bore
-        self._cr = math.sqrt(2.0 / params.oil_density)
+        self._configure(params)
         u = params.underlap
         self.z = max(-u, min(u, self.z))
 
@@ -172,52 +219,36 @@ class Drive:
             ``Fd = -mu*Fn(t - tauL)*sgn(x_dot)`` under the default law and memory, and
             ``Fn(t)`` (undelayed, as a pad load cell would read it).
         """
+        pad = self.pad
+        if pad.compiled:
+            ht, hv, hidx, fp = pad.history_buffers()
+            fd, fn = kernel.drive_output(self._st, self._kc, ht, hv, hidx, fp, x_dot)
+            return float(fd), float(fn)
         fn = self.p.pad_area * self.pa if self.pa > 0.0 else 0.0
-        return self.pad.force(self.t, x, x_dot, fn), fn
-
-    def _spool_coeffs(self, h: float) -> tuple[float, float, float, float]:
-        c = self._spool_cache.get(h)
-        if c is None:
-            if len(self._spool_cache) > 64:
-                self._spool_cache.clear()
-            c = spool_transition(self.p.spool_wn, self.p.spool_damping, h)
-            self._spool_cache[h] = c
-        return c
+        return pad.force(self.t, x, x_dot, fn), fn
 
     def advance(self, current: float, x_dot: float, dt: float) -> None:
         """Integrate the hydraulics over ``dt`` [s] with the drive ``current`` [A] held.
 
         ``x_dot`` [m/s] is accepted for friction laws with velocity state (unused by the
-        hydraulics). Substeps: ``ceil(dt/max_substep)``.
+        hydraulics). Substeps: ``ceil(dt/max_substep)`` (:meth:`substep_count`), run by
+        :func:`fd_drive.core.kernel.drive_advance`, which also appends the normal-force
+        samples to the pad's history and trims it.
         """
         _check_dt(dt)
         current = float(current)
         _check_current(current)
         p = self.p
-        n = max(1, math.ceil(dt / p.max_substep - 1e-9))
-        h = dt / n
-        if self._kconst_of is not p:
-            self._kconst = kernel.constants(p)
-            self._kconst_of = p
-        c = self._kconst
-        if c[16]:   # second-order spool
-            p11, p12, p21, p22 = self._spool_coeffs(h)
-        else:
-            p11 = p12 = p21 = p22 = 0.0
-        if self._ts_buf.shape[0] < n:
-            self._ts_buf = np.empty(n)
-            self._fn_buf = np.empty(n)
-        ts_buf, fn_buf = self._ts_buf, self._fn_buf
-        ps, pa, z, zd, t, sq1, sq3, sqrv = kernel.substeps(
-            n, h, p11, p12, p21, p22, p.kz * current, *c,
-            self.ps, self.pa, self.z, self.zd, self.t, ts_buf, fn_buf)
-        self.pad.fn_t.extend(ts_buf[:n].tolist())
-        self.pad.fn_v.extend(fn_buf[:n].tolist())
-        self.ps, self.pa, self.z, self.zd = ps, pa, z, zd
-        self.t = t
+        n, h = self.substep_count(p, dt)
+        sp = self.spool_coefficients(h)
+        pad = self.pad
+        zt = self._kz * current
+        while True:
+            ht, hv, hidx, _ = pad.history_buffers()
+            if kernel.drive_advance(self._st, self._kc, sp, zt, n, h, ht, hv, hidx, p.tau_l):
+                break
+            pad.reserve(n)
         self.current = current
-        self._q1m, self._q3m, self._qrvm = sq1 / n, sq3 / n, sqrv / n
-        self.pad.trim(t)
 
     def _flows(self) -> tuple[float, float, float]:
         p = self.p
@@ -403,8 +434,7 @@ class SharedSupplyDrives:
                 v.q1m += g1 * (psn - pan)
                 v.q3m += g3 * (pan - v.p.tank_pressure)
                 v.pa = pan
-                v.pad.fn_t.append(t + h)
-                v.pad.fn_v.append(v.p.pad_area * pan if pan > 0.0 else 0.0)
+                v.pad.push(t + h, v.p.pad_area * pan if pan > 0.0 else 0.0)
             sqrv += qrv
             ps = psn
             t += h

@@ -24,19 +24,30 @@ The memory ``tauL`` (``friction_memory``): ``normal_force`` -> ``Fn_m = Fn(t - t
 substep of the drive and interpolated linearly; the velocity history is sampled at the
 exchange instants (the calls of :meth:`FrictionPad.force`) and held (zero-order hold).
 Before the first sample the histories are taken as constant.
+
+Implementation: the normal-force history lives in float64 buffers handled by the compiled
+functions of :mod:`fd_drive.core.kernel` (trim, linear interpolation, append), and the
+coulomb and stribeck laws with an undelayed velocity (``normal_force`` memory, the default)
+are evaluated there too (:func:`~fd_drive.core.kernel.pad_force`), so the drive nodes and the
+batch engine run one implementation. The velocity history and the seven-parameter law stay
+in Python.
 """
 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections import deque
 
+import numpy as np
+
+from . import kernel
 from .params import DriveParams
 
 __all__ = ['FrictionPad', 'sgn']
 
 _T_TOL = 1e-9   # s, tolerance when matching history time stamps
+_MIN_CAPACITY = 1024
+_MAX_PREALLOC = 1 << 16
 
 
 def sgn(v: float, v_eps: float = 0.0) -> float:
@@ -57,12 +68,13 @@ class FrictionPad:
     """
 
     def __init__(self, p: DriveParams) -> None:
-        self.p = p
-        self.fn_t: list[float] = []           # s, time stamps of the Fn history
-        self.fn_v: list[float] = []           # N, Fn history
-        self._i0 = 0                          # first live entry of fn_t / fn_v
+        # normal-force history: samples (ht[i], hv[i]) for hidx[0] <= i < hidx[1] (s, N)
+        self._ht = np.zeros(_MIN_CAPACITY)
+        self._hv = np.zeros(_MIN_CAPACITY)
+        self._hidx = np.zeros(2, dtype=np.int64)
         self._v_t: deque[float] = deque()     # s, time stamps of the velocity history
         self._v_v: deque[float] = deque()     # m/s, velocity history
+        self.p = p
         self.reset(0.0, 0.0)
 
     @property
@@ -77,14 +89,37 @@ class FrictionPad:
             p.friction_model != 'seven_parameter'
         self._delay_v = p.friction_memory in ('velocity_sign', 'both') or \
             p.friction_model == 'seven_parameter'
+        self._fp = kernel.friction_array(p)
+        #: True when :func:`fd_drive.core.kernel.pad_force` evaluates this pad's law
+        self.compiled = bool(self._fp[0] >= 0.0) and not self._delay_v
+        # room for about two live windows of the tau_l delay (the buffers also grow on demand)
+        need = min(2 * (int(math.ceil(p.tau_l / p.max_substep)) + 64), _MAX_PREALLOC)
+        if self._ht.shape[0] < need:
+            self._grow(need - self._ht.shape[0])
+
+    @property
+    def fn_t(self) -> list[float]:
+        """Time stamps [s] of the live normal-force history (a copy)."""
+        i0, n = self._hidx
+        return self._ht[i0:n].tolist()
+
+    @property
+    def fn_v(self) -> list[float]:
+        """Normal forces [N] of the live normal-force history (a copy)."""
+        i0, n = self._hidx
+        return self._hv[i0:n].tolist()
+
+    def history_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays the compiled kernels work on: ``(ht, hv, hidx, fp)`` (see
+        :mod:`fd_drive.core.kernel`); shared, not copies."""
+        return self._ht, self._hv, self._hidx, self._fp
 
     def reset(self, t: float, fn: float) -> None:
         """Clear the histories; the normal force has been ``fn`` [N] up to time ``t`` [s]."""
-        self.fn_t.clear()
-        self.fn_v.clear()
-        self.fn_t.append(t)
-        self.fn_v.append(fn)
-        self._i0 = 0
+        self._ht[0] = t
+        self._hv[0] = fn
+        self._hidx[0] = 0
+        self._hidx[1] = 1
         self._v_t.clear()
         self._v_v.clear()
         # seven-parameter state
@@ -97,34 +132,39 @@ class FrictionPad:
         self._last_v = 0.0              # m/s
 
     # -- histories -----------------------------------------------------------------------
-    def trim(self, t: float) -> None:
-        """Drop normal-force samples no longer needed for queries at or after ``t`` [s].
+    def _grow(self, m: int) -> None:
+        """Enlarge the history buffers so that ``m`` more samples fit after the live ones."""
+        i0, n = (int(v) for v in self._hidx)
+        live = n - i0
+        cap = max(2 * self._ht.shape[0], live + m + _MIN_CAPACITY)
+        ht = np.zeros(cap)
+        hv = np.zeros(cap)
+        ht[:live] = self._ht[i0:n]
+        hv[:live] = self._hv[i0:n]
+        self._ht, self._hv = ht, hv
+        self._hidx[0] = 0
+        self._hidx[1] = live
 
-        The history is a list with a moving start index (bisection, no per-sample pops);
-        the dead head is cut off in bulk now and then.
-        """
-        ts = self.fn_t
-        i = bisect_right(ts, t - self.p.tau_l, self._i0) - 1
-        i = min(i, len(ts) - 2)
-        if i > self._i0:
-            self._i0 = i
-            if i > 4096:
-                del ts[:i]
-                del self.fn_v[:i]
-                self._i0 = 0
+    def reserve(self, m: int) -> None:
+        """Make room for ``m`` more normal-force samples (compacts or grows the buffers)."""
+        if not kernel.hist_reserve(self._ht, self._hv, self._hidx, m):
+            self._grow(m)
+
+    def push(self, t: float, fn: float) -> None:
+        """Append one normal-force sample ``fn`` [N] at time ``t`` [s] (after the last)."""
+        self.reserve(1)
+        n = int(self._hidx[1])
+        self._ht[n] = t
+        self._hv[n] = fn
+        self._hidx[1] = n + 1
+
+    def trim(self, t: float) -> None:
+        """Drop normal-force samples no longer needed for queries at or after ``t`` [s]."""
+        kernel.hist_trim(self._ht, self._hidx, t - self.p.tau_l)
 
     def delayed_normal_force(self, t: float) -> float:
         """Normal force at ``t - tau_l`` [N] (linear interpolation of the history)."""
-        self.trim(t)
-        tq = t - self.p.tau_l
-        ts, vs, i0 = self.fn_t, self.fn_v, self._i0
-        t0 = ts[i0]
-        if tq <= t0 or len(ts) - i0 == 1:
-            return vs[i0]
-        t1 = ts[i0 + 1]
-        if tq >= t1:
-            return vs[i0 + 1]
-        return vs[i0] + (vs[i0 + 1] - vs[i0]) * (tq - t0) / (t1 - t0)
+        return float(kernel.hist_delayed(self._ht, self._hv, self._hidx, t, self.p.tau_l))
 
     def _record_velocity(self, t: float, v: float) -> None:
         vt, vv = self._v_t, self._v_v
@@ -157,6 +197,9 @@ class FrictionPad:
         fn_now : float
             Present pad normal force Fn(t) [N].
         """
+        if self.compiled:
+            return float(kernel.pad_force(self._ht, self._hv, self._hidx, self._fp, t, v,
+                                          fn_now))
         p = self.p
         fn = self.delayed_normal_force(t) if self._delay_fn else fn_now
         if self._delay_v:

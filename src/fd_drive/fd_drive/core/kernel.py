@@ -1,14 +1,36 @@
-"""The substep loop of :meth:`fd_drive.core.drive.Drive.advance` as one plain function.
+"""Compiled numerics of the drive: the substep loop, the pad's normal-force history and the
+friction law, as plain functions on floats, ints and float64/int64 arrays.
 
-It is compiled with numba when numba is installed (``njit``, no fastmath, cached), else it
-runs as ordinary Python: the same source either way, and every caller (the drive nodes and the
-batch engine) goes through it, so a lockstep graph run and a batch run stay identical.
-Only float and int scalars and two float64 output arrays cross the boundary.
+They are compiled with numba when numba is installed (``njit``, no fastmath, cached), else they
+run as ordinary Python: the same source either way. Every caller goes through them: the drive
+nodes (through :class:`~fd_drive.core.drive.Drive` and
+:class:`~fd_drive.core.friction.FrictionPad`) and the batch engine (whose compiled loop calls
+these very functions), so a lockstep graph run and a batch run stay bit-identical. Without
+fastmath numba keeps the IEEE order of every operation, so a function gives the same bits
+called from Python or from another compiled function.
 
-Scheme (see :mod:`fd_drive.core.drive`): per substep, the spool's exact zero-order-hold
-transition and end-stop clip; the orifice secant conductances frozen at the start of the
-substep; one linearly implicit Euler step of the two pressures with the relief valve solved
-exactly; the pad normal force A*PA*H(PA) recorded at the end of the substep.
+Substep scheme (see :mod:`fd_drive.core.drive`): per substep, the spool's exact
+zero-order-hold transition and end-stop clip; the orifice secant conductances frozen at the
+start of the substep; one linearly implicit Euler step of the two pressures with the relief
+valve solved exactly; the pad normal force A*PA*H(PA) recorded at the end of the substep.
+
+Array layouts
+-------------
+drive state ``st`` (float64, :data:`N_STATE`)
+    ``[ps, pa, z, z_dot, t, q1_mean, q3_mean, qrv_mean]`` [Pa, Pa, m, m/s, s, m^3/s x3].
+constants ``c`` (float64, 22)
+    :func:`constants` as floats (booleans as 0.0/1.0); ``c[17]`` is the pad area [m^2].
+spool ``sp`` (float64, 4)
+    ZOH transition ``p11, p12, p21, p22`` of the spool for the substep (zeros if static).
+normal-force history ``ht, hv`` (float64, capacity) and ``hidx`` (int64, 2)
+    samples ``(ht[i], hv[i])`` [s, N] for ``hidx[0] <= i < hidx[1]``, times increasing;
+    ``hidx[0]`` is the first live sample (the last one at or before the oldest time still
+    queried), ``hidx[1]`` the end. The live window is moved to the front of the buffer when
+    the end is reached (:func:`hist_reserve`); the caller grows the buffer when even that
+    leaves no room.
+friction ``fp`` (float64, :data:`N_FRICTION`)
+    ``[law (0 coulomb, 1 stribeck), mu, mu_static, stribeck_velocity, stribeck_exponent,
+    viscous_coefficient, v_eps, tau_l, delay_fn (0/1)]``.
 """
 
 from __future__ import annotations
@@ -25,6 +47,13 @@ except ImportError:  # pragma: no cover - depends on the environment
     def _compile(fn):
         return fn
     COMPILED = False
+
+#: length of the drive state vector ``st``
+N_STATE = 8
+#: length of the friction parameter vector ``fp``
+N_FRICTION = 9
+#: friction law codes in ``fp[0]``
+LAW_CODES = {'coulomb': 0.0, 'stribeck': 1.0}
 
 
 def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp, ikrv, ideal,
@@ -133,8 +162,155 @@ _bulk = _compile(_bulk)
 substeps = _compile(_substeps)
 
 
+# ------------------------------------------------------------------ normal-force history
+def _hist_trim(ht, hidx, tq):
+    """Drop samples no longer needed for queries at or after ``tq`` [s].
+
+    ``hidx[0] <- max(hidx[0], min(bisect_right(ht, tq, hidx[0], hidx[1]) - 1, hidx[1] - 2))``:
+    the first live sample becomes the last one at or before ``tq`` (two samples always stay).
+    """
+    i0 = hidx[0]
+    n = hidx[1]
+    lo = i0
+    hi = n
+    while lo < hi:               # bisect_right
+        mid = (lo + hi) // 2
+        if tq < ht[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = lo - 1
+    if i > n - 2:
+        i = n - 2
+    if i > i0:
+        hidx[0] = i
+
+
+def _hist_value(ht, hv, hidx, tq):
+    """History value at ``tq`` [s]: linear interpolation between the first two live samples,
+    held constant before the first and after the second (call :func:`hist_trim` first)."""
+    i0 = hidx[0]
+    t0 = ht[i0]
+    if tq <= t0 or hidx[1] - i0 == 1:
+        return hv[i0]
+    t1 = ht[i0 + 1]
+    if tq >= t1:
+        return hv[i0 + 1]
+    return hv[i0] + (hv[i0 + 1] - hv[i0]) * (tq - t0) / (t1 - t0)
+
+
+def _hist_reserve(ht, hv, hidx, m):
+    """Make room for ``m`` more samples at the end; False if the buffer is too small.
+
+    Moves the live window to the front when the end of the buffer is reached.
+    """
+    i0 = hidx[0]
+    n = hidx[1]
+    cap = ht.shape[0]
+    if n + m <= cap:
+        return True
+    live = n - i0
+    if live + m > cap:
+        return False
+    for i in range(live):
+        ht[i] = ht[i0 + i]
+        hv[i] = hv[i0 + i]
+    hidx[0] = 0
+    hidx[1] = live
+    return True
+
+
+def _hist_delayed(ht, hv, hidx, t, tau):
+    """Value at ``t - tau`` [s] after trimming for that query time."""
+    tq = t - tau
+    hist_trim(ht, hidx, tq)
+    return hist_value(ht, hv, hidx, tq)
+
+
+hist_trim = _compile(_hist_trim)
+hist_value = _compile(_hist_value)
+hist_reserve = _compile(_hist_reserve)
+hist_delayed = _compile(_hist_delayed)
+
+
+# ------------------------------------------------------------------ friction law
+def _friction_law(fp, fn, vm, v):
+    """Coulomb or Stribeck friction force [N] on the body corner.
+
+    ``fn`` [N] is the (delayed) normal force, ``vm`` [m/s] the velocity whose sign is taken,
+    ``v`` [m/s] the present velocity (viscous term). ``sgn(0) = 0``, or ``tanh(vm/v_eps)``.
+    """
+    mu = fp[1]
+    v_eps = fp[6]
+    if v_eps > 0.0:
+        s = math.tanh(vm / v_eps)
+    else:
+        s = 1.0 if vm > 0.0 else (-1.0 if vm < 0.0 else 0.0)
+    if fp[0] == 0.0:
+        return -mu * fn * s
+    av = abs(vm) / fp[3]
+    coef = mu + (fp[2] - mu) * math.exp(-(av ** fp[4]))
+    return -fn * coef * s - fp[5] * v
+
+
+def _pad_force(ht, hv, hidx, fp, t, v, fn_now):
+    """Friction force [N] at time ``t`` [s] and velocity ``v`` [m/s]: ``Fn(t - tau_l)`` from
+    the history when ``fp[8]`` (reading (a)), else ``fn_now`` [N]; velocity undelayed."""
+    if fp[8] != 0.0:
+        fn = hist_delayed(ht, hv, hidx, t, fp[7])
+    else:
+        fn = fn_now
+    return friction_law(fp, fn, v, v)
+
+
+friction_law = _compile(_friction_law)
+pad_force = _compile(_pad_force)
+
+
+# ------------------------------------------------------------------ one drive
+def _drive_output(st, c, ht, hv, hidx, fp, v):
+    """``(friction force [N], normal force [N])`` of a drive in state ``st`` at its clock,
+    for the working-space rate ``v`` [m/s] (coulomb / stribeck pads, undelayed velocity)."""
+    pa = st[1]
+    fn = c[17] * pa if pa > 0.0 else 0.0
+    return pad_force(ht, hv, hidx, fp, st[4], v, fn), fn
+
+
+def _drive_advance(st, c, sp, zt, n, h, ht, hv, hidx, tau):
+    """Integrate ``n`` substeps of ``h`` [s] with the spool target ``zt = kz*i`` [m] held.
+
+    Appends the ``n`` normal-force samples to the history, sets the mean flows in ``st`` and
+    trims the history for queries at ``t - tau`` [s]. Returns False, with nothing changed,
+    when the history buffer has no room for ``n`` samples (grow it and call again).
+    """
+    if not hist_reserve(ht, hv, hidx, n):
+        return False
+    m = hidx[1]
+    ps, pa, z, zd, t, sq1, sq3, sqrv = substeps(
+        n, h, sp[0], sp[1], sp[2], sp[3], zt, c[0], c[1], c[2], c[3], c[4] != 0.0, c[5],
+        c[6], c[7], c[8], c[9], c[10] != 0.0, c[11] != 0.0, c[12], c[13], c[14], c[15],
+        c[16] != 0.0, c[17], c[18], c[19], c[20], c[21],
+        st[0], st[1], st[2], st[3], st[4], ht[m:m + n], hv[m:m + n])
+    hidx[1] = m + n
+    st[0] = ps
+    st[1] = pa
+    st[2] = z
+    st[3] = zd
+    st[4] = t
+    st[5] = sq1 / n
+    st[6] = sq3 / n
+    st[7] = sqrv / n
+    hist_trim(ht, hidx, t - tau)
+    return True
+
+
+drive_output = _compile(_drive_output)
+drive_advance = _compile(_drive_advance)
+
+
 def constants(p) -> tuple:
-    """The parameter arguments of :func:`substeps` (after ``zt``) for DriveParams ``p``."""
+    """The parameter arguments of :func:`substeps` (after ``zt``) for DriveParams ``p``
+    (:func:`constants_array` gives them as the float64 vector ``c``)."""
     from .hydraulics import bulk_modulus_at
     dyn_b = p.bulk_model == 'dissolving_air'
     if dyn_b:
@@ -152,3 +328,21 @@ def constants(p) -> tuple:
             p.spool_model == 'second_order', float(p.pad_area),
             1.0 / p.oil_bulk_modulus + 1.0 / p.hose_bulk_modulus, patm,
             patm + p.air_dissolve_pressure, float(p.air_fraction_atm))
+
+
+def constants_array(p):
+    """:func:`constants` of DriveParams ``p`` as the float64 vector ``c`` (bools as 0/1)."""
+    import numpy as np
+    return np.array([float(x) for x in constants(p)])
+
+
+def friction_array(p):
+    """The friction vector ``fp`` of DriveParams ``p`` (module docstring); the law code is
+    -1.0 for a law these kernels do not cover (seven_parameter)."""
+    import numpy as np
+    delay_fn = p.friction_memory in ('normal_force', 'both') and \
+        p.friction_model != 'seven_parameter'
+    return np.array([LAW_CODES.get(p.friction_model, -1.0), float(p.mu), float(p.mu_static),
+                     float(p.stribeck_velocity), float(p.stribeck_exponent),
+                     float(p.viscous_coefficient), float(p.v_eps), float(p.tau_l),
+                     1.0 if delay_fn else 0.0])

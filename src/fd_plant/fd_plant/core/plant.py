@@ -10,8 +10,11 @@ rate that is also fed to the tyre dampers). The solution over one period is then
 augmented matrix. Compared with a Runge-Kutta scheme this has no step-size error, is
 unconditionally stable (stiff tyre/axle modes at 13-30 Hz do not limit dt) and costs one
 small dense matrix-vector product per period; the matrices are computed once per dt and
-cached. A classical RK4 integrator on the same held inputs is kept as a reference
-(``integrator='rk4'``) for convergence tests.
+cached. The product (and the output map) is an explicit-loop kernel
+(:mod:`fd_plant.core.kernel`, compiled with numba when installed) shared with the batch
+engine, so the plant node and the batch engine give the same bits. A classical RK4
+integrator on the same held inputs is kept as a reference (``integrator='rk4'``) for
+convergence tests.
 
 Road hold
 ---------
@@ -31,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from fd_plant.core import kernel
 from fd_plant.core.models import N_INPUTS, LinearModel, linear_model
 from fd_plant.core.params import (
     PRESETS,
@@ -254,10 +258,7 @@ class Plant:
             for _ in range(self._substeps):
                 self._rk4_step(dt / self._substeps)
         else:
-            f, tmp = self._f, self._tmp
-            for _ in range(self._substeps):
-                np.dot(f, v, out=tmp)
-                v[:nx + 4] = tmp
+            kernel.advance(self._f, v, self._tmp, self._substeps)
         self.time += dt
 
     def _rk4_step(self, h: float) -> None:
@@ -281,7 +282,7 @@ class Plant:
     def output_vector(self) -> np.ndarray:
         """All outputs as one vector (order of :func:`fd_plant.core.output_names`); a view
         into an internal buffer, overwritten by the next call."""
-        np.dot(self._cd, self._v, out=self._y)
+        kernel.matvec(self._cd, self._v, self._y)
         return self._y
 
     def outputs(self) -> PlantOutputs:
@@ -289,7 +290,8 @@ class Plant:
 
         The arrays are views into one freshly allocated vector, so they stay valid.
         """
-        y = self._cd @ self._v
+        y = np.empty(self._cd.shape[0])
+        kernel.matvec(self._cd, self._v, y)
         s = self._sl
         c = self._sc
         return PlantOutputs(

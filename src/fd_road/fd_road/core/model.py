@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.random import PCG64, Generator
 
+from . import kernel
 from .params import (
     CORNERS,
     RoadParams,
@@ -117,7 +118,12 @@ def right_track_phases(phase_left: np.ndarray, psi: np.ndarray, gamma: np.ndarra
 
 
 class _Harmonic:
-    """Two-track sum of sines evaluated at the front time t and the rear time t - T."""
+    """Two-track sum of sines evaluated at the front time t and the rear time t - T.
+
+    ``one``/``each`` run the compiled explicit-loop kernel (:mod:`fd_road.core.kernel`, one
+    implementation for the node and the batch engine); ``many`` is the vectorised (BLAS)
+    evaluation for long time vectors, equal to it to rounding.
+    """
 
     def __init__(self, omega: np.ndarray, amp: np.ndarray, ph_l: np.ndarray, ph_r: np.ndarray,
                  delay: float, rear_zero: bool) -> None:
@@ -130,27 +136,23 @@ class _Harmonic:
             m[n:, col] = amp * np.sin(ph)
             m[:n, col + 2] = -amp * omega * np.sin(ph)
             m[n:, col + 2] = amp * omega * np.cos(ph)
-        self.omega = omega
+        self.omega = np.ascontiguousarray(omega, dtype=float)
         self.matrix = m
         self.n = n
-        self.delay = delay
-        self.rear_zero = rear_zero
-        self._tau = np.empty(2)
-        self._theta = np.empty((2, n))
-        self._sc = np.empty((2, 2 * n))
+        self.delay = float(delay)
+        self.rear_zero = bool(rear_zero)
 
     def one(self, t: float) -> Sample:
-        tau = self._tau
-        tau[0] = t
-        tau[1] = t - self.delay
-        np.multiply(tau[:, None], self.omega, out=self._theta)
-        np.sin(self._theta, out=self._sc[:, :self.n])
-        np.cos(self._theta, out=self._sc[:, self.n:])
-        r = self._sc @ self.matrix  # rows front, rear; cols zL, zR, zdL, zdR
-        if self.rear_zero and t < self.delay:
-            r[1] = 0.0
-        return (np.array((r[0, 0], r[0, 1], r[1, 0], r[1, 1])),
-                np.array((r[0, 2], r[0, 3], r[1, 2], r[1, 3])))
+        z = np.empty(4)
+        zd = np.empty(4)
+        kernel.harmonic_one(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
+        return z, zd
+
+    def each(self, t: np.ndarray) -> Sample:
+        z = np.empty((t.size, 4))
+        zd = np.empty((t.size, 4))
+        kernel.harmonic_each(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
+        return z, zd
 
     def _track(self, tau: np.ndarray) -> np.ndarray:
         out = np.empty((tau.size, 4))
@@ -217,6 +219,7 @@ class RoadModel:
         self._lim = float(p.limit_displacement)
         self._one: Callable[[float], Sample]
         self._many: Callable[[np.ndarray], Sample]
+        self._each: Callable[[np.ndarray], Sample] | None = None
         builder = getattr(self, f'_build_{p.mode}')
         builder()
         f = p.sinusoid_max_frequency()
@@ -262,6 +265,35 @@ class RoadModel:
         z, zd = self._many(t)
         if z.size and np.abs(z).max() > self._lim:
             z, zd = self._limit(z, zd)
+        return z, zd
+
+    def sample_each(self, t: np.ndarray) -> Sample:
+        """:meth:`sample` at each of many times, bit for bit (row ``k`` is ``sample(t[k])``).
+
+        Compiled in one call for the pseudo_random and iso8608 modes (the batch engine takes
+        its road from here), a loop over :meth:`sample` otherwise. :meth:`sample_many` is the
+        faster vectorised evaluation, equal to rounding only.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Times [s].
+
+        Returns
+        -------
+        z0, z0_dot : numpy.ndarray, shape (N, 4)
+            Displacements [m] and rates [m/s] at FL, FR, RL, RR.
+        """
+        t = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)).ravel())
+        if self._each is not None:
+            z, zd = self._each(t)
+        else:
+            z = np.empty((t.size, 4))
+            zd = np.empty((t.size, 4))
+            for k in range(t.size):
+                z[k], zd[k] = self._one(float(t[k]))
+        if z.size and np.abs(z).max() > self._lim:
+            z, zd = self._limit(z, zd)   # elementwise: the same as limiting row by row
         return z, zd
 
     def take_new_warnings(self) -> list[str]:
@@ -418,7 +450,7 @@ class RoadModel:
         self.lines = HarmonicLines(frequency=f, amplitude=a, phase_left=ph_l, phase_right=ph_r)
         h = _Harmonic(TWO_PI * f, a, ph_l, ph_r, self.rear_delay,
                       self.params.rear_before_arrival == 'zero')
-        self._one, self._many = h.one, h.many
+        self._one, self._many, self._each = h.one, h.many, h.each
 
     def _build_pseudo_random(self) -> None:
         p = self.params

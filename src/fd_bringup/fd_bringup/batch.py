@@ -76,11 +76,14 @@ from fd_controller.core.params import (
 )
 from fd_controller.params import build_controller
 from fd_drive.core import Drive, SharedSupplyDrives
+from fd_drive.core import kernel as dkernel
 from fd_drive.params import command_current, effective_drive_params
 from fd_plant.core import WorkingSpaceSensor, make_plant
+from fd_plant.core import kernel as pkernel
 from fd_plant.params import apply_sensor_faults, build_model_params, build_sensor_params
 from fd_road.params import build_road
 
+from fd_bringup import batch_kernel
 from fd_bringup.scenario import CORNER_NS, Scenario, flatten, load_scenario, nest
 
 __all__ = [
@@ -213,7 +216,8 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
              faults: Iterable[tuple[float, str, Mapping[str, Any]]] | None = None,
              duration: float | None = None, all_drives: bool = False,
              supply: str = 'per_node',
-             progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+             progress: Callable[[float], None] | None = None,
+             fast: bool | None = None) -> dict[str, Any]:
     """Run one scenario in the batch engine (see the module docstring for the scheme).
 
     Parameters
@@ -238,6 +242,10 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         circuit; the graph has no such mode, so this is not comparable with a graph run).
     progress : callable, optional
         Called with the fraction done about every 0.5 s of simulated time.
+    fast : bool, optional
+        Step loop: None (default) the compiled loop (:mod:`fd_bringup.batch_kernel`) where it
+        applies, else the Python loop; True requires the compiled loop (:class:`BatchError`
+        where it does not apply); False forces the Python loop. Both give the same bits.
 
     Returns
     -------
@@ -347,121 +355,216 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         i = max(-rated[j], min(rated[j], i))
         return command_current(vals_drive[j], dparams[j], i)
 
-    for k in range(n_steps):
-        if k in events:
-            for fqn, changes in events[k]:
-                if fqn == '/plant':
-                    vals_plant = _validated(fqn, vals_plant, changes)
-                    if any(n.startswith('sensor.') for n in changes):
-                        sensor = WorkingSpaceSensor(sensor_params(vals_plant),
-                                                    seed=vals_plant['seed'])
-                    _apply_sensor_faults(sensor, vals_plant)
-                    if any(n.startswith(vals_plant['model'] + '.') for n in changes):
-                        raise BatchError('faults: runtime changes of the plant model are not '
-                                         'supported by the batch engine')
-                elif fqn == '/controller':
-                    vals_ctrl = _validated(fqn, vals_ctrl, changes)
-                    cp, dp = controller_params(vals_ctrl)
-                    if any(n.startswith('drive.') for n in changes):
-                        old = ctrl
-                        ctrl = Controller(cp, dp)
-                        ctrl._est = old._est   # as the controller node: bumpless
+    def _extras(law: str, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
+                pa: Any) -> ControllerExtras | None:
+        # as the controller node fills them (plant/state of step k, drive_state of k-1)
+        if law not in _NEEDS_STATE and law not in NEEDS_PRESSURE:
+            return None
+        kw: dict[str, Any] = {}
+        if law in NEEDS_PRESSURE:
+            kw['pressure'] = nan4.copy() if pa is None else np.array(pa)
+        if law in _NEEDS_STATE:
+            uv = cu @ y[qd_sl] + du @ held
+            kw['body_acc'] = y[ca_sl].copy()
+            kw['body_vel'] = uv + wsr
+            kw['wheel_vel'] = uv
+        return ControllerExtras(**kw)
+
+    compiled = (fast is not False and shared is None and not events
+                and plant.params.integrator != 'rk4'
+                and all(drives[j] is not None and drives[j].pad.compiled for j in active))
+    if fast and not compiled:
+        raise BatchError('fast: this run needs the Python step loop (runtime fault events, '
+                         "supply='shared', the rk4 integrator, or a seven_parameter / "
+                         'velocity_sign pad)')
+    if compiled:
+        # ---- compiled loop: one call of batch_kernel.run_steps per controller period ----
+        f_pl, cd_pl, v_pl, tmp_pl, sub_pl = plant.kernel_buffers(dt_plant)
+        y = np.empty(cd_pl.shape[0])
+        ws0, wsr0 = ws_sl.start, wsr_sl.start
+        st = np.zeros((4, dkernel.N_STATE))
+        kc = np.zeros((4, len(dkernel.constants(dparams[0]))))
+        sp = np.zeros((4, 4))
+        fp = np.zeros((4, dkernel.N_FRICTION))
+        kz, h_sub, tau, qp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+        nsub = np.ones(4, dtype=np.int64)
+        cap = max([drives[j].pad.history_buffers()[0].shape[0] for j in active] + [2])
+        ht, hv = np.zeros((4, cap)), np.zeros((4, cap))
+        hidx = np.zeros((4, 2), dtype=np.int64)
+        for j in active:
+            d = drives[j]
+            st[j], kc[j] = d.kernel_arrays()
+            b_t, b_v, b_i, fp[j] = d.pad.history_buffers()
+            ht[j, :b_t.shape[0]], hv[j, :b_v.shape[0]], hidx[j] = b_t, b_v, b_i
+            nsub[j], h_sub[j] = Drive.substep_count(d.p, dt_drive[j])
+            sp[j] = d.spool_coefficients(h_sub[j])
+            kz[j], tau[j], qp[j] = d.p.kz, d.p.tau_l, d.p.pump_flow
+        act = np.array(act_idx, dtype=np.int64)
+        fric_v = np.array([1.0 if fric[j] else 0.0 for j in range(4)])
+        cur_a = np.array(applied, dtype=float)
+        dem_a = np.zeros(4)
+        held = np.zeros(4)
+        fd_buf = np.zeros(4)
+        ws_steps = np.empty((decim, 4))
+        all_four = len(active) == 4
+        block = decim * max(1, 4096 // decim)
+        road_k0 = road_end = 0
+        z_blk = zd_blk = np.empty((0, 4))
+        k = 0
+        while k < n_steps:
+            if k >= road_end:
+                road_k0, road_end = k, min(n_steps, k + block)
+                z_blk, zd_blk = road.sample_each(
+                    (np.arange(road_k0, road_end, dtype=np.int64) * step_ns) * 1e-9)
+            k0, k1 = k, min(k + decim, n_steps)
+            pkernel.matvec(cd_pl, v_pl, y)            # plant outputs of step k0
+            ws = y[ws_sl]
+            if ideal_sensor:
+                x_meas, valid = ws, None
+            else:
+                x_meas, valid = sensor.measure(plant.time, ws)
+                if k0 % record_every == 0:
+                    r_meas[k0 // record_every] = x_meas
+            if k0 % decim == 0:
+                t = k0 * step_ns * 1e-9
+                extras = _extras(ctrl.params.law, y, y[wsr_sl], held,
+                                 None if k0 == 0 or not all_four else st[:, 1])
+                if valid is not None:
+                    valid = valid & np.isfinite(x_meas)
+                out = ctrl.update(t, x_meas, valid, extras)
+                cur_cmd = out.current.tolist()
+                fn_dem = out.fn_demand.tolist()
+                applied = [_applied(j, cur_cmd[j]) for j in range(4)]
+                cur_a[:] = applied
+                dem_a[:] = fn_dem
+            while k < k1:
+                k = batch_kernel.run_steps(
+                    k, k1, record_every, f_pl, cd_pl, v_pl, tmp_pl, y, sub_pl, wsr0,
+                    z_blk, zd_blk, road_k0, act, fric_v, st, kc, sp, kz, nsub, h_sub, tau,
+                    ht, hv, hidx, fp, cur_a, dem_a, held, fd_buf,
+                    rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
+                    r_ps, r_pw, qp, ws_steps, ws0)
+                if k < k1:                            # a pad history is full: grow them all
+                    wide = 2 * ht.shape[1] + int(nsub.max())
+                    ht = np.hstack((ht, np.zeros((4, wide - ht.shape[1]))))
+                    hv = np.hstack((hv, np.zeros((4, wide - hv.shape[1]))))
+            for m in range(1, k1 - k0):               # the plant's clock, and the sensor
+                plant.time += dt_plant
+                if not ideal_sensor:
+                    x_m, _ = sensor.measure(plant.time, ws_steps[m])
+                    if (k0 + m) % record_every == 0:
+                        r_meas[(k0 + m) // record_every] = x_m
+            plant.time += dt_plant
+            if progress is not None:
+                for kk in range(k0, k1):
+                    if kk % progress_every == 0:
+                        progress(kk / n_steps)
+    else:
+        # ---- Python loop: the cores stepped one exchange step at a time ----------------
+        for k in range(n_steps):
+            if k in events:
+                for fqn, changes in events[k]:
+                    if fqn == '/plant':
+                        vals_plant = _validated(fqn, vals_plant, changes)
+                        if any(n.startswith('sensor.') for n in changes):
+                            sensor = WorkingSpaceSensor(sensor_params(vals_plant),
+                                                        seed=vals_plant['seed'])
+                        _apply_sensor_faults(sensor, vals_plant)
+                        if any(n.startswith(vals_plant['model'] + '.') for n in changes):
+                            raise BatchError('faults: runtime changes of the plant model are not '
+                                             'supported by the batch engine')
+                    elif fqn == '/controller':
+                        vals_ctrl = _validated(fqn, vals_ctrl, changes)
+                        cp, dp = controller_params(vals_ctrl)
+                        if any(n.startswith('drive.') for n in changes):
+                            old = ctrl
+                            ctrl = Controller(cp, dp)
+                            ctrl._est = old._est   # as the controller node: bumpless
+                        else:
+                            ctrl.set_params(cp)
+                    elif fqn == '/road':
+                        vals_road = _validated(fqn, vals_road, changes)
+                        road = road_model(vals_road)
+                        sample = road.sample
                     else:
-                        ctrl.set_params(cp)
-                elif fqn == '/road':
-                    vals_road = _validated(fqn, vals_road, changes)
-                    road = road_model(vals_road)
-                    sample = road.sample
-                else:
-                    j = DRIVE_FQNS.index(fqn)
-                    vals_drive[j] = _validated(fqn, vals_drive[j], changes)
-                    new = effective_drive_params(vals_drive[j])
-                    if new != dparams[j]:
-                        dparams[j] = new
-                        rated[j] = new.rated_current
-                        if drives[j] is not None:
-                            drives[j].set_params(new)
-                        elif shared is not None:
-                            raise BatchError('faults: drive parameter changes are not '
-                                             'supported with supply=shared')
-                    applied[j] = _applied(j, cur_cmd[j])
-        t = k * step_ns * 1e-9
-        z0, zd = sample(t)
-        y = out_vec()
-        ws = y[ws_sl]
-        wsr = y[wsr_sl]
-        if ideal_sensor:
-            x_meas = ws
-            valid = None
-        else:
-            x_meas, valid = sensor.measure(plant.time, ws)
-        wsl = ws.tolist()
-        wsrl = wsr.tolist()
-        if k % decim == 0:
-            law = ctrl.params.law
-            extras = None
-            if law in _NEEDS_STATE or law in NEEDS_PRESSURE:
-                kw: dict[str, Any] = {}
-                if law in NEEDS_PRESSURE:
-                    kw['pressure'] = nan4.copy() if pa_prev is None else np.array(pa_prev)
-                if law in _NEEDS_STATE:
-                    uv = cu @ y[qd_sl] + du @ road_dot_prev
-                    kw['body_acc'] = y[ca_sl].copy()
-                    kw['body_vel'] = uv + wsr
-                    kw['wheel_vel'] = uv
-                extras = ControllerExtras(**kw)
-            if valid is not None:
-                valid = valid & np.isfinite(x_meas)
-            out = ctrl.update(t, x_meas, valid, extras)
-            cur_cmd = out.current.tolist()
-            fn_dem = out.fn_demand.tolist()
-            applied = [_applied(j, cur_cmd[j]) for j in range(4)]
-        if shared is not None:
-            f_l, n_l = shared.output(wsl, wsrl)
-            for j in range(4):
-                fd[j] = f_l[j] if fric[j] else 0.0
-                fn[j] = n_l[j]
-            shared.advance(applied, wsrl, dt_drive[0])
-            pa_prev = [v.pa for v in shared.valves]
-        else:
-            for j in act_idx:
-                f_j, fn[j] = outs[j](wsl[j], wsrl[j])
-                fd[j] = f_j if fric[j] else 0.0
-                advs[j](applied[j], wsrl[j], dt_drive[j])
-            if drives[0] is not None and drives[1] is not None and \
-                    drives[2] is not None and drives[3] is not None:
-                pa_prev = [drives[0].pa, drives[1].pa, drives[2].pa, drives[3].pa]
-        if k % record_every == 0:
-            rec_y[i_rec] = y
-            r_road[i_rec] = z0
-            r_road_rate[i_rec] = zd
-            rec_held[i_rec] = road_dot_prev
-            r_cur[i_rec] = applied
-            r_dem[i_rec] = fn_dem
-            if not ideal_sensor:
-                r_meas[i_rec] = x_meas
+                        j = DRIVE_FQNS.index(fqn)
+                        vals_drive[j] = _validated(fqn, vals_drive[j], changes)
+                        new = effective_drive_params(vals_drive[j])
+                        if new != dparams[j]:
+                            dparams[j] = new
+                            rated[j] = new.rated_current
+                            if drives[j] is not None:
+                                drives[j].set_params(new)
+                            elif shared is not None:
+                                raise BatchError('faults: drive parameter changes are not '
+                                                 'supported with supply=shared')
+                        applied[j] = _applied(j, cur_cmd[j])
+            t = k * step_ns * 1e-9
+            z0, zd = sample(t)
+            y = out_vec()
+            ws = y[ws_sl]
+            wsr = y[wsr_sl]
+            if ideal_sensor:
+                x_meas = ws
+                valid = None
+            else:
+                x_meas, valid = sensor.measure(plant.time, ws)
+            wsl = ws.tolist()
+            wsrl = wsr.tolist()
+            if k % decim == 0:
+                extras = _extras(ctrl.params.law, y, wsr, road_dot_prev, pa_prev)
+                if valid is not None:
+                    valid = valid & np.isfinite(x_meas)
+                out = ctrl.update(t, x_meas, valid, extras)
+                cur_cmd = out.current.tolist()
+                fn_dem = out.fn_demand.tolist()
+                applied = [_applied(j, cur_cmd[j]) for j in range(4)]
             if shared is not None:
-                r_fd[i_rec] = fd
-                r_fn[i_rec] = fn
-                pw = shared.sp.pump_flow * shared.ps / 4.0
+                f_l, n_l = shared.output(wsl, wsrl)
                 for j in range(4):
-                    r_pa[i_rec, j] = shared.valves[j].pa
-                    r_ps[i_rec, j] = shared.ps
-                    r_pw[i_rec, j] = pw
+                    fd[j] = f_l[j] if fric[j] else 0.0
+                    fn[j] = n_l[j]
+                shared.advance(applied, wsrl, dt_drive[0])
+                pa_prev = [v.pa for v in shared.valves]
             else:
                 for j in act_idx:
-                    d = drives[j]
-                    r_fd[i_rec, j] = fd[j]
-                    r_fn[i_rec, j] = fn[j]
-                    r_pa[i_rec, j] = d.pa
-                    r_ps[i_rec, j] = d.ps
-                    r_pw[i_rec, j] = d.p.pump_flow * d.ps
-            i_rec += 1
-        fd_arr[0], fd_arr[1], fd_arr[2], fd_arr[3] = fd
-        pstep(z0, zd, fd_arr, dt_plant)
-        road_dot_prev = zd
-        if progress is not None and k % progress_every == 0:
-            progress(k / n_steps)
+                    f_j, fn[j] = outs[j](wsl[j], wsrl[j])
+                    fd[j] = f_j if fric[j] else 0.0
+                    advs[j](applied[j], wsrl[j], dt_drive[j])
+                if drives[0] is not None and drives[1] is not None and \
+                        drives[2] is not None and drives[3] is not None:
+                    pa_prev = [drives[0].pa, drives[1].pa, drives[2].pa, drives[3].pa]
+            if k % record_every == 0:
+                rec_y[i_rec] = y
+                r_road[i_rec] = z0
+                r_road_rate[i_rec] = zd
+                rec_held[i_rec] = road_dot_prev
+                r_cur[i_rec] = applied
+                r_dem[i_rec] = fn_dem
+                if not ideal_sensor:
+                    r_meas[i_rec] = x_meas
+                if shared is not None:
+                    r_fd[i_rec] = fd
+                    r_fn[i_rec] = fn
+                    pw = shared.sp.pump_flow * shared.ps / 4.0
+                    for j in range(4):
+                        r_pa[i_rec, j] = shared.valves[j].pa
+                        r_ps[i_rec, j] = shared.ps
+                        r_pw[i_rec, j] = pw
+                else:
+                    for j in act_idx:
+                        d = drives[j]
+                        r_fd[i_rec, j] = fd[j]
+                        r_fn[i_rec, j] = fn[j]
+                        r_pa[i_rec, j] = d.pa
+                        r_ps[i_rec, j] = d.ps
+                        r_pw[i_rec, j] = d.p.pump_flow * d.ps
+                i_rec += 1
+            fd_arr[0], fd_arr[1], fd_arr[2], fd_arr[3] = fd
+            pstep(z0, zd, fd_arr, dt_plant)
+            road_dot_prev = zd
+            if progress is not None and k % progress_every == 0:
+                progress(k / n_steps)
     wall = time.perf_counter() - t_wall
 
     # --- run dict ------------------------------------------------------------------------
@@ -505,6 +608,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         'wall_time': wall, 'rtf': (n_steps / rate) / wall if wall > 0 else math.inf,
         'drives_integrated': [CORNER_NS[j] for j in act_idx], 'supply': supply,
         'friction_enabled': fric, 'ks': ks, 'engine': 'batch',
+        'loop': 'compiled' if compiled else 'python',
         'mu': [p.mu for p in dparams],
     }
     return run

@@ -261,6 +261,23 @@ class Plant:
             kernel.advance(self._f, v, self._tmp, self._substeps)
         self.time += dt
 
+    def kernel_buffers(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray, int]:
+        """``(f, cd, v, tmp, substeps)`` of the compiled step for periods of ``dt`` [s].
+
+        The transition ``f``, the output map ``cd = [C D]``, the buffer ``v = [X; z0; z0_dot;
+        fd]`` and its scratch, shared with this plant (not copies; layout in
+        :mod:`fd_plant.core.kernel`). Setting the inputs in ``v``, calling
+        ``kernel.advance(f, v, tmp, substeps)`` and adding ``dt`` to :attr:`time` is exactly
+        :meth:`step`; ``kernel.matvec(cd, v, y)`` is :meth:`output_vector`. Not available with
+        the rk4 reference integrator.
+        """
+        if self._rk4:
+            raise PlantError('kernel_buffers: the rk4 integrator has no transition matrix')
+        if dt != self._dt:
+            self._prepare(dt)
+        return self._f, self._cd, self._v, self._tmp, self._substeps
+
     def _rk4_step(self, h: float) -> None:
         v = self._v
         nx = self.n_x

@@ -1,0 +1,130 @@
+"""The compiled inner loop of the batch engine: exchange steps between two controller samples.
+
+:func:`run_steps` advances the coupled plant and drives over the exchange steps
+``k0 <= k < k1`` with the valve currents held (one controller period), in exactly the order of
+the lockstep graph (:mod:`fd_bringup.batch`, steps 2, 4 and 5; the road (step 1) is sampled
+beforehand with :meth:`~fd_road.core.RoadModel.sample_each` and the controller (step 3) runs
+in Python between two calls). For each step ``k``:
+
+1. plant outputs ``y = [C D] v`` (:func:`fd_plant.core.kernel.matvec`);
+2. every active drive ``j``: ``fd, fn =`` :func:`fd_drive.core.kernel.drive_output` at the
+   working-space rate ``y[wsr + j]``; ``fd = 0`` where friction is disabled; then
+   :func:`fd_drive.core.kernel.drive_advance` over the exchange period with the spool target
+   ``kz_j * i_j`` held;
+3. plant inputs ``[z0_k; z0_dot_k; fd]`` and the plant step
+   :func:`fd_plant.core.kernel.advance`.
+
+These are the very kernels that :class:`~fd_drive.core.Drive` and
+:class:`~fd_plant.core.Plant` call in the drive and plant nodes, so a batch run stays
+bit-identical to the lockstep graph. Every exchange step whose index is a multiple of
+``record_every`` is written to the record arrays (row ``k // record_every``), with the same
+meaning as in :func:`fd_bringup.batch.simulate`.
+
+Compiled with numba when it is installed (:func:`fd_common.jit.compile_kernel`), plain
+Python otherwise. numba's disk cache is keyed on this file only, so the compiled function is a
+closure over a fingerprint of the kernel modules it calls: an edit of those gives a new cache
+key and a recompilation, never a stale inlined copy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+from fd_common.jit import compile_kernel
+from fd_drive.core import kernel as dk
+from fd_plant.core import kernel as pk
+
+__all__ = ['run_steps', 'FINGERPRINT']
+
+
+def _fingerprint() -> int:
+    """63-bit hash of the sources of the kernel modules :func:`run_steps` calls."""
+    h = hashlib.sha256()
+    for mod in (dk, pk):
+        h.update(Path(mod.__file__).read_bytes())
+    return int.from_bytes(h.digest()[:8], 'little') >> 1
+
+
+FINGERPRINT = _fingerprint()
+
+
+def _make(fingerprint: int):
+    # the closure holds the fingerprint only (numba keys its cache on the closure's cell
+    # contents); the kernels are module attributes, resolved when compiling
+    def _run_steps(k0, k1, record_every, f, cd, v, tmp, y, plant_substeps, wsr0,
+                   z_road, zd_road, k_road, act, fric, st, c, sp, kz, nsub, h, tau,
+                   ht, hv, hidx, fp, applied, fn_dem, held, fd,
+                   rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa, r_ps,
+                   r_pw, pump_flow, ws_steps, ws0):
+        """Run the exchange steps ``k0 <= k < k1``; returns the first step not run.
+
+        The return value is less than ``k1`` only when the normal-force history of a drive
+        has no room for the step's substeps: grow the buffers (``ht``, ``hv``) and call again
+        from there (nothing of that step has been done).
+
+        Parameters (SI units; ``j`` is the corner, FL, FR, RL, RR)
+        ----------------------------------------------------------
+        f, cd, v, tmp : plant transition ``(nx+4, nx+12)``, output map ``(ny, nx+12)``,
+            buffer ``[X; z0; z0_dot; fd]`` and its scratch (:mod:`fd_plant.core.kernel`);
+        y : (ny,) output buffer; ``y[wsr0 + j]`` is the working-space rate,
+            ``y[ws0 + j]`` the working space;
+        plant_substeps : int, substeps of one plant step;
+        z_road, zd_road : road rows of steps ``k_road, k_road + 1, ...`` [m, m/s];
+        act : int64 indices of the integrated drives; fric : (4,) 1.0 where friction acts;
+        st, c, sp, ht, hv, hidx, fp : per-drive rows of the kernel arrays of
+            :mod:`fd_drive.core.kernel`; kz [m/A], nsub, h [s], tau [s] per drive;
+        applied, fn_dem : (4,) currents [A] held and demands [N] of this controller period;
+        held : (4,) road rate of the previous step [m/s] (updated); fd : (4,) scratch;
+        rec_*, r_* : record arrays; pump_flow : (4,) [m^3/s];
+        ws_steps : (k1 - k0, 4) receives the working space of every step (sensor input).
+        """
+        if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
+            return k0
+        nx = v.shape[0] - 12
+        na = act.shape[0]
+        for k in range(k0, k1):
+            for a in range(na):
+                j = act[a]
+                if not dk.hist_reserve(ht[j], hv[j], hidx[j], nsub[j]):
+                    return k
+            pk.matvec(cd, v, y)
+            for j in range(4):
+                ws_steps[k - k0, j] = y[ws0 + j]
+            rec = k % record_every == 0
+            i = k // record_every
+            r = k - k_road
+            if rec:
+                for m in range(y.shape[0]):
+                    rec_y[i, m] = y[m]
+                for j in range(4):
+                    r_road[i, j] = z_road[r, j]
+                    r_road_rate[i, j] = zd_road[r, j]
+                    rec_held[i, j] = held[j]
+                    r_cur[i, j] = applied[j]
+                    r_dem[i, j] = fn_dem[j]
+            for a in range(na):
+                j = act[a]
+                f_j, fn_j = dk.drive_output(st[j], c[j], ht[j], hv[j], hidx[j], fp[j],
+                                             y[wsr0 + j])
+                fd[j] = f_j if fric[j] != 0.0 else 0.0
+                dk.drive_advance(st[j], c[j], sp[j], kz[j] * applied[j], nsub[j], h[j],
+                                 ht[j], hv[j], hidx[j], tau[j])
+                if rec:
+                    r_fd[i, j] = fd[j]
+                    r_fn[i, j] = fn_j
+                    r_pa[i, j] = st[j, 1]
+                    r_ps[i, j] = st[j, 0]
+                    r_pw[i, j] = pump_flow[j] * st[j, 0]
+            for j in range(4):
+                v[nx + j] = z_road[r, j]
+                v[nx + 4 + j] = zd_road[r, j]
+                v[nx + 8 + j] = fd[j]
+                held[j] = zd_road[r, j]
+            pk.advance(f, v, tmp, plant_substeps)
+        return k1
+
+    return compile_kernel(_run_steps)
+
+
+run_steps = _make(FINGERPRINT)

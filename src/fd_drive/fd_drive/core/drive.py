@@ -93,6 +93,16 @@ def _state_field(i: int, doc: str) -> property:
     return property(get, put, doc=doc)
 
 
+def _warm_up(d: Drive) -> None:
+    """Call the drive's compiled kernels once on scratch copies (no effect on ``d``): numba
+    compiles them, or loads them from its cache, on the first call, which would otherwise
+    delay the first exchange step of a realtime drive node."""
+    ht, hv, hidx, fp = (a.copy() for a in d.pad.history_buffers())
+    st = d._st.copy()
+    kernel.drive_output(st, d._kc, ht, hv, hidx, fp, 0.0)
+    kernel.drive_advance(st, d._kc, np.zeros(4), 0.0, 1, 1e-6, ht, hv, hidx, 0.0)
+
+
 def _check_dt(dt: float) -> None:
     if not (dt > 0.0 and math.isfinite(dt)):
         raise DriveError(f'dt: {dt!r} s must be a finite number > 0')
@@ -123,6 +133,7 @@ class Drive:
         self._spool_cache: dict[float, np.ndarray] = {}
         self._configure(params)
         self.reset(current)
+        _warm_up(self)
 
     def _configure(self, p: DriveParams) -> None:
         self._kc = kernel.constants_array(p)

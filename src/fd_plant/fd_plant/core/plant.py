@@ -175,6 +175,10 @@ class Plant:
         self._f = np.zeros((nx + 4, nx + N_INPUTS))
         self._mass_diag = np.diag(self.model.mass).copy()
         self.time = 0.0
+        # load the compiled kernels now (numba compiles or loads them on the first call),
+        # not at a node's first step; no effect on the state
+        kernel.matvec(self._cd, self._v, self._y)
+        kernel.advance(self._f, self._v, self._tmp, 0)
 
     # ------------------------------------------------------------------ state
     def reset(self, x0: np.ndarray | None = None, *, z0: np.ndarray | None = None,

@@ -451,6 +451,7 @@ class RoadModel:
         h = _Harmonic(TWO_PI * f, a, ph_l, ph_r, self.rear_delay,
                       self.params.rear_before_arrival == 'zero')
         self._one, self._many, self._each = h.one, h.many, h.each
+        h.one(0.0)    # load the compiled kernel now, not at a node's first sample
 
     def _build_pseudo_random(self) -> None:
         p = self.params

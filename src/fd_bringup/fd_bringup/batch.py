@@ -49,9 +49,26 @@ matrices are exactly zero) are not integrated unless ``all_drives`` is set or th
 uses the actuator pressure; their drive signals read NaN. The plant, sensor and
 controller results are identical either way.
 
-Speed: the plant step is one small matrix-vector product, but each drive takes
-``ceil(dt/max_substep)`` pure-Python substeps (20 at 500 Hz with the default 1e-4 s), so
-the four drives dominate a full-car step; see :func:`bench_batch`.
+Loops. The default is a compiled step loop (:mod:`fd_bringup.batch_kernel`, numba when it
+is installed, plain Python otherwise): the road of a block of steps is sampled at once with
+:meth:`~fd_road.core.RoadModel.sample_each` (``sample`` bit for bit), the controller and the
+sensor run in Python, and one call of :func:`~fd_bringup.batch_kernel.run_steps` advances the
+plant and the drives over the exchange steps of one controller period (5 at 500 Hz / 100 Hz)
+through the very kernels that :class:`~fd_drive.core.Drive` (:mod:`fd_drive.core.kernel`:
+substeps, pad history, coulomb/stribeck law) and :class:`~fd_plant.core.Plant`
+(:mod:`fd_plant.core.kernel`: explicit-loop step and output map) call in the nodes, so a
+batch run stays bit-identical to the graph. Runs the compiled loop does not cover take the
+Python loop, which steps the core objects one exchange step at a time exactly as the nodes
+do (same bits): runtime fault events (``faults``), ``supply='shared'``, the plant's ``rk4``
+integrator, and pads with velocity memory (``friction_memory`` velocity_sign / both) or the
+seven_parameter law; ``simulate(..., fast=False)`` forces it.
+
+Speed (:func:`bench_batch`, one core of the 2-core development machine, 500 Hz exchange,
+100 Hz controller, 20 drive substeps per step): about 165-170x real time for the full car with
+four drives and 255-260x for the quarter car with the compiled loop (the Python loop: about
+50x / 88x). What is left per controller period: the Python controller (about 25 us, 40 % of
+a full-car run), the compiled steps (4 drives x 5 steps x 20 substeps) and the road's 400
+sines and cosines per step.
 """
 
 from __future__ import annotations

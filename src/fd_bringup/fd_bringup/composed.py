@@ -1,6 +1,11 @@
 """The composed process model: every node of a scenario in one process and one executor
 (like a component container), plus the lockstep master and optionally the recorder.
 
+In lockstep the nodes hand messages to each other intra-process (``intra_process: true``,
+:mod:`fd_common.intra`, the rclpy counterpart of rclcpp's intra-process communication) while
+no subscriber outside the process is matched on a topic; ``--no-intra-process`` sends every
+message through DDS as separate processes would.
+
 ``composed --scenario-json FILE`` is what ``fdsim run --process-model composed`` starts.
 """
 
@@ -36,14 +41,23 @@ def node_classes() -> dict[str, Any]:
             'controller': ControllerNode}
 
 
-def build_nodes(graph: dict[str, Any], context=None) -> list[Any]:
-    """Instantiate the nodes of a graph description (see :func:`fd_bringup.graph.describe`)."""
+def build_nodes(graph: dict[str, Any], context=None, *, intra_process: bool = True
+                ) -> list[Any]:
+    """Instantiate the nodes of a graph description (see :func:`fd_bringup.graph.describe`).
+
+    ``intra_process``: in lockstep, let the nodes deliver to each other without DDS (sets
+    the ``intra_process`` parameter of every node; False leaves the parameters as they are).
+    """
     classes = node_classes()
     nodes = []
+    lockstep = graph.get('mode') == 'lockstep'
     for fqn, spec in graph['nodes'].items():
         ns, _, _name = fqn.rpartition('/')
         kind = spec['kind']
-        kw: dict[str, Any] = dict(parameter_overrides=overrides(spec['params']),
+        params = dict(spec['params'])
+        if lockstep and intra_process:
+            params['intra_process'] = True
+        kw: dict[str, Any] = dict(parameter_overrides=overrides(params),
                                   namespace=ns or '/')
         if context is not None:
             kw['context'] = context
@@ -62,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='composed', description=__doc__)
     ap.add_argument('--graph-json', required=True, help='graph description written by fdsim')
     ap.add_argument('--executor', default='events', choices=('events', 'single'))
+    ap.add_argument('--no-intra-process', action='store_true',
+                    help='send every message through DDS (lockstep composed graphs otherwise '
+                         'deliver between their nodes intra-process)')
     args, ros_args = ap.parse_known_args(argv if argv is not None else sys.argv[1:])
     with open(args.graph_json) as f:
         graph = json.load(f)
@@ -79,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     nodes: list[Any] = []
     code = 0
     try:
-        nodes = build_nodes(graph)
+        nodes = build_nodes(graph, intra_process=not args.no_intra_process)
         ex = make_executor(args.executor)
         for n in nodes:
             ex.add_node(n)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fd_common.lockstep import decimation
 from fd_common.schema import FdError
 
 from fd_bringup import procs
@@ -55,12 +56,13 @@ class RunResult:
 def ready_topics(record: bool) -> str:
     extra = 1 if record else 0
     items = [('road/profile', 1, 1 + extra), ('/clock', 1, 2),
-             ('plant/working_space', 1, 1 + extra), ('plant/state', 1, 1 + extra)]
+             ('plant/working_space', 1, 2 + extra)]
     for c in CORNERS:
         items += [(f'/{c}/damper_motion', 1, 1 + extra), (f'/{c}/valve_current', 1, 1 + extra),
                   (f'/{c}/friction_force', 1, 1 + extra)]
     if record:
-        items += [('controller/status', 1, 1)] + [(f'/{c}/drive_state', 1, 1) for c in CORNERS]
+        items += [('controller/status', 1, 1), ('plant/state', 1, 1)] + [
+            (f'/{c}/drive_state', 1, 1) for c in CORNERS]
     return ','.join(f'{t}:{p}:{s}' for t, p, s in items)
 
 
@@ -80,9 +82,17 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
         nodes['/recorder'] = {'kind': 'recorder', 'pkg': 'fd_bringup', 'exe': 'recorder',
                               'params': rp}
     if mode == 'lockstep':
+        clock_rate = float(scn.controller_rate)
+        road = scn.nodes['/road']
+        span = int(road['lookahead']) * decimation(scn.exchange_rate, road['rate'])
+        if span < decimation(scn.exchange_rate, clock_rate):
+            raise GraphError(f'/road: lookahead {road["lookahead"]} covers {span} exchange '
+                             f'steps, less than one /clock tick ({clock_rate:g} Hz, the '
+                             'controller rate): the plant would wait for the road')
         nodes['/lockstep_master'] = {
             'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
             'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
+                       'clock_rate': clock_rate,
                        'ready_topics': ','.join(x for x in (ready_topics(record is not None),
                                                             ready_extra) if x),
                        'ready_timeout': float(ready_timeout),

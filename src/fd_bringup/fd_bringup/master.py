@@ -1,10 +1,17 @@
 """ROS node ``lockstep_master``: the one clock of a lockstep run.
 
 It waits until the graph is ready (every topic in ``ready_topics`` has its publishers and
-subscribers matched), publishes ``/clock`` = t_0, and advances to t_k+1 only when the plant
-has published its state stamped k+1 (the barrier: every input of step k has then been
-consumed) and, with ``wait_recorder``, the recorder is at most ``recorder_lag`` steps behind.
+subscribers matched), publishes ``/clock`` = t_0, and advances the clock to t_k only when
+the plant has published its working spaces stamped k (``plant/working_space``, every step:
+the barrier; every input of the steps before k has then been consumed) and, with
+``wait_recorder``, the recorder is at most ``recorder_lag`` steps behind.
 After ``duration`` it publishes the final tick and ``lockstep/done``.
+
+``/clock`` ticks at ``clock_rate`` (the bring-up sets the controller rate): the tick t_k is
+published once the plant has published step k, so sim time never runs ahead of the slowest
+input. Message stamps stay exact per exchange step (they come from the step index); only
+the ROS clocks of the nodes (``use_sim_time``) move in ``1/clock_rate`` increments, which
+saves one ``/clock`` delivery per node per exchange step.
 
 The barrier is keyed by the integer step index carried in every fd message, so the run is
 the same at any machine load and in either process model.
@@ -15,16 +22,20 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from fd_common.lockstep import decimation
 from fd_common.node import QOS_CLOCK, QOS_LATCHED, FdNode, run_node, stream_qos
 from fd_common.schema import ParameterError, ParamSpec
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
-from fd_msgs.msg import VehicleState
+from fd_msgs.msg import WorkingSpace
 
 MASTER_SPECS = [
     ParamSpec('duration', 'float', 10.0, 'simulated time to run', unit='s', lo=0.0, hi=1e6,
               read_only=True),
+    ParamSpec('clock_rate', 'float', 100.0, 'rate of the /clock ticks in sim time; must divide '
+              'the exchange rate (the bring-up sets the controller rate)', unit='Hz', lo=1.0,
+              hi=10000.0, read_only=True),
     ParamSpec('ready_topics', 'str', '', 'comma list of topic:publishers:subscribers that must '
               'be matched before t_0 (empty: start at once)', read_only=True),
     ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
@@ -57,12 +68,14 @@ class LockstepMaster(FdNode):
         self.qos = stream_qos(self.lockstep)
         self.ready_list = parse_ready(self.values['ready_topics'])
         self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
+        self.clock_decim = decimation(self.values['exchange_rate'], self.values['clock_rate'],
+                                      'clock_rate')
         self.clock_pub = self.create_publisher(Clock, '/clock', QOS_CLOCK)
         self.done_pub = self.create_publisher(UInt64, 'lockstep/done', QOS_LATCHED)
-        self.create_subscription(VehicleState, 'plant/state', self._on_state, self.qos)
+        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_plant, self.qos)
         self.create_subscription(UInt64, 'recorder/ack', self._on_ack, self.qos)
         self.step = -1          # last published clock step
-        self.plant_step = -1    # last plant state step seen
+        self.plant_step = -1    # last plant output step seen
         self.ack = -1
         self.started = False
         self.done = False
@@ -87,6 +100,7 @@ class LockstepMaster(FdNode):
             self._poll.cancel()
             self.get_logger().info(f'graph ready: running {self.n_steps} steps')
             self._t_start = time.monotonic()
+            self._cpu_start = time.process_time()
             self._tick(0)
             return
         waited = (self.get_clock().now() - self._t_wait).nanoseconds * 1e-9
@@ -116,22 +130,24 @@ class LockstepMaster(FdNode):
         self.done = True
         self.done_pub.publish(UInt64(data=self.step))
         wall = time.monotonic() - self._t_start
+        cpu = time.process_time() - self._cpu_start
         sim = self.step * self.exchange_dt_ns * 1e-9
         self.get_logger().info(f'lockstep run done at step {self.step}: sim={sim:.6f} s '
-                               f'wall={wall:.6f} s rtf={sim / wall if wall > 0 else 0:.3f}')
+                               f'wall={wall:.6f} s rtf={sim / wall if wall > 0 else 0:.3f} '
+                               f'(this process: cpu={cpu:.3f} s)')
         self.finish(0)
 
     def _advance(self) -> None:
         if not self.started or self.done:
             return
-        nxt = self.step + 1
-        if nxt > self.n_steps or self.plant_step < nxt:
+        nxt = min(self.step + self.clock_decim, self.n_steps)
+        if nxt <= self.step or self.plant_step < nxt:
             return
         if self.values['wait_recorder'] and nxt - self.ack > self.values['recorder_lag']:
             return
         self._tick(nxt)
 
-    def _on_state(self, msg: VehicleState) -> None:
+    def _on_plant(self, msg: WorkingSpace) -> None:
         self.plant_step = max(self.plant_step, int(msg.step))
         self._advance()
 

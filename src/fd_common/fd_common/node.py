@@ -43,6 +43,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
+from fd_common import intra
 from fd_common.params import common_specs
 from fd_common.schema import FdError, ParameterError, ParamSpec
 
@@ -193,9 +194,62 @@ class FdNode(Node):
         self.rate: float = self.values['rate']
         self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        if self.lockstep and self.values['intra_process']:
+            self._enable_intra_process()
         self._diag_status: dict[str, tuple[bytes, str, dict[str, str]]] = {}
         if self.values['diagnostics_period'] > 0:
             self.create_timer(self.values['diagnostics_period'], self.publish_diagnostics)
+
+    # intra-process delivery (composed lockstep graphs; fd_common.intra) -------------------
+    def _enable_intra_process(self) -> None:
+        self._intra = intra.registry(self.context)
+        ts = getattr(self, '_time_source', None)
+        if getattr(ts, '_clock_sub', None) is not None:   # use_sim_time: /clock
+            self._intra.add_clock(self, ts)
+
+    def create_publisher(self, msg_type: Any, topic: str, qos_profile: Any, **kwargs: Any):
+        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        reg = getattr(self, '_intra', None)
+        return pub if reg is None else intra.IntraPublisher(pub, reg)
+
+    def create_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
+                            qos_profile: Any, **kwargs: Any):
+        sub = super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
+        reg = getattr(self, '_intra', None)
+        if reg is not None:
+            reg.add(sub.topic_name, self, sub, callback, raw=bool(kwargs.get('raw', False)))
+        return sub
+
+    def wanted(self, pub: Any) -> bool:
+        """Whether a message for ``pub`` is worth building now (analysis-only topics).
+
+        A per-node lockstep graph always publishes: a lockstep participant that subscribes
+        at runtime (a controller switching to a law that needs ``plant/state``) relies on
+        the durable history, and discovery is asynchronous. Realtime nodes and intra-process
+        (composed lockstep) nodes, which know their local subscribers at once, skip a message
+        nobody is subscribed to.
+        """
+        if isinstance(pub, intra.IntraPublisher):
+            return pub.wanted()
+        if self.lockstep:
+            return True
+        return pub.get_subscription_count() > 0
+
+    def destroy_subscription(self, subscription: Any) -> bool:
+        reg = getattr(self, '_intra', None)
+        if reg is not None:
+            reg.remove_sub(subscription)
+        return super().destroy_subscription(subscription)
+
+    def destroy_publisher(self, publisher: Any) -> bool:
+        return super().destroy_publisher(getattr(publisher, 'publisher', publisher))
+
+    def destroy_node(self) -> None:
+        reg = getattr(self, '_intra', None)
+        if reg is not None:
+            reg.remove_node(self)
+            self._intra = None
+        super().destroy_node()
 
     # hooks ------------------------------------------------------------------------------
     def check_values(self, values: dict[str, Any]) -> None:  # pragma: no cover - overridden

@@ -24,6 +24,9 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
                   read_only=True),
         ParamSpec('recover_count', 'int', 5, 'fresh messages needed to leave a stale/safe state',
                   lo=1, hi=10000, read_only=True),
+        ParamSpec('intra_process', 'bool', False, 'lockstep only: hand messages to subscribers '
+                  'in the same process without DDS while no subscriber outside the process is '
+                  'matched (fd_common.intra; the composed bring-up sets it)', read_only=True),
         ParamSpec('diagnostics_period', 'float', 1.0, 'period of /diagnostics reports (0: off)',
                   unit='s', lo=0.0, hi=3600.0),
     ]

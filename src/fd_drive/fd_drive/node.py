@@ -65,6 +65,7 @@ class DriveNode(FdNode):
         self.x_dot = 0.0
         self.step_k = 0
         self.safe = not self.lockstep
+        self.frame_id = self.get_namespace().strip('/') or 'corner'
         self.pub_force = self.watched_publisher(FrictionForce, 'friction_force')
         self.pub_state = self.create_publisher(DriveState, 'drive_state', self.qos)
         self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
@@ -152,14 +153,14 @@ class DriveNode(FdNode):
             fd = 0.0
         f = FrictionForce()
         f.header.stamp = stamp
-        f.header.frame_id = self.get_namespace().strip('/') or 'corner'
+        f.header.frame_id = self.frame_id
         f.step = k
         f.friction_force = float(fd)
         f.normal_force = float(fn)
         self.pub_force.publish(f)
         applied = command_current(self.values, self.p, current)
         self.drive.advance(applied, self.x_dot, self.dt)
-        if k % self.values['state_decimation'] == 0:
+        if k % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             st = self.drive.state()
             s = DriveState()
             s.header.stamp = stamp

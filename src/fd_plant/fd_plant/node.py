@@ -76,8 +76,10 @@ class PlantNode(FdNode):
                                       lambda m, i=i: self._on_friction(i, m), self.watch[i])
         self.inbox = StepInbox(('road',) + CORNERS)
         self.started = False
+        self._clock_sub = None
         if self.lockstep:
-            self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
+            self._clock_sub = self.create_subscription(Clock, '/clock', self._on_clock,
+                                                       QOS_CLOCK)
         else:
             self.start_realtime(self._on_timer)
         self.get_logger().info(f'plant: {self.plant.model_name}, {self.rate:g} Hz, {self.mode}')
@@ -151,6 +153,9 @@ class PlantNode(FdNode):
             self.step_k = 0
             self.publish_outputs(0)
             self._try_step()
+        if self._clock_sub is not None:   # only the first tick matters: stop the deliveries
+            sub, self._clock_sub = self._clock_sub, None
+            self.destroy_subscription(sub)
 
     def _try_step(self) -> None:
         if not self.started:
@@ -197,7 +202,7 @@ class PlantNode(FdNode):
         w.x = [float(v) for v in x_meas]
         w.valid = [bool(v) for v in valid]
         self.pub_ws.publish(w)
-        if step % self.values['state_decimation'] == 0:
+        if step % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
 
     def _state_msg(self, step: int, stamp, out, fd_applied) -> VehicleState:

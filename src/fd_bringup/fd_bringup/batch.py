@@ -64,11 +64,12 @@ integrator, and pads with velocity memory (``friction_memory`` velocity_sign / b
 seven_parameter law; ``simulate(..., fast=False)`` forces it.
 
 Speed (:func:`bench_batch`, one core of the 2-core development machine, 500 Hz exchange,
-100 Hz controller, 20 drive substeps per step): about 165-170x real time for the full car with
-four drives and 255-260x for the quarter car with the compiled loop (the Python loop: about
-50x / 88x). What is left per controller period: the Python controller (about 25 us, 40 % of
-a full-car run), the compiled steps (4 drives x 5 steps x 20 substeps) and the road's 400
-sines and cosines per step.
+100 Hz controller, 20 drive substeps per step): 162-172x real time for the full car with four
+drives and 252-264x for the quarter car with the compiled loop; the Python loop, which steps
+the core objects, about 75x / 138x (it was 49x / 88x before the kernels). What is left per
+controller period: the Python controller (about 25 us, some 40 % of a full-car run), the
+compiled steps (4 drives x 5 steps x 20 substeps, plant, records) and the road's 400 sines and
+cosines per step.
 """
 
 from __future__ import annotations

@@ -391,6 +391,8 @@ class SharedSupplyDrives:
             ps = pc
         sqrv = 0.0
         nv = self.n
+        hist_t: list[float] = []                    # substep times, for the pads' histories
+        hist_fn: list[list[float]] = [[] for _ in range(nv)]
         for _ in range(n):
             sum_g1 = 0.0
             corr = 0.0
@@ -445,15 +447,18 @@ class SharedSupplyDrives:
                 v.q1m += g1 * (psn - pan)
                 v.q3m += g3 * (pan - v.p.tank_pressure)
                 v.pa = pan
-                v.pad.push(t + h, v.p.pad_area * pan if pan > 0.0 else 0.0)
+                hist_fn[j].append(v.p.pad_area * pan if pan > 0.0 else 0.0)
             sqrv += qrv
             ps = psn
             t += h
+            hist_t.append(t)
         self.ps, self.t = ps, t
         self._qrvm = sqrv / n
         for v in vals:
             v.q1m /= n
             v.q3m /= n
+        for v, fns in zip(vals, hist_fn):
+            v.pad.extend(hist_t, fns)
             v.pad.trim(t)
 
     @property

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -157,6 +158,15 @@ class FrictionPad:
         self._ht[n] = t
         self._hv[n] = fn
         self._hidx[1] = n + 1
+
+    def extend(self, ts: Sequence[float], fns: Sequence[float]) -> None:
+        """Append normal-force samples ``fns`` [N] at the increasing times ``ts`` [s]."""
+        m = len(ts)
+        self.reserve(m)
+        n = int(self._hidx[1])
+        self._ht[n:n + m] = ts
+        self._hv[n:n + m] = fns
+        self._hidx[1] = n + m
 
     def trim(self, t: float) -> None:
         """Drop normal-force samples no longer needed for queries at or after ``t`` [s]."""

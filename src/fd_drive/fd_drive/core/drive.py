@@ -22,6 +22,12 @@ equilibrium. The square-root law is smoothed below ``laminar_pressure`` so that 
 finite at dP = 0. The bulk modulus (pressure dependent with ``dissolving_air``) is frozen
 over a substep. The step is first order; ``max_substep`` 1e-4 s resolves the spool
 (105 Hz) and the default pressure poles (< 100 Hz) well.
+
+Implementation. :class:`Drive` keeps its state in the float64 vector of
+:mod:`fd_drive.core.kernel` (``ps``, ``pa``, ``z``, ``zd``, ``t`` are views of it as floats);
+``output`` and ``advance`` are one call each of the compiled ``drive_output`` /
+``drive_advance`` (substeps, pad history, coulomb/stribeck law), the same functions the batch
+engine's compiled loop calls. :class:`SharedSupplyDrives` stays in Python.
 """
 
 from __future__ import annotations

@@ -27,7 +27,9 @@ Implementation. :class:`Drive` keeps its state in the float64 vector of
 :mod:`fd_drive.core.kernel` (``ps``, ``pa``, ``z``, ``zd``, ``t`` are views of it as floats);
 ``output`` and ``advance`` are one call each of the compiled ``drive_output`` /
 ``drive_advance`` (substeps, pad history, coulomb/stribeck law), the same functions the batch
-engine's compiled loop calls. :class:`SharedSupplyDrives` stays in Python.
+engine's compiled loop calls; pads with velocity memory or the seven-parameter law evaluate
+their law in Python (:class:`~fd_drive.core.friction.FrictionPad`), and
+:class:`SharedSupplyDrives` runs in Python.
 """
 
 from __future__ import annotations

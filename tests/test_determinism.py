@@ -42,7 +42,7 @@ def _payloads(domain: int, tmp: Path, process_model: str, name: str,
     boxes = {t: bp.probe.subscribe(ty, t, stream_qos(True)) for t, ty in TOPICS.items()}
     try:
         run_graph(scn, mode='lockstep', process_model=process_model, out_dir=tmp / name,
-                  domain=domain, ready_extra=','.join(f'{t}:1:2' for t in TOPICS))
+                  domain=domain, ready_extra=','.join(f'{t}:1:1' for t in TOPICS))
         time.sleep(0.5)
     finally:
         bp.close()
@@ -82,7 +82,7 @@ def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
     bp = BackgroundProbe(domain, {'plant/state': VehicleState}, lockstep=True)
     try:
         run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
-                  domain=domain, ready_extra='plant/state:1:2')
+                  domain=domain, ready_extra='plant/state:1:1')
         time.sleep(0.5)
     finally:
         bp.close()

@@ -32,7 +32,7 @@ def test_plant_answers_2hz_bounce_with_the_core_amplitude(domain, tmp_path):
     bp = BackgroundProbe(domain, {'plant/working_space': WorkingSpace}, lockstep=True)
     try:
         run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'g',
-                  domain=domain, ready_extra='plant/working_space:1:2')
+                  domain=domain, ready_extra='plant/working_space:1:1')
         time.sleep(0.3)
     finally:
         bp.close()

@@ -66,6 +66,29 @@ def ready_topics(record: bool) -> str:
     return ','.join(f'{t}:{p}:{s}' for t, p, s in items)
 
 
+def merge_ready(base: str, extra: str) -> str:
+    """``base`` readiness conditions plus ``extra`` observers: an extra ``topic:p:s`` on a
+    topic of ``base`` adds ``s`` subscribers to the graph's own (publishers: the larger)."""
+    out: dict[str, list[int]] = {}
+    for text, add in ((base, False), (extra, True)):
+        for item in [t.strip() for t in text.split(',') if t.strip()]:
+            parts = item.split(':')
+            if len(parts) != 3:
+                raise GraphError(f'ready condition {item!r} is not topic:publishers:subscribers')
+            try:
+                p, s = int(parts[1]), int(parts[2])
+            except ValueError:
+                raise GraphError(f'ready condition {item!r} has non-integer counts') from None
+            name = '/' + parts[0].lstrip('/')     # the master lives in the root namespace
+            cur = out.get(name)
+            if cur is None:
+                out[name] = [p, s]
+            else:
+                cur[0] = max(cur[0], p)
+                cur[1] = cur[1] + s if add else max(cur[1], s)
+    return ','.join(f'{t}:{p}:{s}' for t, (p, s) in out.items())
+
+
 def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
              ready_timeout: float = 60.0, ready_extra: str = '') -> dict[str, Any]:
     """Graph description: node fqn -> kind, package, executable, parameters."""
@@ -93,8 +116,8 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
             'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
                        'clock_rate': clock_rate,
-                       'ready_topics': ','.join(x for x in (ready_topics(record is not None),
-                                                            ready_extra) if x),
+                       'ready_topics': merge_ready(ready_topics(record is not None),
+                                                   ready_extra),
                        'ready_timeout': float(ready_timeout),
                        'wait_recorder': record is not None, 'time_mode': 'lockstep'}}
     return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}
@@ -117,7 +140,8 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     """Run one scenario through the ROS graph; see the module docstring.
 
     ``ready_extra`` adds ``topic:publishers:subscribers`` conditions to the lockstep start
-    (observers in other processes that must see the run from t_0). ``extra_ros_args``
+    (observers in other processes that must see the run from t_0): ``s`` subscribers on top
+    of the graph's own on that topic (:func:`merge_ready`). ``extra_ros_args``
     appends ROS arguments to named per-node processes (e.g. the remaps of the fault relays,
     ``fd_bringup.faults``). With ``ROS_SECURITY_ENABLE`` set the run fails closed before any
     node starts when DDS-Security is unavailable (``fd_common.node.ensure_security_capable``).

@@ -20,8 +20,11 @@ dispatch), which is most of a composed lockstep step. This module does for rclpy
 * raw (serialised) subscriptions, such as the recorder's, get ``serialize_message(msg)``,
   the same CDR bytes DDS would carry;
 * delivery is FIFO and never re-entrant: a publish from inside a callback is queued and
-  served by the drain loop that is already running, so a lockstep cascade (clock -> road ->
-  plant -> drives -> plant -> master -> clock ...) runs as a flat loop, not a recursion. A
+  served after that callback has returned (by the drain loop already running, or by the
+  wrapper the executor calls the callback through, :meth:`IntraProcess.guard`), so no node
+  sees a message while one of its own callbacks is half-way, and a lockstep cascade
+  (clock -> road -> plant -> drives -> plant -> master -> clock ...) runs as a flat loop,
+  not a recursion. A
   drain yields to the executor after ``budget`` seconds (parameter services, timers and
   DDS traffic are served) and resumes from a periodic timer.
 
@@ -40,6 +43,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
 __all__ = ['IntraProcess', 'IntraPublisher', 'registry']
@@ -74,6 +78,7 @@ class IntraProcess:
         self.subs: dict[str, list[_Entry]] = {}
         self.queue: deque[tuple[_Entry, Any]] = deque()
         self.draining = False
+        self.depth = 0            # executor callbacks of local nodes running (see guard)
         self.budget = budget
         self.version = 0          # bumped on every registration change
         self.delivered = 0        # messages handed over without DDS
@@ -93,7 +98,7 @@ class IntraProcess:
     def _ensure_timer(self, node: Any) -> None:
         if self._timer is None:
             self._timer_node = node
-            self._timer = node.create_timer(self.RESUME_PERIOD, self._resume,
+            self._timer = Node.create_timer(node, self.RESUME_PERIOD, self._resume,
                                             clock=self._steady)
 
     def add_clock(self, node: Any, time_source: Any) -> None:
@@ -162,7 +167,7 @@ class IntraProcess:
                 if entries:
                     other = entries[0].node
                     self._timer_node = other
-                    self._timer = other.create_timer(self.RESUME_PERIOD, self._resume,
+                    self._timer = Node.create_timer(other, self.RESUME_PERIOD, self._resume,
                                                      clock=self._steady)
                     break
 
@@ -177,8 +182,21 @@ class IntraProcess:
         q = self.queue
         for e in entries:
             q.append((e, msg))
-        if not self.draining:
+        if not self.draining and not self.depth:
             self.drain()
+
+    def guard(self, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """``callback`` wrapped for the executor: what it publishes is delivered after it
+        returns, never from inside it (a node's callback is not re-entered half-way)."""
+        def guarded(*args: Any) -> Any:
+            self.depth += 1
+            try:
+                return callback(*args)
+            finally:
+                self.depth -= 1
+                if not self.depth and self.queue and not self.draining:
+                    self.drain()
+        return guarded
 
     def drain(self) -> None:
         if self.draining:

@@ -214,11 +214,19 @@ class FdNode(Node):
 
     def create_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
                             qos_profile: Any, **kwargs: Any):
-        sub = super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
         reg = getattr(self, '_intra', None)
-        if reg is not None:
-            reg.add(sub.topic_name, self, sub, callback, raw=bool(kwargs.get('raw', False)))
+        if reg is None:
+            return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
+        sub = super().create_subscription(msg_type, topic, reg.guard(callback), qos_profile,
+                                          **kwargs)
+        reg.add(sub.topic_name, self, sub, callback, raw=bool(kwargs.get('raw', False)))
         return sub
+
+    def create_timer(self, timer_period_sec: float, callback: Any, *args: Any, **kwargs: Any):
+        reg = getattr(self, '_intra', None)
+        if reg is not None and callback is not None:
+            callback = reg.guard(callback)
+        return super().create_timer(timer_period_sec, callback, *args, **kwargs)
 
     def wanted(self, pub: Any) -> bool:
         """Whether a message for ``pub`` is worth building now (analysis-only topics).

@@ -69,7 +69,9 @@ def test_two_lockstep_runs_identical_and_composed_equals_per_node(domain, tmp_pa
     b = _payloads(domain, tmp_path, 'per-node', 'b')
     c = _payloads(domain, tmp_path, 'composed', 'c')
     for t in TOPICS:
-        n_min = 150 if 'valve_current' in t else 500
+        # the controller's commands and its input (the measured working spaces) come at
+        # the controller rate in lockstep, the rest every exchange step
+        n_min = 150 if ('valve_current' in t or 'working_space' in t) else 500
         assert _same(a[t], b[t], n_min), f'{t}: per-node runs differ'
         assert _same(a[t], c[t], n_min), f'{t}: composed differs from per-node'
 

@@ -53,7 +53,7 @@ def test_plant_answers_2hz_bounce_with_the_core_amplitude(domain, tmp_path):
         plant.step(z0, zd, np.zeros(4), dt)
         ref.append(plant.outputs().working_space.copy())
     steps = [k for k in sorted(ws) if 2000 <= k <= 3000]      # last 2 s: steady state
-    assert len(steps) > 500
+    assert len(steps) > 150      # lockstep: published at the controller's samples (100 Hz)
     got = np.array([ws[k] for k in steps])
     want = np.array([ref[k] for k in steps])
     amp_got = (got.max(axis=0) - got.min(axis=0)) / 2

@@ -10,9 +10,10 @@ One exchange step ``k`` (``dt = 1/exchange_rate``, ``t_k = k * dt_ns * 1e-9`` wi
 integer-nanosecond period of the graph):
 
 1. road: ``z0, z0_dot = RoadModel.sample(t_k)``;
-2. plant outputs of step k (its state after k steps; step 0 is the initial state), and the
-   sensor reading ``WorkingSpaceSensor.measure(plant.time, working_space)`` (every step, as
-   the plant node publishes ``plant/working_space`` every step);
+2. plant outputs of step k (its state after k steps; step 0 is the initial state), and, on
+   the steps where the plant node publishes ``plant/working_space`` (``ws_publish_rate``:
+   every step, or in lockstep scenarios the controller's samples), the sensor reading
+   ``WorkingSpaceSensor.measure(plant.time, working_space)``;
 3. on controller steps (``k % decimation == 0``) ``Controller.update(t_k, x_meas, valid,
    extras)``; the currents are held until the next controller step. Extras as the
    controller node fills them: plant state of step k (corner accelerations, absolute corner
@@ -31,7 +32,8 @@ signals of this engine); row ``i`` is exchange step ``k = i * record_every``:
 
 ``t`` (N,) [s]; ``cg_acc`` (N,) [m/s^2]; ``cg_disp`` (N,) [m]; ``pitch``, ``roll`` (N,)
 [rad]; ``pitch_acc``, ``roll_acc`` (N,) [rad/s^2]; ``working_space``, ``working_space_rate``
-(N,4) [m, m/s]; ``working_space_measured`` (N,4) [m] (the sensor output);
+(N,4) [m, m/s]; ``working_space_measured`` (N,4) [m] (the sensor output, held between
+readings);
 ``corner_acc`` (N,4) [m/s^2]; ``unsprung_disp`` (N,4) [m]; ``unsprung_vel``,
 ``corner_vel`` (N,4) [m/s] (as in ``plant/state``, computed after the run);
 ``tyre_force`` (N,4) [N]; ``road``, ``road_rate`` (N,4) [m, m/s] (the road
@@ -308,9 +310,17 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
     q_sl, qd_sl, qdd_sl = sl['q'], sl['q_dot'], sl['q_ddot']
     cu = lm.c[sl['unsprung_disp'], :lm.n_q].copy()     # as PlantNode._velocity_maps
     du = lm.d[sl['unsprung_disp'], :4].copy()
+    r_ws = float(vals_plant['ws_publish_rate'])
+    ws_decim = 1 if r_ws == 0.0 else decimation(rate, r_ws, '/plant ws_publish_rate')
+    if decim % ws_decim:
+        raise BatchError(f'/plant: ws_publish_rate {r_ws:g} Hz gives no sample at every '
+                         'controller step')
     ideal_sensor = (not sensor.params.enabled and not any(
         any(vals_plant[f]) for f in _FAULTS) and not any(
         fqn == '/plant' for evs in events.values() for fqn, _ in evs))
+    # record the sensor output as it goes (held between readings, as a bag reader fills
+    # plant/working_space) unless it is simply the true working space of every step
+    rec_meas = not ideal_sensor or ws_decim > 1
     cp, dp = controller_params(vals_ctrl)
     ctrl = Controller(cp, dp)
     dparams = [effective_drive_params(v) for v in vals_drive]
@@ -437,12 +447,14 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             k0, k1 = k, min(k + decim, n_steps)
             pkernel.matvec(cd_pl, v_pl, y)            # plant outputs of step k0
             ws = y[ws_sl]
-            if ideal_sensor:
-                x_meas, valid = ws, None
-            else:
-                x_meas, valid = sensor.measure(plant.time, ws)
-                if k0 % record_every == 0:
-                    r_meas[k0 // record_every] = x_meas
+            if k0 % ws_decim == 0:                    # always: ws_decim divides decim
+                if ideal_sensor:
+                    x_meas, valid = ws.copy(), None
+                else:
+                    x_meas, valid = sensor.measure(plant.time, ws)
+            if rec_meas and k0 % record_every == 0:
+                r_meas[k0 // record_every] = x_meas
+            x_last = x_meas
             if k0 % decim == 0:
                 t = k0 * step_ns * 1e-9
                 extras = _extras(ctrl.params.law, y, y[wsr_sl], held,
@@ -468,10 +480,13 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
                     hv = np.hstack((hv, np.zeros((4, wide - hv.shape[1]))))
             for m in range(1, k1 - k0):               # the plant's clock, and the sensor
                 plant.time += dt_plant
-                if not ideal_sensor:
-                    x_m, _ = sensor.measure(plant.time, ws_steps[m])
-                    if (k0 + m) % record_every == 0:
-                        r_meas[(k0 + m) // record_every] = x_m
+                if (k0 + m) % ws_decim == 0:          # read when the plant node publishes
+                    if ideal_sensor:
+                        x_last = ws_steps[m].copy()
+                    else:
+                        x_last, _ = sensor.measure(plant.time, ws_steps[m])
+                if rec_meas and (k0 + m) % record_every == 0:
+                    r_meas[(k0 + m) // record_every] = x_last
             plant.time += dt_plant
             if progress is not None:
                 for kk in range(k0, k1):
@@ -522,11 +537,12 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             y = out_vec()
             ws = y[ws_sl]
             wsr = y[wsr_sl]
-            if ideal_sensor:
-                x_meas = ws
-                valid = None
-            else:
-                x_meas, valid = sensor.measure(plant.time, ws)
+            if k % ws_decim == 0:       # the sensor is read when the plant node publishes
+                if ideal_sensor:
+                    x_meas = ws.copy()
+                    valid = None
+                else:
+                    x_meas, valid = sensor.measure(plant.time, ws)
             wsl = ws.tolist()
             wsrl = wsr.tolist()
             if k % decim == 0:
@@ -559,7 +575,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
                 rec_held[i_rec] = road_dot_prev
                 r_cur[i_rec] = applied
                 r_dem[i_rec] = fn_dem
-                if not ideal_sensor:
+                if rec_meas:
                     r_meas[i_rec] = x_meas
                 if shared is not None:
                     r_fd[i_rec] = fd
@@ -589,7 +605,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
     for j in range(4):
         if j not in act_idx and shared is None:
             r_fd[:, j] = 0.0      # the plant saw no force from a drive it ignores / disabled
-    if ideal_sensor:
+    if not rec_meas:
         r_meas[:] = rec_y[:, ws_sl]
     steps = np.arange(n_rec, dtype=np.int64) * record_every
     # road rate the plant held when it published step k: that of step k-1 (0 at k = 0)

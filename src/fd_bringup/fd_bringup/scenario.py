@@ -206,6 +206,14 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
         if abs(d['command_rate'] - controller_rate) > 1e-9:
             raise ScenarioError(f'{where}: /{c}/drive: command_rate {d["command_rate"]} Hz must '
                                 f'equal the controller rate {controller_rate} Hz')
+    ws_rate = nodes['/plant']['ws_publish_rate'] or exchange_rate
+    try:
+        ws_decim = decimation(exchange_rate, ws_rate, '/plant ws_publish_rate')
+    except ParameterError as e:
+        raise ScenarioError(f'{where}: {e}') from None
+    if decimation(exchange_rate, controller_rate) % ws_decim:
+        raise ScenarioError(f'{where}: /plant: ws_publish_rate {ws_rate:g} Hz must give a '
+                            f'sample at every controller step ({controller_rate:g} Hz)')
     from fd_controller.params import needs_plant_state, needs_pressure
     law = ctrl['law']
     if needs_plant_state(law) and nodes['/plant']['state_decimation'] != 1:
@@ -282,6 +290,11 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         merged.setdefault('rate', controller_rate if kind == 'controller' else exchange_rate)
         if kind == 'drive':
             merged.setdefault('command_rate', controller_rate)
+        if kind == 'plant' and mode == 'lockstep':
+            # the controller reads the measured working spaces at its samples only: in
+            # lockstep the plant publishes (and reads the sensor) just then
+            if not merged.get('ws_publish_rate'):
+                merged['ws_publish_rate'] = controller_rate
         if 'seed' in names:
             merged['seed'] = sd
         merged.pop('use_sim_time', None)

@@ -104,10 +104,17 @@ def test_semi_active_reduces_resonant_body_motion():
 def test_fault_schedule_bias_reaches_the_controller_input():
     scn = _load('quarter_car_random_50')
     run = batch.simulate(scn, faults=[(0.3, 'plant', {'fault.ws_bias': [0.0, 0.0, 0.0, 0.004]})])
+    # the sensor is read on the steps the plant publishes plant/working_space (in lockstep
+    # scenarios: the controller's samples) and held in between
+    ws_rate = scn.nodes['/plant']['ws_publish_rate']
+    assert ws_rate == scn.controller_rate
+    read = run['step'] % int(round(scn.exchange_rate / ws_rate)) == 0
     err = run['working_space_measured'][:, 3] - run['working_space'][:, 3]
     t = run['t']
-    assert np.all(err[t < 0.3 - 1e-9] == 0.0)
-    assert np.allclose(err[t >= 0.3 - 1e-9], 0.004, atol=1e-12)
+    assert np.all(err[read & (t < 0.3 - 1e-9)] == 0.0)
+    assert np.allclose(err[read & (t >= 0.3 - 1e-9)], 0.004, atol=1e-12)
+    held = np.flatnonzero(~read)
+    assert np.array_equal(run['working_space_measured'][held], run['working_space_measured'][held - 1])
 
 
 def test_stuck_valve_fault_holds_the_current():

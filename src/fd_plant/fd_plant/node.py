@@ -1,8 +1,9 @@
 """ROS node ``plant``: the 1-DOF rig, the quarter car or the 7-DOF ride model.
 
 Subscribes ``road/profile`` and ``<corner>/friction_force`` (corners fl, fr, rl, rr);
-publishes ``<corner>/damper_motion`` (true relative motion, for the drives),
-``plant/working_space`` (measured, through the sensor model) and ``plant/state``.
+publishes ``<corner>/damper_motion`` (true relative motion, for the drives, every step),
+``plant/working_space`` (measured, through the sensor model, at ``ws_publish_rate``: every
+step, or in lockstep scenarios at the controller's samples) and ``plant/state``.
 
 Sign convention (stated once, in ``fd_plant.core``): a corner's friction force acts on the
 body corner, positive up, with the reaction on the wheel below.
@@ -30,7 +31,7 @@ import math
 from typing import Any
 
 import numpy as np
-from fd_common.lockstep import StepInbox
+from fd_common.lockstep import StepInbox, decimation
 from fd_common.node import CORNERS, QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
@@ -60,6 +61,7 @@ class PlantNode(FdNode):
         self._apply_faults(self.values)
         self._velocity_maps()
         self.dt = 1.0 / self.rate
+        self.ws_decim = self.ws_decimation(self.values)
         self.fd = np.zeros(4)
         self.road = np.zeros(4)
         self.road_dot = np.zeros(4)
@@ -85,7 +87,13 @@ class PlantNode(FdNode):
         self.get_logger().info(f'plant: {self.plant.model_name}, {self.rate:g} Hz, {self.mode}')
 
     # parameters -------------------------------------------------------------------------
+    @staticmethod
+    def ws_decimation(values: dict[str, Any]) -> int:
+        r = values['ws_publish_rate']
+        return 1 if r == 0.0 else decimation(values['rate'], r, 'ws_publish_rate')
+
     def check_values(self, values: dict[str, Any]) -> None:
+        self.ws_decimation(values)
         build_model_params(values)
         build_sensor_params(values)
 
@@ -194,14 +202,15 @@ class PlantNode(FdNode):
             m.x = float(ws[i])
             m.x_dot = float(wsr[i])
             self.pub_motion[i].publish(m)
-        x_meas, valid = self.sensor.measure(out.time, ws)
-        w = WorkingSpace()
-        w.header.stamp = stamp
-        w.header.frame_id = 'base_link'
-        w.step = step
-        w.x = [float(v) for v in x_meas]
-        w.valid = [bool(v) for v in valid]
-        self.pub_ws.publish(w)
+        if step % self.ws_decim == 0:    # the sensor is read at the publishing rate
+            x_meas, valid = self.sensor.measure(out.time, ws)
+            w = WorkingSpace()
+            w.header.stamp = stamp
+            w.header.frame_id = 'base_link'
+            w.step = step
+            w.x = [float(v) for v in x_meas]
+            w.valid = [bool(v) for v in valid]
+            self.pub_ws.publish(w)
         if step % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
 

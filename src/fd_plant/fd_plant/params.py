@@ -26,6 +26,11 @@ def plant_specs() -> list[ParamSpec]:
                   read_only=True),
         ParamSpec('state_decimation', 'int', 1, 'publish plant/state every N exchange steps',
                   lo=1, hi=1000, read_only=True),
+        ParamSpec('ws_publish_rate', 'float', 0.0, 'rate of the measured working spaces '
+                  '(plant/working_space; the sensor is read only then); 0: every plant step. '
+                  'Must divide the plant rate. Lockstep scenarios default to the controller '
+                  'rate, the only samples the controller reads', unit='Hz', lo=0.0, hi=10000.0,
+                  read_only=True),
         ParamSpec('fault.ws_bias', 'float_array', (0.0, 0.0, 0.0, 0.0),
                   'working-space sensor bias per corner (fault injection)', unit='m',
                   lo=-1.0, hi=1.0, length=4),

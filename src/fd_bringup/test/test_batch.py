@@ -114,7 +114,8 @@ def test_fault_schedule_bias_reaches_the_controller_input():
     assert np.all(err[read & (t < 0.3 - 1e-9)] == 0.0)
     assert np.allclose(err[read & (t >= 0.3 - 1e-9)], 0.004, atol=1e-12)
     held = np.flatnonzero(~read)
-    assert np.array_equal(run['working_space_measured'][held], run['working_space_measured'][held - 1])
+    meas = run['working_space_measured']
+    assert np.array_equal(meas[held], meas[held - 1])
 
 
 def test_stuck_valve_fault_holds_the_current():

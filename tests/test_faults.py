@@ -268,3 +268,33 @@ def test_lockstep_parameter_fault_lands_near_its_sim_time(domain, tmp_path: Path
     lo, hi = f['injected_sim']
     assert 1.0 <= lo <= hi < 3.0
     assert f['detected'] is not None and f['detected'] >= lo
+
+
+def test_lockstep_runtime_switch_to_a_law_with_more_inputs(domain, tmp_path: Path):
+    """Lockstep, per-node: switching the controller at runtime to a law that needs
+    ``plant/state`` (which the plant only publishes while someone subscribes) neither
+    deadlocks nor drops a sample: the controller keeps its law until the state flows."""
+    from fd_bringup.probe import BackgroundProbe
+    from fd_common.node import stream_qos
+
+    from fd_msgs.msg import ControllerStatus
+    scn = load_scenario('full_car_random_50', duration=3.0)
+    assert scn.nodes['/controller']['law'] == 'multivariable'
+    bp = BackgroundProbe(domain, {}, lockstep=True)
+    box = bp.probe.subscribe(ControllerStatus, 'controller/status', stream_qos(True))
+    faults = [{'at': 1.0, 'node': '/controller', 'set': {'law': 'skyhook_on_off'}}]
+    try:
+        run_with_faults(scn, faults, mode='lockstep', out_dir=tmp_path / 'sw', domain=domain,
+                        log=lambda s: None, print_table=False,
+                        ready_extra='controller/status:1:1')
+        time.sleep(0.5)
+    finally:
+        bp.close()
+    laws = {int(m.step): m.law for _, m in box if m.step <= 1500}
+    steps = sorted(laws)
+    assert steps == list(range(0, steps[-1] + 1, 5))          # every sample, none lost
+    assert steps[-1] >= 1400
+    switched = [k for k in steps if laws[k] == 'skyhook_on_off']
+    assert switched and switched[0] >= 500                    # not before the change (1 s)
+    assert all(laws[k] == 'multivariable' for k in steps if k < switched[0])
+    assert all(laws[k] == 'skyhook_on_off' for k in steps if k >= switched[0])

@@ -861,10 +861,11 @@ def report_table(report: dict[str, Any]) -> str:
 def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: str = 'realtime',
                     process_model: str = 'per-node', out_dir: Path,
                     record: dict[str, Any] | None = None, domain: int | None = None,
-                    log: Callable[[str], None] = print, print_table: bool = True
-                    ) -> tuple[Any, dict[str, Any]]:
+                    log: Callable[[str], None] = print, print_table: bool = True,
+                    ready_extra: str = '') -> tuple[Any, dict[str, Any]]:
     """Run ``scn`` with its fault schedule (``faults`` or ``scn.meta['faults']``); returns
-    (RunResult, report) and writes ``faults.json`` into ``out_dir``."""
+    (RunResult, report) and writes ``faults.json`` into ``out_dir``. ``ready_extra``: as
+    :func:`fd_bringup.graph.run_graph` (observers that must see the run from t_0)."""
     from fd_bringup.graph import run_graph
     if faults is None:
         faults = scn.meta.get('faults')
@@ -880,7 +881,7 @@ def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: st
     try:
         res = run_graph(scn, mode=mode, process_model=process_model, out_dir=out_dir,
                         record=record, domain=domain, log=log, on_started=inj.on_started,
-                        extra_ros_args=inj.extra_ros_args())
+                        extra_ros_args=inj.extra_ros_args(), ready_extra=ready_extra)
     finally:
         inj.close()
         if own:

@@ -53,16 +53,24 @@ class RunResult:
         return self.sim_time / wall if wall > 0 else float('inf')
 
 
-def ready_topics(record: bool) -> str:
+def ready_topics(record: bool, law: str = '') -> str:
+    """Readiness conditions of a lockstep graph (``law``: the controller's, whose extra
+    inputs must be matched before t_0: their publishers skip messages nobody subscribes)."""
+    from fd_controller.params import needs_plant_state, needs_pressure
     extra = 1 if record else 0
     items = [('road/profile', 1, 1 + extra), ('/clock', 1, 2),
              ('plant/working_space', 1, 2 + extra)]
     for c in CORNERS:
         items += [(f'/{c}/damper_motion', 1, 1 + extra), (f'/{c}/valve_current', 1, 1 + extra),
                   (f'/{c}/friction_force', 1, 1 + extra)]
+    n_state = extra + (1 if law and needs_plant_state(law) else 0)
+    n_press = extra + (1 if law and needs_pressure(law) else 0)
     if record:
-        items += [('controller/status', 1, 1), ('plant/state', 1, 1)] + [
-            (f'/{c}/drive_state', 1, 1) for c in CORNERS]
+        items += [('controller/status', 1, 1)]
+    if n_state:
+        items += [('plant/state', 1, n_state)]
+    if n_press:
+        items += [(f'/{c}/drive_state', 1, n_press) for c in CORNERS]
     return ','.join(f'{t}:{p}:{s}' for t, p, s in items)
 
 
@@ -116,7 +124,9 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
             'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
                        'clock_rate': clock_rate,
-                       'ready_topics': merge_ready(ready_topics(record is not None),
+                       'ready_topics': merge_ready(ready_topics(record is not None,
+                                                                str(scn.nodes['/controller']
+                                                                    ['law'])),
                                                    ready_extra),
                        'ready_timeout': float(ready_timeout),
                        'wait_recorder': record is not None, 'time_mode': 'lockstep'}}

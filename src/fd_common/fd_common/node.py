@@ -229,18 +229,12 @@ class FdNode(Node):
         return super().create_timer(timer_period_sec, callback, *args, **kwargs)
 
     def wanted(self, pub: Any) -> bool:
-        """Whether a message for ``pub`` is worth building now (analysis-only topics).
-
-        A per-node lockstep graph always publishes: a lockstep participant that subscribes
-        at runtime (a controller switching to a law that needs ``plant/state``) relies on
-        the durable history, and discovery is asynchronous. Realtime nodes and intra-process
-        (composed lockstep) nodes, which know their local subscribers at once, skip a message
-        nobody is subscribed to.
-        """
+        """Whether a message for ``pub`` is worth building now (analysis-only topics):
+        someone is subscribed. A lockstep participant that needs such a topic is in the
+        bring-up's readiness list (matched before t_0); one that subscribes at runtime waits
+        until the topic flows (the controller's deferred law switch)."""
         if isinstance(pub, intra.IntraPublisher):
             return pub.wanted()
-        if self.lockstep:
-            return True
         return pub.get_subscription_count() > 0
 
     def destroy_subscription(self, subscription: Any) -> bool:

@@ -94,6 +94,8 @@ class ControllerNode(FdNode):
         self.watched_subscription(WorkingSpace, 'plant/working_space', self._on_ws,
                                   self.ws_watch)
         self.inbox = StepInbox(('ws',))
+        self._first_step: dict[str, int] = {'ws': 0}   # first step each input came for
+        self._pending: tuple[Any, Any, bool] | None = None   # lockstep: law awaiting inputs
         self._ensure_inputs(cp.law)
         if not self.lockstep:
             self.start_realtime(self._on_timer)
@@ -110,14 +112,21 @@ class ControllerNode(FdNode):
                                          lambda m, i=i: self._on_drive_state(i, m), self.qos)
                 for i, c in enumerate(CORNERS)]
 
-    def _needs(self) -> tuple[str, ...]:
-        law = self.ctrl.params.law
+    @staticmethod
+    def _needs_of(law: str) -> tuple[str, ...]:
         names: tuple[str, ...] = ('ws',)
         if needs_plant_state(law):
             names += ('state',)
         if needs_pressure(law):
             names += tuple(f'p_{c}' for c in CORNERS)
         return names
+
+    def _needs(self) -> tuple[str, ...]:
+        return self._needs_of(self.ctrl.params.law)
+
+    def _seen(self, name: str, step: int) -> None:
+        if name not in self._first_step:
+            self._first_step[name] = step
 
     # parameters -------------------------------------------------------------------------
     def check_values(self, values: dict[str, Any]) -> None:
@@ -126,14 +135,30 @@ class ControllerNode(FdNode):
 
     def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
         cp, dp = build_controller(values)
-        if any(k.startswith(DRIVE_PREFIX) for k in changed):
+        rebuild = any(k.startswith(DRIVE_PREFIX) for k in changed)
+        self._ensure_inputs(cp.law)
+        missing = [n for n in self._needs_of(cp.law) if n not in self._first_step]
+        if self.lockstep and missing:
+            # the new law reads inputs that are not flowing yet (a subscription just made:
+            # their publishers match it after discovery, and only publish what someone
+            # subscribes to): keep the present law until a sample has them all
+            if self._pending is not None:
+                rebuild = rebuild or self._pending[2]
+            self._pending = (cp, dp, rebuild)
+            self.get_logger().info(f'controller switches to {cp.law} at the first sample '
+                                   f'with its inputs ({", ".join(sorted(changed))})')
+            return
+        self._pending = None
+        self._switch(cp, dp, rebuild)
+        self.get_logger().info(f'controller now {cp.law} ({", ".join(sorted(changed))})')
+
+    def _switch(self, cp: Any, dp: Any, rebuild: bool) -> None:
+        if rebuild:
             old = self.ctrl
             self.ctrl = Controller(cp, dp)
             self.ctrl._est = old._est  # keep the differentiator: bumpless
         else:
             self.ctrl.set_params(cp)
-        self._ensure_inputs(cp.law)
-        self.get_logger().info(f'controller now {cp.law} ({", ".join(sorted(changed))})')
 
     # callbacks --------------------------------------------------------------------------
     def _on_ws(self, msg: WorkingSpace) -> None:
@@ -162,6 +187,7 @@ class ControllerNode(FdNode):
             self._good_state = msg
         if self.lockstep:
             if step % self.decim == 0:
+                self._seen('state', step)
                 self.inbox.put('state', step, msg)
                 self._try_sample()
         else:
@@ -175,6 +201,7 @@ class ControllerNode(FdNode):
         if self.lockstep:
             nxt = int(msg.step) + 1    # the state after step j is the input of step j+1
             if nxt % self.decim == 0:
+                self._seen(f'p_{CORNERS[i]}', nxt)
                 self.inbox.put(f'p_{CORNERS[i]}', nxt, pa)
                 self._try_sample()
         else:
@@ -199,11 +226,23 @@ class ControllerNode(FdNode):
     def _try_sample(self) -> None:
         k = self.sample_k * self.decim
         names = self._needs()
+        pend = None
+        if self._pending is not None:
+            # wait at this sample for the pending law's inputs that flow from it on
+            pend = self._needs_of(self._pending[0].law)
+            names += tuple(n for n in pend if n not in names
+                           and self._first_step.get(n, k + 1) <= k)
         if k == 0:   # no drive state exists before step 0: use the drives' initial pressure
             names = tuple(n for n in names if not n.startswith('p_'))
         got = self.inbox.take(k, names)
         if got is None:
             return
+        if pend is not None and all(n in got or (k == 0 and n.startswith('p_'))
+                                    for n in pend):
+            cp, dp, rebuild = self._pending
+            self._pending = None
+            self._switch(cp, dp, rebuild)
+            self.get_logger().info(f'controller now {cp.law} (from step {k})')
         x, valid = got['ws']
         pressure = None
         if needs_pressure(self.ctrl.params.law):

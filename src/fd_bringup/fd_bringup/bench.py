@@ -48,34 +48,52 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) ->
     return res.rtf
 
 
+def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
+    """(node monotonic time [s], periods served) per node from its /diagnostics reports."""
+    out: dict[str, list[tuple[float, int]]] = {}
+    for _, arr in box:
+        for st in arr.status:
+            if not st.name.endswith(': realtime'):
+                continue
+            vals = {kv.key: kv.value for kv in st.values}
+            try:
+                out.setdefault(st.name[:-len(': realtime')], []).append(
+                    (float(vals['monotonic']), int(vals['periods'])))
+            except (KeyError, ValueError):
+                continue
+    return out
+
+
 def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[str, Any]:
-    from fd_msgs.msg import DriveState, RoadProfile, ValveCommand, WorkingSpace
+    """Realtime figures. The achieved rate of each node comes from its own period counter
+    (reported on /diagnostics once a second), so the observer subscribes to the data
+    streams only where a latency or a period error is measured (working spaces, the FL
+    valve current and the FL drive state): it adds no load to the other streams."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
     scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
     d = procs.allocate_domain()
-    topics = {'road/profile': RoadProfile, 'plant/working_space': WorkingSpace,
-              '/fl/valve_current': ValveCommand}
-    for c in ('fl', 'fr', 'rl', 'rr'):
-        topics[f'/{c}/drive_state'] = DriveState
+    topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand,
+              '/fl/drive_state': DriveState, '/diagnostics': DiagnosticArray}
     w = BackgroundProbe(d, topics, lockstep=False)
     res: dict[str, Any] = {}
 
     def measure(running):
         def later():
             t_end = time.monotonic() + 60
-            while not all(len(b) > 50 for b in w.boxes.values()) and time.monotonic() < t_end:
+            while not all(len(b) > 5 for b in w.boxes.values()) and time.monotonic() < t_end:
                 time.sleep(0.1)
             time.sleep(1.0)
             pids = {n: p.pid for n, p in running.items() if n != '/recorder'}
             c0 = {n: _cpu_seconds(pid) for n, pid in pids.items()}
-            s0 = {t: b[-1][1].step for t, b in w.boxes.items()}
             n0 = {t: len(b) for t, b in w.boxes.items()}
             t0 = time.monotonic()
             time.sleep(window)
             dt = time.monotonic() - t0
             res['cpu'] = {n: (_cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
-            res['steps'] = {t: (b[-1][1].step - s0[t]) / dt for t, b in w.boxes.items()}
             res['received'] = {t: (len(b) - n0[t]) / dt for t, b in w.boxes.items()}
             res['window'] = (n0, {t: len(b) for t, b in w.boxes.items()})
+            res['diag_window'] = (n0['/diagnostics'], len(w.boxes['/diagnostics']))
         threading.Thread(target=later, daemon=True).start()
 
     try:
@@ -84,18 +102,16 @@ def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[st
     finally:
         w.close()
         procs.release_domain(d)
-    expected = {'road/profile': 500.0, 'plant/working_space': 500.0}
-    rates = {}
-    for t, r in res.get('steps', {}).items():
-        if t in expected:
-            rates[t] = r
-        elif t.endswith('drive_state'):
-            rates[t] = r
-    # the controller's rate is its message count (its stamps carry the plant step)
-    rates['/fl/valve_current (controller)'] = res.get('received', {}).get('/fl/valve_current',
-                                                                          float('nan'))
-    targets = {t: (100.0 if 'controller' in t else 500.0) for t in rates}
-    ratios = {t: rates[t] / targets[t] for t in rates}
+    targets = {f: float(v['rate']) for f, v in scn.nodes.items()}
+    rates: dict[str, float] = {}
+    a, b = res.get('diag_window', (0, 0))
+    for node, pts in _rt_counters(w.boxes['/diagnostics'][a:b]).items():
+        if len(pts) >= 2 and pts[-1][0] > pts[0][0]:
+            rates[node] = (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
+    ratios = {n: rates[n] / targets[n] for n in rates if n in targets}
+    if len(ratios) < len(targets):      # a node that reported nothing has no achieved rate
+        for n in targets:
+            ratios.setdefault(n, 0.0)
     # period error of the working-space stream as received
     n0, n1 = res.get('window', ({}, {}))
     ws = w.boxes['plant/working_space']

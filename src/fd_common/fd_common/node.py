@@ -445,6 +445,15 @@ class FdNode(Node):
     def publish_diagnostics(self) -> None:
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
+        if hasattr(self, '_rt_done'):
+            # the node's own period counter (realtime): an observer gets the achieved rate
+            # from two reports without subscribing to the data streams
+            arr.status.append(DiagnosticStatus(
+                level=DiagnosticStatus.OK, name=f'{self.get_fully_qualified_name()}: realtime',
+                message=f'{self.rate:g} Hz', hardware_id=self.get_name(), values=[
+                    KeyValue(key='periods', value=str(self._rt_done)),
+                    KeyValue(key='skipped', value=str(self.skipped_periods)),
+                    KeyValue(key='monotonic', value=repr(time.monotonic()))]))
         for key, (level, msg, vals) in sorted(self._diag_status.items()):
             st = DiagnosticStatus(level=level, name=f'{self.get_fully_qualified_name()}:'
                                   f' {key}', message=msg, hardware_id=self.get_name())

@@ -70,6 +70,7 @@ def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[st
     streams only where a latency or a period error is measured (working spaces, the FL
     valve current and the FL drive state): it adds no load to the other streams."""
     from diagnostic_msgs.msg import DiagnosticArray
+
     from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
     scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
     d = procs.allocate_domain()

@@ -228,11 +228,19 @@ class FdNode(Node):
             callback = reg.guard(callback)
         return super().create_timer(timer_period_sec, callback, *args, **kwargs)
 
-    def wanted(self, pub: Any) -> bool:
+    #: lockstep: analysis topics are always published over the first steps of a run, so a
+    #: reader the bring-up waited for (graph discovery) but whose writer matched it a moment
+    #: later still gets them from the durable (TRANSIENT_LOCAL) history
+    WANTED_WARMUP_STEPS = 500
+
+    def wanted(self, pub: Any, step: int | None = None) -> bool:
         """Whether a message for ``pub`` is worth building now (analysis-only topics):
-        someone is subscribed. A lockstep participant that needs such a topic is in the
-        bring-up's readiness list (matched before t_0); one that subscribes at runtime waits
-        until the topic flows (the controller's deferred law switch)."""
+        someone is subscribed, or (lockstep) the run is in its first
+        :attr:`WANTED_WARMUP_STEPS` steps. A lockstep participant that needs such a topic
+        is in the bring-up's readiness list; one that subscribes at runtime waits until the
+        topic flows (the controller's deferred law switch)."""
+        if self.lockstep and step is not None and step < self.WANTED_WARMUP_STEPS:
+            return True
         if isinstance(pub, intra.IntraPublisher):
             return pub.wanted()
         return pub.get_subscription_count() > 0

@@ -383,6 +383,16 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         i = max(-rated[j], min(rated[j], i))
         return command_current(vals_drive[j], dparams[j], i)
 
+    def _control(t: float, x_meas: Any, valid: Any, extras: Any
+                 ) -> tuple[list[float], list[float], list[float]]:
+        # one controller sample as the controller node takes it: commanded currents, the
+        # normal-force demand and the currents the drives apply
+        if valid is not None:
+            valid = valid & np.isfinite(x_meas)
+        out = ctrl.update(t, x_meas, valid, extras)
+        cur = out.current.tolist()
+        return cur, out.fn_demand.tolist(), [_applied(j, cur[j]) for j in range(4)]
+
     def _extras(law: str, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
                 pa: Any) -> ControllerExtras | None:
         # as the controller node fills them (plant/state of step k, drive_state of k-1)
@@ -459,12 +469,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
                 t = k0 * step_ns * 1e-9
                 extras = _extras(ctrl.params.law, y, y[wsr_sl], held,
                                  None if k0 == 0 or not all_four else st[:, 1])
-                if valid is not None:
-                    valid = valid & np.isfinite(x_meas)
-                out = ctrl.update(t, x_meas, valid, extras)
-                cur_cmd = out.current.tolist()
-                fn_dem = out.fn_demand.tolist()
-                applied = [_applied(j, cur_cmd[j]) for j in range(4)]
+                cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
                 cur_a[:] = applied
                 dem_a[:] = fn_dem
             while k < k1:
@@ -547,12 +552,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             wsrl = wsr.tolist()
             if k % decim == 0:
                 extras = _extras(ctrl.params.law, y, wsr, road_dot_prev, pa_prev)
-                if valid is not None:
-                    valid = valid & np.isfinite(x_meas)
-                out = ctrl.update(t, x_meas, valid, extras)
-                cur_cmd = out.current.tolist()
-                fn_dem = out.fn_demand.tolist()
-                applied = [_applied(j, cur_cmd[j]) for j in range(4)]
+                cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
             if shared is not None:
                 f_l, n_l = shared.output(wsl, wsrl)
                 for j in range(4):

@@ -60,7 +60,9 @@ def trial(sig: str, out_dir: Path, *, rate: float = 1000.0,
             if time.monotonic() > deadline or not rec.alive():
                 raise RuntimeError(f'recorder did not subscribe: {rec.last_error()}')
             time.sleep(0.02)
-        time.sleep(0.1)
+        # the writer has matched the recorder's reader; the reader matches the writer on its
+        # own discovery, which on a loaded machine can lag by a few hundred ms
+        time.sleep(0.5)
         dt = 1.0 / rate
         t_sig_at = rng.uniform(*pre)
         t0 = time.monotonic()

@@ -45,11 +45,14 @@ def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path)
 def _fault_scenario(tmp_path: Path) -> Path:
     """The shipped random-road scenario plus a fault schedule in its fdsim section."""
     data = yaml.safe_load((scenario_dir() / 'full_car_random_50.yaml').read_text())
+    # the first faults come 3 s after the start: on a loaded machine the nodes are still
+    # starting up (imports, compiled kernels) at 1 s, and a start-up staleness would be taken
+    # for the fault's detection
     data['fdsim']['faults'] = [
-        {'at': 1.0, 'node': '/plant', 'set': {'fault.ws_dropout': [0, 1, 0, 0]},
+        {'at': 3.0, 'node': '/plant', 'set': {'fault.ws_dropout': [0, 1, 0, 0]},
          'duration': 0.5},
-        {'at': 1.0, 'topic': '/fl/valve_current', 'drop_rate': 1.0, 'duration': 0.5},
-        {'at': 2.5, 'kill': '/rr/drive', 'restart_after': 1.0},
+        {'at': 3.0, 'topic': '/fl/valve_current', 'drop_rate': 1.0, 'duration': 0.5},
+        {'at': 4.5, 'kill': '/rr/drive', 'restart_after': 1.0},
     ]
     p = tmp_path / 'faulty.yaml'
     p.write_text(yaml.safe_dump(data))
@@ -61,10 +64,10 @@ def test_yaml_fault_schedule_kill_restart_dropout_and_drop(domain, tmp_path: Pat
     controller zeroes that corner), all /fl/valve_current messages dropped by the relay (the
     fl drive reports and vents), and /rr/drive SIGKILLed mid-run (the plant reports the stale
     corner and applies 0 N there; the restarted drive rejoins). The run itself completes."""
-    # 14 s: the drive killed at 2.5 s restarts at 3.5 s; on a loaded machine its start-up and
+    # 16 s: the drive killed at 4.5 s restarts at 5.5 s; on a loaded machine its start-up and
     # rediscovery can take several seconds (the strict 2 s rejoin criterion is checked by
     # scripts/watchdog_trials.py and `fdsim reliability`, not here)
-    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=14.0, mode='realtime')
+    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=16.0, mode='realtime')
     res, rep = run_with_faults(scn, mode='realtime', out_dir=tmp_path / 'run', domain=domain,
                                log=lambda s: None, print_table=False)
     assert res.wall_time >= 6.0
@@ -78,7 +81,10 @@ def test_yaml_fault_schedule_kill_restart_dropout_and_drop(domain, tmp_path: Pat
         'drive_state safe_state'
     assert relay['safe_by'].startswith('drive(s) in the safe state')
     assert kill['result'].startswith('killed')
-    assert '/plant: rr_friction' in kill['detected_by'], kill
+    # the plant reports the stale corner twice, on /diagnostics and in plant/state: either
+    # may reach the observer first
+    assert ('/plant: rr_friction' in kill['detected_by']
+            or kill['detected_by'] == 'plant/state friction_stale[rr]'), kill
     assert kill['safe_by'] == 'plant applies 0 N at rr'
     assert 0 < kill['detection_latency'] < 1.0, kill          # loose (deadline 50 ms)
     assert kill['rejoin_latency'] is not None and kill['rejoin_latency'] < 10.0, kill

@@ -100,7 +100,12 @@ from fd_drive.core import kernel as dkernel
 from fd_drive.params import command_current, effective_drive_params
 from fd_plant.core import WorkingSpaceSensor, make_plant
 from fd_plant.core import kernel as pkernel
-from fd_plant.params import apply_sensor_faults, build_model_params, build_sensor_params
+from fd_plant.params import (
+    apply_sensor_faults,
+    build_model_params,
+    build_sensor_params,
+    ws_decimation,
+)
 from fd_road.params import build_road
 
 from fd_bringup import batch_kernel
@@ -310,11 +315,10 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
     q_sl, qd_sl, qdd_sl = sl['q'], sl['q_dot'], sl['q_ddot']
     cu = lm.c[sl['unsprung_disp'], :lm.n_q].copy()     # as PlantNode._velocity_maps
     du = lm.d[sl['unsprung_disp'], :4].copy()
-    r_ws = float(vals_plant['ws_publish_rate'])
-    ws_decim = 1 if r_ws == 0.0 else decimation(rate, r_ws, '/plant ws_publish_rate')
+    ws_decim = ws_decimation(vals_plant)
     if decim % ws_decim:
-        raise BatchError(f'/plant: ws_publish_rate {r_ws:g} Hz gives no sample at every '
-                         'controller step')
+        raise BatchError(f'/plant: ws_publish_rate {vals_plant["ws_publish_rate"]:g} Hz gives '
+                         'no sample at every controller step')
     ideal_sensor = (not sensor.params.enabled and not any(
         any(vals_plant[f]) for f in _FAULTS) and not any(
         fqn == '/plant' for evs in events.values() for fqn, _ in evs))

@@ -206,14 +206,15 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
         if abs(d['command_rate'] - controller_rate) > 1e-9:
             raise ScenarioError(f'{where}: /{c}/drive: command_rate {d["command_rate"]} Hz must '
                                 f'equal the controller rate {controller_rate} Hz')
-    ws_rate = nodes['/plant']['ws_publish_rate'] or exchange_rate
+    from fd_plant.params import ws_decimation
     try:
-        ws_decim = decimation(exchange_rate, ws_rate, '/plant ws_publish_rate')
+        ws_decim = ws_decimation(nodes['/plant'])
     except ParameterError as e:
-        raise ScenarioError(f'{where}: {e}') from None
+        raise ScenarioError(f'{where}: /plant {e}') from None
     if decimation(exchange_rate, controller_rate) % ws_decim:
-        raise ScenarioError(f'{where}: /plant: ws_publish_rate {ws_rate:g} Hz must give a '
-                            f'sample at every controller step ({controller_rate:g} Hz)')
+        raise ScenarioError(f'{where}: /plant: ws_publish_rate '
+                            f'{nodes["/plant"]["ws_publish_rate"]:g} Hz must give a sample at '
+                            f'every controller step ({controller_rate:g} Hz)')
     from fd_controller.params import needs_plant_state, needs_pressure
     law = ctrl['law']
     if needs_plant_state(law) and nodes['/plant']['state_decimation'] != 1:

@@ -163,13 +163,9 @@ class IntraProcess:
         if self._timer_node is node:
             self._timer = None
             self._timer_node = None
-            for entries in self.subs.values():
-                if entries:
-                    other = entries[0].node
-                    self._timer_node = other
-                    self._timer = Node.create_timer(other, self.RESUME_PERIOD, self._resume,
-                                                     clock=self._steady)
-                    break
+            other = next((es[0].node for es in self.subs.values() if es), None)
+            if other is not None:
+                self._ensure_timer(other)
 
     def local(self, topic: str) -> list[_Entry]:
         entries = self.subs.get(topic)
@@ -265,22 +261,22 @@ class IntraPublisher:
         self._ver = reg.version
         self._age = 0
 
-    def publish(self, msg: Any) -> None:
-        reg = self._reg
+    def _check(self) -> None:
         self._age += 1
-        if self._ver != reg.version or self._age >= self.REFRESH:
+        if self._ver != self._reg.version or self._age >= self.REFRESH:
             self._refresh()
+
+    def publish(self, msg: Any) -> None:
+        self._check()
         if self._n_local and self._count <= self._n_local:
-            reg.push(self._local, msg)
+            self._reg.push(self._local, msg)
             return
-        reg.via_dds += 1
+        self._reg.via_dds += 1
         self._pub.publish(msg)
 
     def wanted(self) -> bool:
         """True when someone (local or outside) is subscribed."""
-        self._age += 1
-        if self._ver != self._reg.version or self._age >= self.REFRESH:
-            self._refresh()
+        self._check()
         return self._n_local > 0 or self._count > 0
 
     @property

@@ -31,7 +31,7 @@ import math
 from typing import Any
 
 import numpy as np
-from fd_common.lockstep import StepInbox, decimation
+from fd_common.lockstep import StepInbox
 from fd_common.node import CORNERS, QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
@@ -43,6 +43,7 @@ from fd_plant.params import (
     build_model_params,
     build_sensor_params,
     plant_specs,
+    ws_decimation,
 )
 
 _FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
@@ -61,7 +62,7 @@ class PlantNode(FdNode):
         self._apply_faults(self.values)
         self._velocity_maps()
         self.dt = 1.0 / self.rate
-        self.ws_decim = self.ws_decimation(self.values)
+        self.ws_decim = ws_decimation(self.values)
         self.fd = np.zeros(4)
         self.road = np.zeros(4)
         self.road_dot = np.zeros(4)
@@ -87,13 +88,8 @@ class PlantNode(FdNode):
         self.get_logger().info(f'plant: {self.plant.model_name}, {self.rate:g} Hz, {self.mode}')
 
     # parameters -------------------------------------------------------------------------
-    @staticmethod
-    def ws_decimation(values: dict[str, Any]) -> int:
-        r = values['ws_publish_rate']
-        return 1 if r == 0.0 else decimation(values['rate'], r, 'ws_publish_rate')
-
     def check_values(self, values: dict[str, Any]) -> None:
-        self.ws_decimation(values)
+        ws_decimation(values)
         build_model_params(values)
         build_sensor_params(values)
 

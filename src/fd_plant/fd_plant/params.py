@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from fd_common.lockstep import decimation
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec
 
@@ -72,6 +73,13 @@ def build_model_params(values: dict[str, Any]):
     explicit = {k: v for k, v in values.items()
                 if k.startswith(model + '.') and v != specs[k].default}
     return params_from_flat(model, explicit, preset=values['preset'] or None)
+
+
+def ws_decimation(values: dict[str, Any]) -> int:
+    """Plant steps per ``plant/working_space`` sample (and sensor reading): 1 when
+    ``ws_publish_rate`` is 0, else ``rate / ws_publish_rate`` (ParameterError if not whole)."""
+    r = values['ws_publish_rate']
+    return 1 if not r else decimation(values['rate'], r, 'ws_publish_rate')
 
 
 def build_sensor_params(values: dict[str, Any]):

@@ -68,7 +68,8 @@ def test_killing_a_node_stops_the_rest_and_names_it(domain, tmp_path: Path):
     assert _procs_mentioning(str(tmp_path / 'k')) == []
 
 
-def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
+@pytest.mark.parametrize('process_model', ['per-node', 'composed'])
+def test_realtime_rates_within_2_percent(domain, tmp_path: Path, process_model: str):
     scn = load_scenario('full_car_random_50', duration=16.0, mode='realtime')
     topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand}
     bp = BackgroundProbe(domain, topics, lockstep=False)
@@ -92,7 +93,7 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path):
         threading.Thread(target=later, daemon=True).start()
 
     try:
-        run_graph(scn, mode='realtime', process_model='per-node', out_dir=tmp_path / 'rt',
+        run_graph(scn, mode='realtime', process_model=process_model, out_dir=tmp_path / 'rt',
                   domain=domain, on_started=measure)
     finally:
         bp.close()

@@ -2,9 +2,11 @@
 
 * lockstep real-time factor, composed and per-node, at 500 Hz and 1 kHz exchange (sim time
   over the wall time between the first and the last ``/clock`` tick, start-up excluded);
-* realtime mode: achieved rate of every node (its own sample counter over a window),
-  p50/p99/max period error of the working-space stream as received, end-to-end latency
-  working space → valve current → drive (header stamps), CPU per node (``/proc``);
+* realtime mode, per-node and composed: achieved rate of every node (its own sample counter
+  over a window), p50/p99/max period error of the working-space stream as received,
+  end-to-end latency working space → valve current → drive (header stamps), CPU per node
+  (``/proc``; composed: the one process). The ``realtime_*`` keys are the per-node graph
+  (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one;
 * the batch engine's real-time factor (full car with four drives, quarter car).
 
 Figures, not assertions: the tests never time anything.
@@ -64,45 +66,66 @@ def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
     return out
 
 
-def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[str, Any]:
-    """Realtime figures. The achieved rate of each node comes from its own period counter
-    (reported on /diagnostics once a second), so the observer subscribes to the data
-    streams only where a latency or a period error is measured (working spaces, the FL
-    valve current and the FL drive state): it adds no load to the other streams."""
+def realtime_figures(duration: float, out: Path, window: float = 8.0,
+                     data_window: float = 3.0, process_model: str = 'per-node'
+                     ) -> dict[str, Any]:
+    """Realtime figures, in two windows so that the instrument does not load what it
+    measures:
+
+    1. rates and CPU: the achieved rate of each node comes from its own period counter
+       (reported on /diagnostics once a second), so the observer subscribes only to
+       /diagnostics while the CPU of every node is read from ``/proc``;
+    2. period error and latency: then an observer subscribes to the working spaces, the FL
+       valve current and the FL drive state (a subscriber there also makes the FL drive
+       build its state messages) for ``data_window`` seconds.
+    """
     from diagnostic_msgs.msg import DiagnosticArray
 
     from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
     scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
     d = procs.allocate_domain()
     topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand,
-              '/fl/drive_state': DriveState, '/diagnostics': DiagnosticArray}
-    w = BackgroundProbe(d, topics, lockstep=False)
+              '/fl/drive_state': DriveState}
+    w = BackgroundProbe(d, {'/diagnostics': DiagnosticArray}, lockstep=False)
+    probes: list[BackgroundProbe] = []
     res: dict[str, Any] = {}
+    n_nodes = len(scn.nodes)
 
     def measure(running):
         def later():
             t_end = time.monotonic() + 60
-            while not all(len(b) > 5 for b in w.boxes.values()) and time.monotonic() < t_end:
+            while len(_rt_counters(w.boxes['/diagnostics'])) < n_nodes \
+                    and time.monotonic() < t_end:
                 time.sleep(0.1)
             time.sleep(1.0)
             pids = {n: p.pid for n, p in running.items() if n != '/recorder'}
             c0 = {n: _cpu_seconds(pid) for n, pid in pids.items()}
-            n0 = {t: len(b) for t, b in w.boxes.items()}
+            a = len(w.boxes['/diagnostics'])
             t0 = time.monotonic()
             time.sleep(window)
             dt = time.monotonic() - t0
             res['cpu'] = {n: (_cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
-            res['received'] = {t: (len(b) - n0[t]) / dt for t, b in w.boxes.items()}
-            res['window'] = (n0, {t: len(b) for t, b in w.boxes.items()})
-            res['diag_window'] = (n0['/diagnostics'], len(w.boxes['/diagnostics']))
+            res['diag_window'] = (a, len(w.boxes['/diagnostics']))
+            probe = BackgroundProbe(d, topics, lockstep=False, name='fd_bench_streams')
+            probes.append(probe)
+            t_end = time.monotonic() + 30
+            while not all(len(b) > 5 for b in probe.boxes.values()) \
+                    and time.monotonic() < t_end:
+                time.sleep(0.1)
+            n0 = {t: len(b) for t, b in probe.boxes.items()}
+            time.sleep(data_window)
+            res['window'] = (n0, {t: len(b) for t, b in probe.boxes.items()})
         threading.Thread(target=later, daemon=True).start()
 
     try:
-        run_graph(scn, mode='realtime', process_model='per-node', domain=d,
-                  out_dir=out / 'realtime', on_started=measure)
+        run_graph(scn, mode='realtime', process_model=process_model, domain=d,
+                  out_dir=out / f'realtime-{process_model}', on_started=measure)
     finally:
         w.close()
+        for p in probes:
+            p.close()
         procs.release_domain(d)
+    boxes = probes[0].boxes if probes else {t: [] for t in topics}
     targets = {f: float(v['rate']) for f, v in scn.nodes.items()}
     rates: dict[str, float] = {}
     a, b = res.get('diag_window', (0, 0))
@@ -115,29 +138,39 @@ def realtime_figures(duration: float, out: Path, window: float = 5.0) -> dict[st
             ratios.setdefault(n, 0.0)
     # period error of the working-space stream as received
     n0, n1 = res.get('window', ({}, {}))
-    ws = w.boxes['plant/working_space']
+    ws = boxes['plant/working_space']
     a, b = n0.get('plant/working_space', 0), n1.get('plant/working_space', 0)
     arr = np.array([ws[i][0] for i in range(a, b)])
     err = np.abs(np.diff(arr) - 1.0 / 500.0) if arr.size > 2 else np.array([np.nan])
-    # latency: working space (plant stamp) -> valve current (controller stamp) -> drive state
-    wsd = {int(m.step): m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in ws}
+    # latency, over the data window: working space (plant stamp) -> valve current (controller
+    # stamp) -> the first FL drive state that applies that current (drive stamp); the drive
+    # latency is taken at the commands that change the current, so a sample is not matched
+    # with an older one of the same value
+    def windowed(topic: str) -> list:
+        return boxes[topic][n0.get(topic, 0):n1.get(topic, 0)]
+
+    def stamp(m) -> float:
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+    wsd = {int(m.step): stamp(m) for _, m in ws}
     lat_ctrl = []
-    cmd_times = []
-    for _, m in w.boxes['/fl/valve_current']:
+    changes = []
+    prev = None
+    for _, m in windowed('/fl/valve_current'):
         t_ws = wsd.get(int(m.step))
-        t_c = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         if t_ws is not None:
-            lat_ctrl.append(t_c - t_ws)
-        cmd_times.append((t_c, float(m.current)))
+            lat_ctrl.append(stamp(m) - t_ws)
+        if prev is not None and abs(float(m.current) - prev) > 1e-9:
+            changes.append((stamp(m), float(m.current)))
+        prev = float(m.current)
     lat_drive = []
-    ds = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, float(m.current))
-          for _, m in w.boxes['/fl/drive_state']]
+    ds = [(stamp(m), float(m.current)) for _, m in windowed('/fl/drive_state')]
     j = 0
-    for t_c, cur in cmd_times[-200:]:
+    for t_c, cur in changes:
         while j < len(ds) and ds[j][0] < t_c:
             j += 1
         for k in range(j, min(j + 20, len(ds))):
-            if abs(ds[k][1] - cur) < 1e-12:
+            if abs(ds[k][1] - cur) < 1e-9:
                 lat_drive.append(ds[k][0] - t_c)
                 break
     cpu = res.get('cpu', {})
@@ -175,8 +208,12 @@ def main(argv: list[str]) -> int:
             log(f'bench: {key} ...')
             fig[key] = lockstep_rtf(pm, rate, dur, out)
             log(f'bench: {key} = {fig[key]:.2f}')
-    log('bench: realtime ...')
-    fig.update(realtime_figures(dur + 8.0, out))
+    for pm in ('per-node', 'composed'):
+        log(f'bench: realtime, {pm} ...')
+        rt = realtime_figures(dur + 16.0, out, process_model=pm)
+        if pm == 'composed':   # one process: its CPU is the graph's, not split per node
+            rt = {f'{k}_composed': v for k, v in rt.items() if k != 'realtime_cpu_per_node'}
+        fig.update(rt)
     log('bench: batch engine ...')
     try:
         from fd_bringup.batch import bench_batch

@@ -109,9 +109,10 @@ class BackgroundProbe:
     """A :class:`Probe` spinning in a thread, for observing a graph while the calling thread
     blocks (e.g. in :func:`fd_bringup.graph.run_graph`)."""
 
-    def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool) -> None:
+    def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool,
+                 name: str = 'fd_probe') -> None:
         from fd_common.node import stream_qos
-        self.probe = Probe(domain)
+        self.probe = Probe(domain, name=name)
         self.boxes = {t: self.probe.subscribe(ty, t, stream_qos(lockstep))
                       for t, ty in topics.items()}
         self._stop = False

@@ -425,8 +425,11 @@ def expectation(f: Fault, scn: Scenario | None) -> Expect:
         noise = [(i, s) for i, s in enumerate(v.get('fault.ws_noise', ())) if s > 0]
         bias = [(i, b) for i, b in enumerate(v.get('fault.ws_bias', ())) if b != 0]
         if drop:
+            # the signature is in the stream (the corner flagged invalid); the controller's
+            # only diagnostic is the staleness of the whole stream, which a dropout is not
+            # (a loaded machine can make the stream stale at the same moment)
             return Expect(
-                diag=lambda n: n.startswith('/controller:'),
+                diag=lambda n: False,
                 detect=lambda t, m: t == 'plant/working_space' and not all(
                     m.valid[i] for i in drop),
                 detect_text='working_space flagged invalid',

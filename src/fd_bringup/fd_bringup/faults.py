@@ -45,7 +45,8 @@ input, or the fault's signature in the streams: a corner flagged invalid, a froz
 a stale corner in ``plant/state``, ...) and when it was made safe (the safe reaction seen in
 the streams: zero friction force at a stale corner, zero demand at an invalid corner, the
 drives' safe state, zero demand on stale working spaces), and for a restarted node when it
-rejoined. Faults that no node can detect (a frozen but valid reading, a bias) are reported
+was up again (its first ``/rosout`` record: the start-up of a process, which takes seconds on
+a loaded machine) and when it rejoined (its data used again). Faults that no node can detect (a frozen but valid reading, a bias) are reported
 as such: "not made safe" is a finding, not a failure of the injector. Written as
 ``faults.json`` in the run directory and printed as a table.
 """
@@ -322,6 +323,7 @@ class FaultRecord:
     safe_by: str = ''
     cleared: float | None = None
     restarted: float | None = None
+    up: float | None = None          # the restarted node's first /rosout record
     rejoined: float | None = None
     notes: str = ''
 
@@ -343,10 +345,27 @@ class FaultRecord:
             return None
         return self.rejoined - self.restarted
 
+    @property
+    def startup_latency(self) -> float | None:
+        """Restart to the restarted process's first log record: its start-up (interpreter,
+        imports, node creation), which depends on the machine's load, not on the graph."""
+        if self.up is None or self.restarted is None:
+            return None
+        return self.up - self.restarted
+
+    @property
+    def rejoin_after_up(self) -> float | None:
+        """From the restarted node's first log record to its rejoining: discovery and
+        matching, the graph's own part of the rejoin."""
+        if self.rejoined is None or self.up is None:
+            return None
+        return self.rejoined - self.up
+
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d.update(detection_latency=self.detection_latency, safe_latency=self.safe_latency,
-                 rejoin_latency=self.rejoin_latency)
+                 rejoin_latency=self.rejoin_latency, startup_latency=self.startup_latency,
+                 rejoin_after_up=self.rejoin_after_up)
         return d
 
 
@@ -536,6 +555,7 @@ class Monitor:
     def __init__(self, domain: int, lockstep: bool, topics: set[str]) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from fd_common.node import QOS_CLOCK, stream_qos
+        from rcl_interfaces.msg import Log
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
@@ -554,7 +574,10 @@ class Monitor:
         self.diag_log: list[tuple[float, float, str, int, str]] = []
         self.active: list[tuple[FaultRecord, Expect, dict[str, int]]] = []
         self.rejoining: list[tuple[FaultRecord, Expect]] = []
+        self.starting: dict[str, FaultRecord] = {}     # logger name -> restarted record
         n = self.probe.node
+        n.create_subscription(Log, '/rosout', self._on_log,
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag,
                               QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
         if lockstep:
@@ -617,6 +640,12 @@ class Monitor:
                     rec.rejoined = now
                     self.rejoining.remove((rec, exp))
 
+    def _on_log(self, msg: Any) -> None:
+        with self.lock:
+            rec = self.starting.pop(msg.name, None)
+            if rec is not None and rec.up is None:
+                rec.up = self.now()
+
     def arm(self, rec: FaultRecord, exp: Expect) -> None:
         with self.lock:
             self.active.append((rec, exp, dict(self.diag_level)))
@@ -625,6 +654,8 @@ class Monitor:
         with self.lock:
             if exp.rejoin is not None:
                 self.rejoining.append((rec, exp))
+            # the logger name of node /rr/drive is rr.drive
+            self.starting[rec.target.strip('/').replace('/', '.')] = rec
 
     def close(self) -> None:
         self._stop = True
@@ -848,14 +879,16 @@ def report_table(report: dict[str, Any]) -> str:
     rows = [f'fault report ({report["scenario"]}, {report["mode"]}; times: '
             f'{report["time_base"]})',
             f'{"#":>2} {"fault":44s} {"injected":>9} {"detected":>9} {"+det":>7} '
-            f'{"safe":>9} {"+safe":>7} {"rejoin":>7}  detected by / safe by / notes']
+            f'{"safe":>9} {"+safe":>7} {"rejoin":>7} {"(up)":>7}  '
+            'detected by / safe by / notes']
     for r in report['faults']:
         who = ' / '.join(x for x in (r['detected_by'], r['safe_by'], r['notes'], r['result'])
                          if x)
         rows.append(f'{r["index"]:>2} {r["label"][:44]:44s} {_fmt(r["injected"]):>9} '
                     f'{_fmt(r["detected"]):>9} {_fmt(r["detection_latency"]):>7} '
                     f'{_fmt(r["safe"]):>9} {_fmt(r["safe_latency"]):>7} '
-                    f'{_fmt(r["rejoin_latency"]):>7}  {who}')
+                    f'{_fmt(r["rejoin_latency"]):>7} {_fmt(r.get("startup_latency")):>7}  '
+                    f'{who}')
     for e in report['errors']:
         rows.append(f'error: {e}')
     return '\n'.join(rows)

@@ -179,12 +179,14 @@ def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 8.0, kill_at
               and r['rejoin_latency'] is not None and r['rejoin_latency'] <= rejoin_bound)
         runs.append({'trial': k, 'ok': ok, 'detection_latency': r['detection_latency'],
                      'safe_latency': r['safe_latency'], 'rejoin_latency': r['rejoin_latency'],
-                     'detected_by': r['detected_by'], 'safe_by': r['safe_by']})
+                     'startup_latency': r['startup_latency'], 'detected_by': r['detected_by'], 'safe_by': r['safe_by']})
     rj = [r['rejoin_latency'] for r in runs if r.get('rejoin_latency') is not None]
     sl = [r['safe_latency'] for r in runs if r.get('safe_latency') is not None]
+    su = [r['startup_latency'] for r in runs if r.get('startup_latency') is not None]
     return {'trials': len(runs), 'passed': sum(r['ok'] for r in runs),
             'rejoin_bound': rejoin_bound, 'rejoin_max': max(rj) if rj else None,
             'rejoin_median': statistics.median(rj) if rj else None,
+            'startup_median': statistics.median(su) if su else None,
             'safe_latency_max': max(sl) if sl else None, 'per_trial': runs}
 
 
@@ -660,7 +662,8 @@ def main(argv: list[str]) -> int:
         lines.append(_line('kill', r, f'plant safe (0 N at rr) after max '
                            f'{_ms(r.get("safe_latency_max"))}; rejoin median/max '
                            f'{_ms(r.get("rejoin_median"))} / {_ms(r.get("rejoin_max"))} '
-                           f'(bound {r["rejoin_bound"]:g} s)'))
+                           f'(bound {r["rejoin_bound"]:g} s; of it the process start-up, '
+                           f'median {_ms(r.get("startup_median"))})'))
     if 'fuzz' in only:
         say('reliability: parameter fuzz through the parameter services')
         r = fuzz_graph_service(work=work / 'fuzz', log=say)

@@ -46,9 +46,10 @@ a stale corner in ``plant/state``, ...) and when it was made safe (the safe reac
 the streams: zero friction force at a stale corner, zero demand at an invalid corner, the
 drives' safe state, zero demand on stale working spaces), and for a restarted node when it
 was up again (its first ``/rosout`` record: the start-up of a process, which takes seconds on
-a loaded machine) and when it rejoined (its data used again). Faults that no node can detect (a frozen but valid reading, a bias) are reported
-as such: "not made safe" is a finding, not a failure of the injector. Written as
-``faults.json`` in the run directory and printed as a table.
+a loaded machine) and when it rejoined (its data used again). Faults that no node can detect
+(a frozen but valid reading, a bias) are reported as such: "not made safe" is a finding, not
+a failure of the injector. Written as ``faults.json`` in the run directory and printed as a
+table.
 """
 
 from __future__ import annotations

@@ -179,7 +179,8 @@ def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 8.0, kill_at
               and r['rejoin_latency'] is not None and r['rejoin_latency'] <= rejoin_bound)
         runs.append({'trial': k, 'ok': ok, 'detection_latency': r['detection_latency'],
                      'safe_latency': r['safe_latency'], 'rejoin_latency': r['rejoin_latency'],
-                     'startup_latency': r['startup_latency'], 'detected_by': r['detected_by'], 'safe_by': r['safe_by']})
+                     'startup_latency': r['startup_latency'], 'detected_by': r['detected_by'],
+                     'safe_by': r['safe_by']})
     rj = [r['rejoin_latency'] for r in runs if r.get('rejoin_latency') is not None]
     sl = [r['safe_latency'] for r in runs if r.get('safe_latency') is not None]
     su = [r['startup_latency'] for r in runs if r.get('startup_latency') is not None]

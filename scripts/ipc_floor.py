@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""The floor of a per-node lockstep exchange on this machine: rclpy processes that do nothing
+but exchange the graph's messages in the graph's pattern.
+
+A hub process (the plant's place) publishes one ``<c>/damper_motion`` per corner, each echo
+process (a drive's place) answers at once with a ``<c>/friction_force`` of the same step, and
+the hub starts the next step when it has all answers: the two inter-process hops of every
+exchange step of the per-node lockstep graph, with the graph's types, QoS (lockstep streams)
+and executor (EventsExecutor), and no model work at all. The steps per second it reaches is
+the highest exchange rate a per-node lockstep graph of rclpy processes can run at here;
+``fdsim bench``'s ``lockstep_rtf_per_node_1khz`` is to be read against it (floor / 1000).
+
+    python scripts/ipc_floor.py [--corners 4] [--steps 3000] [--json]
+
+Figures, not assertions. Run it on an otherwise idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+CORNERS = ('fl', 'fr', 'rl', 'rr')
+
+
+def _echo(corner: str) -> None:
+    import rclpy
+    from fd_common.node import stream_qos
+    from rclpy.experimental import EventsExecutor
+
+    from fd_msgs.msg import DamperMotion, FrictionForce
+    rclpy.init()
+    node = rclpy.create_node(f'echo_{corner}')
+    q = stream_qos(True)
+    pub = node.create_publisher(FrictionForce, f'/{corner}/friction_force', q)
+    out = FrictionForce()
+
+    def on_motion(m):
+        out.header = m.header
+        out.step = m.step
+        out.friction_force = -m.x_dot
+        pub.publish(out)
+    node.create_subscription(DamperMotion, f'/{corner}/damper_motion', on_motion, q)
+    ex = EventsExecutor()
+    ex.add_node(node)
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, Exception):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _hub(corners: tuple[str, ...], steps: int) -> dict[str, float]:
+    import rclpy
+    from fd_common.node import stream_qos
+    from rclpy.experimental import EventsExecutor
+
+    from fd_msgs.msg import DamperMotion, FrictionForce
+    rclpy.init()
+    node = rclpy.create_node('hub')
+    q = stream_qos(True)
+    pubs = {c: node.create_publisher(DamperMotion, f'/{c}/damper_motion', q) for c in corners}
+    state = {'step': 0, 'got': set(), 't_first': None, 't_last': None}
+    msg = DamperMotion()
+
+    def send(k: int) -> None:
+        msg.step = k
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+        msg.x_dot = 0.1
+        for c in corners:
+            pubs[c].publish(msg)
+
+    def on_force(c: str, m) -> None:
+        if m.step != state['step']:
+            return
+        state['got'].add(c)
+        if len(state['got']) == len(corners):
+            state['got'] = set()
+            now = time.monotonic()
+            if state['step'] == 100:          # warm-up excluded
+                state['t_first'] = now
+            state['t_last'] = now
+            state['step'] += 1
+            if state['step'] <= steps + 100:
+                send(state['step'])
+    for c in corners:
+        node.create_subscription(FrictionForce, f'/{c}/friction_force',
+                                 lambda m, c=c: on_force(c, m), q)
+    ex = EventsExecutor()
+    ex.add_node(node)
+    # wait until every echo is matched both ways
+    t_end = time.monotonic() + 60
+    while time.monotonic() < t_end and not all(
+            p.get_subscription_count() >= 1 for p in pubs.values()):
+        ex.spin_once(timeout_sec=0.05)
+    time.sleep(0.5)
+    ex.spin_once(timeout_sec=0.05)
+    c0 = time.process_time()
+    send(0)
+    t_end = time.monotonic() + 120
+    while state['step'] <= steps + 100 and time.monotonic() < t_end:
+        ex.spin_once(timeout_sec=0.5)
+    cpu = time.process_time() - c0
+    node.destroy_node()
+    rclpy.try_shutdown()
+    done = state['step'] - 101
+    wall = (state['t_last'] - state['t_first']) if state['t_first'] else float('nan')
+    return {'corners': len(corners), 'steps': done, 'steps_per_s': done / wall if wall else 0.0,
+            'step_ms': 1e3 * wall / done if done else float('nan'), 'hub_cpu_s': cpu}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--corners', type=int, default=4, choices=range(1, 5))
+    ap.add_argument('--steps', type=int, default=3000)
+    ap.add_argument('--json', action='store_true')
+    ap.add_argument('--echo', help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.echo:
+        _echo(a.echo)
+        return 0
+    corners = CORNERS[:a.corners]
+    kids = [subprocess.Popen([sys.executable, __file__, '--echo', c], env=os.environ)
+            for c in corners]
+    try:
+        res = _hub(corners, a.steps)
+    finally:
+        for k in kids:
+            k.terminate()
+        for k in kids:
+            try:
+                k.wait(10)
+            except subprocess.TimeoutExpired:
+                k.kill()
+    if a.json:
+        print(json.dumps(res))
+    else:
+        print(f'{res["corners"]} echo process(es): {res["steps_per_s"]:.0f} exchange steps/s '
+              f'({res["step_ms"]:.3f} ms per step, {res["steps"]} steps); a per-node lockstep '
+              f'graph at 1 kHz can reach at most {res["steps_per_s"] / 1000:.2f}x real time '
+              'here')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -13,6 +16,7 @@ from fd_bringup.graph import GraphError, run_graph
 from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
 
+from fd_bringup import procs
 from fd_msgs.msg import ValveCommand, VehicleState, WorkingSpace
 
 pytestmark = pytest.mark.graph
@@ -141,3 +145,17 @@ def test_currents_depend_on_working_spaces(domain, tmp_path: Path):
             if step in cmds:
                 assert cmds[step].normal_force_demand == fn
         assert n_on > 20, c
+
+
+def test_ipc_floor_exchanges_every_step(domain):
+    """The lockstep floor of the bench (fd_bringup.ipc_floor): a hub and two echo processes
+    exchange the graph's motion/friction messages step by step and report what they did
+    (a figure, so only that it ran and counted is asserted, never its speed)."""
+    out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--corners', '2',
+                          '--steps', '200', '--json'], capture_output=True, text=True,
+                         timeout=180, env=procs.ros_env(domain))
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res['corners'] == 2 and res['steps'] == 200, res
+    assert res['steps_per_s'] > 0 and res['hub_cpu_ms_per_step'] > 0, res
+    assert 'TRANSIENT_LOCAL' in res['qos']

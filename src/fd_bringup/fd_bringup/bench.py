@@ -7,7 +7,12 @@
   end-to-end latency working space → valve current → drive (header stamps), CPU per node
   (``/proc``; composed: the one process). The ``realtime_*`` keys are the per-node graph
   (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one;
-* the batch engine's real-time factor (full car with four drives, quarter car).
+* the batch engine's real-time factor (full car with four drives, quarter car);
+* the floor of the per-node lockstep exchange (``fd_bringup.ipc_floor``: processes that only
+  exchange the graph's motion and friction messages in its pattern, no model work), measured
+  just before the per-node runs: ``lockstep_floor_per_node_1khz`` is the highest real-time
+  factor at 1 kHz that rclpy processes reach here, the ceiling of
+  ``lockstep_rtf_per_node_1khz``.
 
 Figures, not assertions: the tests never time anything.
 """
@@ -48,6 +53,24 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) ->
     res = run_graph(scn, mode='lockstep', process_model=process_model,
                     out_dir=out / f'lockstep-{process_model}-{int(rate)}')
     return res.rtf
+
+
+def ipc_floor(steps: int = 3000) -> dict[str, Any]:
+    """:mod:`fd_bringup.ipc_floor` in its own processes and DDS domain."""
+    import subprocess
+    d = procs.allocate_domain()
+    try:
+        out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--json',
+                              '--steps', str(steps)], env=procs.ros_env(d),
+                             capture_output=True, text=True, timeout=300)
+        res = json.loads(out.stdout.strip().splitlines()[-1])
+    except (subprocess.SubprocessError, ValueError, IndexError) as e:
+        return {'lockstep_floor_error': str(e).splitlines()[0] if str(e) else repr(e)}
+    finally:
+        procs.release_domain(d)
+    return {'lockstep_floor_per_node_1khz': res['steps_per_s'] / 1000.0,
+            'lockstep_floor_cpu_ms_per_step': res['hub_cpu_ms_per_step']
+            + res['echo_cpu_ms_per_step']}
 
 
 def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
@@ -203,6 +226,11 @@ def main(argv: list[str]) -> int:
 
     fig: dict[str, Any] = {'machine': {'cores': os.cpu_count(), 'load_avg': os.getloadavg()}}
     for pm in ('composed', 'per-node'):
+        if pm == 'per-node':
+            log('bench: lockstep floor (empty rclpy processes, the per-node exchange) ...')
+            fig.update(ipc_floor())
+            log(f'bench: lockstep_floor_per_node_1khz = '
+                f'{fig.get("lockstep_floor_per_node_1khz", float("nan")):.2f}')
         for rate in (500.0, 1000.0):
             key = f'lockstep_rtf_{pm.replace("-", "_")}_{"1khz" if rate == 1000 else "500hz"}'
             log(f'bench: {key} ...')

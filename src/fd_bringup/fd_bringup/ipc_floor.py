@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """The floor of a per-node lockstep exchange on this machine: rclpy processes that do nothing
 but exchange the graph's messages in the graph's pattern.
 
@@ -10,9 +9,16 @@ and executor (EventsExecutor), and no model work at all. The steps per second it
 the highest exchange rate a per-node lockstep graph of rclpy processes can run at here;
 ``fdsim bench``'s ``lockstep_rtf_per_node_1khz`` is to be read against it (floor / 1000).
 
-    python scripts/ipc_floor.py [--corners 4] [--steps 3000] [--json]
+    python -m fd_bringup.ipc_floor [--corners 4] [--steps 3000] [--json]
+                                   [--best-effort] [--volatile]
 
-Figures, not assertions. Run it on an otherwise idle machine.
+``fdsim bench`` runs it (``lockstep_floor_per_node_1khz``). ``--best-effort`` and
+``--volatile`` show what the lockstep streams' QoS (RELIABLE, TRANSIENT_LOCAL) costs; the graph
+keeps it, because a lockstep barrier must never lose a sample (at start-up, before every
+writer has matched its readers, only the durable history guarantees that).
+
+Figures, not assertions. The processes get their DDS environment from the caller
+(``fdsim env`` or :func:`fd_bringup.procs.ros_env`).
 """
 
 from __future__ import annotations
@@ -27,15 +33,28 @@ import time
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
+def _qos():
+    """The lockstep stream QoS, or the variant named in ``FD_FLOOR_QOS`` (set by the
+    options, inherited by the echo processes)."""
+    from fd_common.node import stream_qos
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    q = stream_qos(True)
+    v = os.environ.get('FD_FLOOR_QOS', '').split(',')
+    if 'best_effort' in v:
+        q.reliability = ReliabilityPolicy.BEST_EFFORT
+    if 'volatile' in v:
+        q.durability = DurabilityPolicy.VOLATILE
+    return q
+
+
 def _echo(corner: str) -> None:
     import rclpy
-    from fd_common.node import stream_qos
     from rclpy.experimental import EventsExecutor
 
     from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
     node = rclpy.create_node(f'echo_{corner}')
-    q = stream_qos(True)
+    q = _qos()
     pub = node.create_publisher(FrictionForce, f'/{corner}/friction_force', q)
     out = FrictionForce()
 
@@ -57,15 +76,20 @@ def _echo(corner: str) -> None:
         rclpy.try_shutdown()
 
 
-def _hub(corners: tuple[str, ...], steps: int) -> dict[str, float]:
+def _cpu_seconds(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        parts = f.read().rsplit(')', 1)[1].split()
+    return (int(parts[11]) + int(parts[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, float]:
     import rclpy
-    from fd_common.node import stream_qos
     from rclpy.experimental import EventsExecutor
 
     from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
     node = rclpy.create_node('hub')
-    q = stream_qos(True)
+    q = _qos()
     pubs = {c: node.create_publisher(DamperMotion, f'/{c}/damper_motion', q) for c in corners}
     state = {'step': 0, 'got': set(), 't_first': None, 't_last': None}
     msg = DamperMotion()
@@ -103,17 +127,21 @@ def _hub(corners: tuple[str, ...], steps: int) -> dict[str, float]:
     time.sleep(0.5)
     ex.spin_once(timeout_sec=0.05)
     c0 = time.process_time()
+    k0 = sum(_cpu_seconds(p) for p in kids)
     send(0)
     t_end = time.monotonic() + 120
     while state['step'] <= steps + 100 and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.5)
     cpu = time.process_time() - c0
+    kcpu = sum(_cpu_seconds(p) for p in kids) - k0
     node.destroy_node()
     rclpy.try_shutdown()
     done = state['step'] - 101
     wall = (state['t_last'] - state['t_first']) if state['t_first'] else float('nan')
     return {'corners': len(corners), 'steps': done, 'steps_per_s': done / wall if wall else 0.0,
-            'step_ms': 1e3 * wall / done if done else float('nan'), 'hub_cpu_s': cpu}
+            'step_ms': 1e3 * wall / done if done else float('nan'),
+            'hub_cpu_ms_per_step': 1e3 * cpu / (done + 101),
+            'echo_cpu_ms_per_step': 1e3 * kcpu / (done + 101)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -121,16 +149,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--corners', type=int, default=4, choices=range(1, 5))
     ap.add_argument('--steps', type=int, default=3000)
     ap.add_argument('--json', action='store_true')
+    ap.add_argument('--best-effort', action='store_true', help='BEST_EFFORT instead of RELIABLE')
+    ap.add_argument('--volatile', action='store_true', help='VOLATILE instead of TRANSIENT_LOCAL')
     ap.add_argument('--echo', help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.echo:
         _echo(a.echo)
         return 0
+    variant = [n for n, on in (('best_effort', a.best_effort), ('volatile', a.volatile)) if on]
+    os.environ['FD_FLOOR_QOS'] = ','.join(variant)
     corners = CORNERS[:a.corners]
-    kids = [subprocess.Popen([sys.executable, __file__, '--echo', c], env=os.environ)
-            for c in corners]
+    kids = [subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--echo', c],
+                             env=os.environ) for c in corners]
     try:
-        res = _hub(corners, a.steps)
+        res = _hub(corners, a.steps, [k.pid for k in kids])
     finally:
         for k in kids:
             k.terminate()
@@ -139,13 +171,15 @@ def main(argv: list[str] | None = None) -> int:
                 k.wait(10)
             except subprocess.TimeoutExpired:
                 k.kill()
+    res['qos'] = ','.join(variant) or 'lockstep streams (RELIABLE, TRANSIENT_LOCAL)'
     if a.json:
         print(json.dumps(res))
     else:
         print(f'{res["corners"]} echo process(es): {res["steps_per_s"]:.0f} exchange steps/s '
-              f'({res["step_ms"]:.3f} ms per step, {res["steps"]} steps); a per-node lockstep '
-              f'graph at 1 kHz can reach at most {res["steps_per_s"] / 1000:.2f}x real time '
-              'here')
+              f'({res["step_ms"]:.3f} ms per step, {res["steps"]} steps; CPU per step: hub '
+              f'{res["hub_cpu_ms_per_step"]:.3f} ms, echoes {res["echo_cpu_ms_per_step"]:.3f} '
+              f'ms); a per-node lockstep graph at 1 kHz can reach at most '
+              f'{res["steps_per_s"] / 1000:.2f}x real time here')
     return 0
 
 

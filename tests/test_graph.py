@@ -159,3 +159,17 @@ def test_ipc_floor_exchanges_every_step(domain):
     assert res['corners'] == 2 and res['steps'] == 200, res
     assert res['steps_per_s'] > 0 and res['hub_cpu_ms_per_step'] > 0, res
     assert 'TRANSIENT_LOCAL' in res['qos']
+
+
+def test_ipc_floor_realtime_skeleton_reports_every_role(domain):
+    """The realtime skeleton of the bench runs its seven processes, reads their CPU and their
+    achieved timer rates (figures: only that they were measured is asserted)."""
+    out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--realtime',
+                          '--window', '1.0', '--json'], capture_output=True, text=True,
+                         timeout=180, env=procs.ros_env(domain))
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert set(res['realtime_floor_cpu_per_role']) == {
+        'road', 'plant', 'drive:fl', 'drive:fr', 'drive:rl', 'drive:rr', 'controller'}
+    assert res['realtime_floor_cpu_cores'] > 0, res
+    assert res['realtime_floor_min_rate_ratio'] > 0, res   # every role ticked

@@ -12,7 +12,10 @@
   exchange the graph's motion and friction messages in its pattern, no model work), measured
   just before the per-node runs: ``lockstep_floor_per_node_1khz`` is the highest real-time
   factor at 1 kHz that rclpy processes reach here, the ceiling of
-  ``lockstep_rtf_per_node_1khz``.
+  ``lockstep_rtf_per_node_1khz``; and the realtime skeleton (``ipc_floor --realtime``: seven
+  timer-driven processes publishing the realtime graph's messages with its QoS and doing
+  nothing else), ``realtime_floor_cpu_cores``, the least CPU of a per-node realtime graph of
+  rclpy processes here, to read ``realtime_cpu_cores`` against.
 
 Figures, not assertions: the tests never time anything.
 """
@@ -55,19 +58,24 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) ->
     return res.rtf
 
 
-def ipc_floor(steps: int = 3000) -> dict[str, Any]:
-    """:mod:`fd_bringup.ipc_floor` in its own processes and DDS domain."""
+def ipc_floor(realtime: bool = False, steps: int = 3000) -> dict[str, Any]:
+    """:mod:`fd_bringup.ipc_floor` (lockstep exchange, or ``realtime`` skeleton) in its own
+    processes and DDS domain."""
     import subprocess
     d = procs.allocate_domain()
+    args = ['--realtime'] if realtime else ['--steps', str(steps)]
     try:
-        out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--json',
-                              '--steps', str(steps)], env=procs.ros_env(d),
-                             capture_output=True, text=True, timeout=300)
+        out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--json', *args],
+                             env=procs.ros_env(d), capture_output=True, text=True, timeout=300)
         res = json.loads(out.stdout.strip().splitlines()[-1])
     except (subprocess.SubprocessError, ValueError, IndexError) as e:
-        return {'lockstep_floor_error': str(e).splitlines()[0] if str(e) else repr(e)}
+        key = 'realtime_floor_error' if realtime else 'lockstep_floor_error'
+        return {key: str(e).splitlines()[0] if str(e) else repr(e)}
     finally:
         procs.release_domain(d)
+    if realtime:
+        return {k: res[k] for k in ('realtime_floor_cpu_cores', 'realtime_floor_cpu_per_role',
+                                    'realtime_floor_min_rate_ratio')}
     return {'lockstep_floor_per_node_1khz': res['steps_per_s'] / 1000.0,
             'lockstep_floor_cpu_ms_per_step': res['hub_cpu_ms_per_step']
             + res['echo_cpu_ms_per_step']}
@@ -236,6 +244,10 @@ def main(argv: list[str]) -> int:
             log(f'bench: {key} ...')
             fig[key] = lockstep_rtf(pm, rate, dur, out)
             log(f'bench: {key} = {fig[key]:.2f}')
+    log('bench: realtime skeleton (seven empty timer-driven rclpy processes) ...')
+    fig.update(ipc_floor(realtime=True))
+    log(f'bench: realtime_floor_cpu_cores = '
+        f'{fig.get("realtime_floor_cpu_cores", float("nan")):.2f}')
     for pm in ('per-node', 'composed'):
         log(f'bench: realtime, {pm} ...')
         rt = realtime_figures(dur + 16.0, out, process_model=pm)

@@ -17,6 +17,14 @@ the highest exchange rate a per-node lockstep graph of rclpy processes can run a
 keeps it, because a lockstep barrier must never lose a sample (at start-up, before every
 writer has matched its readers, only the durable history guarantees that).
 
+``--realtime`` measures the same floor for the realtime graph: seven processes in the
+graph's places (road, plant, four drives, controller), each on a wall-clock timer at the
+graph's default rate (500 Hz; controller 100 Hz) publishing the graph's messages with its
+realtime QoS (the watched streams with their deadline and MANUAL_BY_TOPIC liveliness) and
+doing nothing else; it prints their CPU over a window (``realtime_floor_cpu_cores``), the
+least CPU in which rclpy processes can run that pattern here, to be read against
+``realtime_cpu_cores`` (target: under 1.2 cores).
+
 Figures, not assertions. The processes get their DDS environment from the caller
 (``fdsim env`` or :func:`fd_bringup.procs.ros_env`).
 """
@@ -74,6 +82,124 @@ def _echo(corner: str) -> None:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _rt_role(role: str) -> None:
+    """One process of the realtime skeleton (see the module docstring)."""
+    import rclpy
+    from fd_common.node import QOS_STREAM, watched_qos
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, ValveCommand, WorkingSpace
+    rclpy.init()
+    name, _, corner = role.partition(':')
+    node = rclpy.create_node(f'rt_{name}_{corner}' if corner else f'rt_{name}')
+    w = watched_qos(0.05, 0.05)
+    ticks = [0]
+    rate = 100.0 if name == 'controller' else 500.0
+    if name == 'road':
+        pub = node.create_publisher(RoadProfile, 'road/profile', QOS_STREAM)
+
+        def tick():
+            m = RoadProfile()
+            m.header.stamp = node.get_clock().now().to_msg()
+            m.step = ticks[0]
+            pub.publish(m)
+    elif name == 'plant':
+        motion = {c: node.create_publisher(DamperMotion, f'/{c}/damper_motion', QOS_STREAM)
+                  for c in CORNERS}
+        ws = node.create_publisher(WorkingSpace, 'plant/working_space', w)
+        node.create_subscription(RoadProfile, 'road/profile', lambda m: None, QOS_STREAM)
+        for c in CORNERS:
+            node.create_subscription(FrictionForce, f'/{c}/friction_force', lambda m: None, w)
+
+        def tick():
+            stamp = node.get_clock().now().to_msg()
+            for c in CORNERS:
+                m = DamperMotion()
+                m.header.stamp = stamp
+                m.step = ticks[0]
+                motion[c].publish(m)
+            m = WorkingSpace()
+            m.header.stamp = stamp
+            m.step = ticks[0]
+            ws.publish(m)
+    elif name == 'drive':
+        pub = node.create_publisher(FrictionForce, f'/{corner}/friction_force', w)
+        node.create_subscription(DamperMotion, f'/{corner}/damper_motion', lambda m: None,
+                                 QOS_STREAM)
+        node.create_subscription(ValveCommand, f'/{corner}/valve_current', lambda m: None, w)
+
+        def tick():
+            m = FrictionForce()
+            m.header.stamp = node.get_clock().now().to_msg()
+            m.step = ticks[0]
+            pub.publish(m)
+    else:
+        cur = {c: node.create_publisher(ValveCommand, f'/{c}/valve_current', w)
+               for c in CORNERS}
+        node.create_subscription(WorkingSpace, 'plant/working_space', lambda m: None, w)
+
+        def tick():
+            stamp = node.get_clock().now().to_msg()
+            for c in CORNERS:
+                m = ValveCommand()
+                m.header.stamp = stamp
+                m.step = ticks[0]
+                cur[c].publish(m)
+
+    def on_timer():
+        try:
+            tick()
+        except Exception:           # publish raced the shutdown (SIGTERM)
+            if node.context.ok():
+                raise
+            return
+        ticks[0] += 1
+    node.create_timer(1.0 / rate, on_timer)
+    ex = EventsExecutor()
+    ex.add_node(node)
+    t0 = time.monotonic()
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        print(json.dumps({'role': role, 'rate': ticks[0] / (time.monotonic() - t0),
+                          'set_rate': rate}), flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object]:
+    """CPU of the seven-process realtime skeleton over ``window`` seconds."""
+    roles = ['road', 'plant', *[f'drive:{c}' for c in CORNERS], 'controller']
+    kids = {r: subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--role', r],
+                                env=os.environ, stdout=subprocess.PIPE, text=True)
+            for r in roles}
+    try:
+        time.sleep(warmup)
+        c0 = {r: _cpu_seconds(k.pid) for r, k in kids.items()}
+        t0 = time.monotonic()
+        time.sleep(window)
+        dt = time.monotonic() - t0
+        cpu = {r: (_cpu_seconds(k.pid) - c0[r]) / dt for r, k in kids.items()}
+    finally:
+        for k in kids.values():
+            k.terminate()
+    rates = {}
+    for r, k in kids.items():
+        try:
+            out, _ = k.communicate(timeout=15)
+            rec = json.loads(out.strip().splitlines()[-1])
+            rates[r] = rec['rate'] / rec['set_rate']
+        except (subprocess.TimeoutExpired, ValueError, IndexError):
+            k.kill()
+            rates[r] = float('nan')
+    return {'realtime_floor_cpu_cores': sum(cpu.values()), 'realtime_floor_cpu_per_role': cpu,
+            'realtime_floor_min_rate_ratio': min(rates.values()), 'window_s': window}
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -151,10 +277,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--json', action='store_true')
     ap.add_argument('--best-effort', action='store_true', help='BEST_EFFORT instead of RELIABLE')
     ap.add_argument('--volatile', action='store_true', help='VOLATILE instead of TRANSIENT_LOCAL')
+    ap.add_argument('--realtime', action='store_true',
+                    help='the realtime skeleton: CPU of seven timer-driven processes')
+    ap.add_argument('--window', type=float, default=8.0, help='realtime: CPU window [s]')
     ap.add_argument('--echo', help=argparse.SUPPRESS)
+    ap.add_argument('--role', help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.echo:
         _echo(a.echo)
+        return 0
+    if a.role:
+        _rt_role(a.role)
+        return 0
+    if a.realtime:
+        res = realtime_floor(a.window)
+        if a.json:
+            print(json.dumps(res))
+        else:
+            per = ', '.join(f'{r} {v:.2f}' for r, v in res['realtime_floor_cpu_per_role'].items())
+            print(f'realtime skeleton, seven processes: {res["realtime_floor_cpu_cores"]:.2f} '
+                  f'cores ({per}); lowest rate {res["realtime_floor_min_rate_ratio"]:.4f} of '
+                  'the set rate')
         return 0
     variant = [n for n, on in (('best_effort', a.best_effort), ('volatile', a.volatile)) if on]
     os.environ['FD_FLOOR_QOS'] = ','.join(variant)

@@ -77,7 +77,6 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path, process_model: 
     scn = load_scenario('full_car_random_50', duration=16.0, mode='realtime')
     topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand}
     bp = BackgroundProbe(domain, topics, lockstep=False)
-    counts: dict[str, float] = {}
 
     def measure(running):
         def later():
@@ -86,21 +85,29 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path, process_model: 
             while (len(box) < 200 or not all(bp.boxes.values())) and time.monotonic() < t_end:
                 time.sleep(0.1)
             time.sleep(1.0)
-            # the publisher's own sample counter (step) over an 8 s window: the achieved rate,
-            # independent of how many samples this observer happened to take
-            ws, vc = bp.boxes['plant/working_space'], bp.boxes['/fl/valve_current']
-            s0, n0, t0 = ws[-1][1].step, len(vc), time.monotonic()
+            a = {t: len(b) for t, b in bp.boxes.items()}
             time.sleep(8.0)   # a long window: catch-up bursts at its edges weigh little
-            dt = time.monotonic() - t0
-            counts['plant'] = (ws[-1][1].step - s0) / dt
-            counts['controller'] = (len(vc) - n0) / dt   # 100 Hz: this observer keeps up
+            for t, b in bp.boxes.items():
+                window[t] = list(b[a[t]:])
         threading.Thread(target=later, daemon=True).start()
 
+    window: dict[str, list] = {}
     try:
         run_graph(scn, mode='realtime', process_model=process_model, out_dir=tmp_path / 'rt',
                   domain=domain, on_started=measure)
     finally:
         bp.close()
+
+    def stamp(m) -> float:
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+
+    # the achieved rate from the publisher's side: its sample counter (plant: the step;
+    # controller: the samples, all delivered: RELIABLE) over the span of its own wall-clock
+    # stamps, so a lag of this observer at the window's edges does not enter
+    ws, vc = window['plant/working_space'], window['/fl/valve_current']
+    assert len(ws) > 100 and len(vc) > 100, (len(ws), len(vc))
+    counts = {'plant': (ws[-1][1].step - ws[0][1].step) / (stamp(ws[-1][1]) - stamp(ws[0][1])),
+              'controller': (len(vc) - 1) / (stamp(vc[-1][1]) - stamp(vc[0][1]))}
     assert abs(counts['plant'] - 500.0) <= 10.0, counts
     assert abs(counts['controller'] - 100.0) <= 2.0, counts
 

@@ -133,6 +133,9 @@ def test_percent_change_and_compare_runs():
     assert mt.percent_change(2.0, 3.0) == pytest.approx(50.0)
     assert mt.percent_change(-2.0, -1.0) == pytest.approx(50.0)
     assert math.isnan(mt.percent_change(0.0, 1.0))
+    # round-off is not a baseline: the roll of a car on a road equal under both tracks
+    assert math.isnan(mt.percent_change(6.2e-18, 1.7e-17))
+    assert mt.percent_change(1e-6, 2e-6) == pytest.approx(100.0)
     runs = {'passive': {'a': 2.0, 'b': 4.0, 'c': 1.0},
             'semi': {'a': 1.0, 'b': 5.0}}
     pct = mt.compare_runs(runs)

@@ -320,9 +320,17 @@ def hydraulic_energy(t: np.ndarray, power: np.ndarray) -> np.ndarray | float:
 
 
 # ----------------------------------------------------------------------------- comparison
-def percent_change(base: float, new: float) -> float:
-    """``100 (new - base) / |base|`` [%]; NaN if base is 0 or either value is not finite."""
-    if not (math.isfinite(base) and math.isfinite(new)) or base == 0.0:
+#: Magnitude under which a metric counts as numerically zero (SI units: 1 pm, 1 prad,
+#: 1e-12 m/s^2, N or J are zero for every metric here). The roll of a car on a road that is
+#: the same under both tracks is round-off (1e-17 rad), and a percentage between two
+#: round-offs would be noise.
+NUMERICAL_ZERO = 1e-12
+
+
+def percent_change(base: float, new: float, zero: float = NUMERICAL_ZERO) -> float:
+    """``100 (new - base) / |base|`` [%]; NaN if ``|base| <= zero`` (the baseline is
+    numerically zero) or either value is not finite."""
+    if not (math.isfinite(base) and math.isfinite(new)) or abs(base) <= zero:
         return math.nan
     return 100.0 * (new - base) / abs(base)
 

@@ -510,7 +510,11 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
     try:
         plant = PlantNode(context=ctx, parameter_overrides=rt + [
             Parameter('model', value='full_car')])
-        drive = DriveNode(context=ctx, namespace='/rr', parameter_overrides=rt)
+        # the drive in a namespace of its own: in /rr its 500 Hz friction forces would share
+        # the plant's KEEP_LAST(100) reader with the fuzzed ones (and the plant's damper
+        # motions the drive's), and a fuzzed sample could be pushed out of that history by
+        # 100 regular ones while this one executor is slow (a loaded machine)
+        drive = DriveNode(context=ctx, namespace='/fz', parameter_overrides=rt)
         ctl_sky = ControllerNode(context=ctx, namespace='/sky', parameter_overrides=rt + [
             Parameter('law', value='skyhook_on_off')])
         ctl_ft = ControllerNode(context=ctx, namespace='/ft', parameter_overrides=rt + [
@@ -530,9 +534,9 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
              lambda: RoadProfile(z0=[0.0] * 4, z0_dot=[0.0] * 4)),
             ('rr/friction_force', FrictionForce, [plant], w,
              lambda: FrictionForce(friction_force=1.0, normal_force=2.0)),
-            ('/rr/valve_current', ValveCommand, [drive], w,
+            ('/fz/valve_current', ValveCommand, [drive], w,
              lambda: ValveCommand(current=0.1, normal_force_demand=10.0)),
-            ('/rr/damper_motion', DamperMotion, [drive], QOS_STREAM,
+            ('/fz/damper_motion', DamperMotion, [drive], QOS_STREAM,
              lambda: DamperMotion(x=0.0, x_dot=0.0)),
             ('/sky/plant/working_space', WorkingSpace, [ctl_sky], w,
              lambda: WorkingSpace(x=[0.0] * 4, valid=[True] * 4)),

@@ -1,7 +1,9 @@
 """``fdsim bench [--json]``: measured figures of the graph and the batch engine.
 
 * lockstep real-time factor, composed and per-node, at 500 Hz and 1 kHz exchange (sim time
-  over the wall time between the first and the last ``/clock`` tick, start-up excluded);
+  over the wall time between the first and the last ``/clock`` tick, start-up excluded):
+  the median of ``--repeat`` rounds (default 3), each round running every configuration
+  once, the rounds kept as ``<key>_rounds``;
 * realtime mode, per-node and composed: achieved rate of every node (its own sample counter
   over a window), p50/p99/max period error of the working-space stream as received,
   end-to-end latency working space → valve current → drive (header stamps), CPU per node
@@ -10,12 +12,14 @@
 * the batch engine's real-time factor (full car with four drives, quarter car);
 * the floor of the per-node lockstep exchange (``fd_bringup.ipc_floor``: processes that only
   exchange the graph's motion and friction messages in its pattern, no model work), measured
-  just before the per-node runs: ``lockstep_floor_per_node_1khz`` is the highest real-time
-  factor at 1 kHz that rclpy processes reach here, the ceiling of
-  ``lockstep_rtf_per_node_1khz``; and the realtime skeleton (``ipc_floor --realtime``: seven
-  timer-driven processes publishing the realtime graph's messages with its QoS and doing
-  nothing else), ``realtime_floor_cpu_cores``, the least CPU of a per-node realtime graph of
-  rclpy processes here, to read ``realtime_cpu_cores`` against.
+  just before each per-node 1 kHz run: ``lockstep_floor_per_node_1khz`` is the highest
+  real-time factor at 1 kHz that rclpy processes reach here, the ceiling of
+  ``lockstep_rtf_per_node_1khz``, and ``lockstep_per_node_1khz_of_floor`` the median share of
+  it the graph reaches (a figure that varies less with the machine's speed); and the
+  realtime skeleton (``ipc_floor --realtime``: seven timer-driven processes publishing the
+  realtime graph's messages with its QoS and doing nothing else),
+  ``realtime_floor_cpu_cores``, the least CPU of a per-node realtime graph of rclpy
+  processes here, to read ``realtime_cpu_cores`` against.
 
 Figures, not assertions: the tests never time anything.
 """
@@ -224,26 +228,56 @@ def main(argv: list[str]) -> int:
     ap = parser('bench', __doc__)
     ap.add_argument('--json', action='store_true', help='print one JSON object on stdout')
     ap.add_argument('--quick', action='store_true', help='short runs (noisier figures)')
+    ap.add_argument('--repeat', type=int, default=None,
+                    help='rounds of the lockstep figures, median reported (default 3; '
+                    '--quick: 1)')
     ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('bench-%Y%m%d-%H%M%S')
     dur = 2.0 if args.quick else 6.0
+    if args.repeat is None:
+        args.repeat = 1 if args.quick else 3
+    if args.repeat < 1:
+        ap.error('--repeat must be at least 1')
 
     def log(s: str) -> None:
         print(s, file=sys.stderr)
 
     fig: dict[str, Any] = {'machine': {'cores': os.cpu_count(), 'load_avg': os.getloadavg()}}
-    for pm in ('composed', 'per-node'):
-        if pm == 'per-node':
-            log('bench: lockstep floor (empty rclpy processes, the per-node exchange) ...')
-            fig.update(ipc_floor())
-            log(f'bench: lockstep_floor_per_node_1khz = '
-                f'{fig.get("lockstep_floor_per_node_1khz", float("nan")):.2f}')
-        for rate in (500.0, 1000.0):
-            key = f'lockstep_rtf_{pm.replace("-", "_")}_{"1khz" if rate == 1000 else "500hz"}'
-            log(f'bench: {key} ...')
-            fig[key] = lockstep_rtf(pm, rate, dur, out)
-            log(f'bench: {key} = {fig[key]:.2f}')
+    # the lockstep figures: ``repeat`` rounds, each running every configuration once (so a
+    # slow spell of the machine spreads over all of them), the floor just before each
+    # per-node 1 kHz run; the median of the rounds is the figure, the rounds are kept
+    runs: dict[str, list[float]] = {}
+    of_floor: list[float] = []
+    for r in range(args.repeat):
+        for pm in ('composed', 'per-node'):
+            for rate in (500.0, 1000.0):
+                key = (f'lockstep_rtf_{pm.replace("-", "_")}_'
+                       f'{"1khz" if rate == 1000 else "500hz"}')
+                floor = None
+                if pm == 'per-node' and rate == 1000.0:
+                    log(f'bench: [{r + 1}/{args.repeat}] lockstep floor (empty rclpy '
+                        'processes, the per-node exchange) ...')
+                    fl = ipc_floor()
+                    for k, v in fl.items():
+                        if isinstance(v, float):
+                            runs.setdefault(k, []).append(v)
+                        else:
+                            fig[k] = v
+                    floor = fl.get('lockstep_floor_per_node_1khz')
+                    log(f'bench: lockstep_floor_per_node_1khz = {floor}')
+                log(f'bench: [{r + 1}/{args.repeat}] {key} ...')
+                v = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}')
+                runs.setdefault(key, []).append(v)
+                if floor:
+                    of_floor.append(v / floor)
+                log(f'bench: {key} = {v:.2f}')
+    for k, vals in runs.items():
+        fig[k] = float(np.median(vals))
+        fig[f'{k}_rounds'] = vals
+    if of_floor:   # the per-node figure as a share of the floor measured just before it
+        fig['lockstep_per_node_1khz_of_floor'] = float(np.median(of_floor))
+        fig['lockstep_per_node_1khz_of_floor_rounds'] = of_floor
     log('bench: realtime skeleton (seven empty timer-driven rclpy processes) ...')
     fig.update(ipc_floor(realtime=True))
     log(f'bench: realtime_floor_cpu_cores = '

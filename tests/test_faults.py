@@ -64,12 +64,12 @@ def test_yaml_fault_schedule_kill_restart_dropout_and_drop(domain, tmp_path: Pat
     controller zeroes that corner), all /fl/valve_current messages dropped by the relay (the
     fl drive reports and vents), and /rr/drive SIGKILLed mid-run (the plant reports the stale
     corner and applies 0 N there; the restarted drive rejoins). The run itself completes."""
-    # 20 s: the drive killed at 4.5 s restarts at 5.5 s; on a loaded 2-core machine (this
+    # 30 s: the drive killed at 4.5 s restarts at 5.5 s; on a loaded 2-core machine (this
     # graph and its observer use both cores) the start-up of the new process alone took up
     # to 12 s, so the rejoin is asserted from the moment the restarted node is up (its first
-    # log record); the strict 2 s rejoin criterion on an unloaded machine is checked by
-    # scripts/watchdog_trials.py and `fdsim reliability`, not here
-    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=20.0, mode='realtime')
+    # log record) and the run leaves twice that for it; the strict 2 s rejoin criterion on
+    # an unloaded machine is checked by scripts/watchdog_trials.py and `fdsim reliability`
+    scn = load_scenario(str(_fault_scenario(tmp_path)), duration=30.0, mode='realtime')
     res, rep = run_with_faults(scn, mode='realtime', out_dir=tmp_path / 'run', domain=domain,
                                log=lambda s: None, print_table=False)
     assert res.wall_time >= 6.0

@@ -557,7 +557,7 @@ class Monitor:
         from diagnostic_msgs.msg import DiagnosticArray
         from fd_common.node import QOS_CLOCK, stream_qos
         from rcl_interfaces.msg import Log
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
         from fd_bringup.probe import Probe
@@ -577,8 +577,11 @@ class Monitor:
         self.rejoining: list[tuple[FaultRecord, Expect]] = []
         self.starting: dict[str, FaultRecord] = {}     # logger name -> restarted record
         n = self.probe.node
+        # TRANSIENT_LOCAL like the nodes' rosout writers: the first records of a restarted
+        # node, logged before discovery matched it with this reader, still arrive
         n.create_subscription(Log, '/rosout', self._on_log,
-                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                         durability=DurabilityPolicy.TRANSIENT_LOCAL))
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag,
                               QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
         if lockstep:

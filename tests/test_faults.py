@@ -9,6 +9,7 @@ Wall-clock bounds here are loose on purpose (shared 2-core machines); the tight 
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -307,3 +308,40 @@ def test_lockstep_runtime_switch_to_a_law_with_more_inputs(domain, tmp_path: Pat
     assert switched and switched[0] >= 500                    # not before the change (1 s)
     assert all(laws[k] == 'multivariable' for k in steps if k < switched[0])
     assert all(laws[k] == 'skyhook_on_off' for k in steps if k >= switched[0])
+
+
+def _nice_values(pid: int) -> tuple[str, set[int]]:
+    with open(f'/proc/{pid}/autogroup') as f:
+        group = f.read().split()[-1]
+    threads = set()
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            threads.add(os.getpriority(os.PRIO_PROCESS, int(tid)))
+        except OSError:
+            pass
+    return group, threads
+
+
+@pytest.mark.skipif(not os.path.exists('/proc/self/autogroup'), reason='Linux autogroup')
+def test_boosted_restart_returns_to_normal_priority_once_up(domain, tmp_path: Path):
+    """A node started with the start-up boost (how the fault injector restarts a killed
+    node into a busy graph) runs its start-up at STARTUP_NICE and drops the boost itself once
+    it is up: its autogroup back at nice 0, every thread at the launcher's nice value."""
+    p = procs.NodeProcess('/rr/drive', 'fd_drive', 'drive',
+                          ['-r', '__ns:=/rr', '-p', 'time_mode:=realtime'],
+                          env=procs.ros_env(domain), log_dir=tmp_path / 'logs')
+    p.start(boost=True)
+    try:
+        if os.geteuid() == 0:   # CAP_SYS_NICE: the boost is set before the exec returns
+            assert _nice_values(p.pid)[0] == str(procs.STARTUP_NICE), _nice_values(p.pid)
+        end = time.monotonic() + 60
+        while 'drive /rr' not in p.log_text() and time.monotonic() < end and p.alive():
+            time.sleep(0.05)
+        assert 'drive /rr' in p.log_text(), p.log_text()[-2000:]
+        mine = os.getpriority(os.PRIO_PROCESS, 0)
+        end = time.monotonic() + 10
+        while _nice_values(p.pid) != ('0', {mine}) and time.monotonic() < end:
+            time.sleep(0.05)
+        assert _nice_values(p.pid) == ('0', {mine}), _nice_values(p.pid)
+    finally:
+        p.stop(timeout=5.0)

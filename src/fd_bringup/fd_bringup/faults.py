@@ -286,7 +286,7 @@ class ManagedProcess:
         new.name = f'{self.name}#restart{self.restarts}'
         new.proc = None
         new._log = None
-        self.current = new.start()
+        self.current = new.start(boost=True)   # into a busy graph: see NodeProcess.start
         self.down = False
 
     def stop(self, timeout: float = 10.0) -> int | None:

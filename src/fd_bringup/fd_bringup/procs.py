@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import fcntl
+import functools
 import os
 import signal
 import subprocess
@@ -104,6 +105,29 @@ def _die_with_parent() -> None:
         pass
 
 
+#: Nice value of a (re)started node's start-up with ``NodeProcess.start(boost=True)``; the
+#: node drops the boost once it is up (:func:`fd_common.node.end_startup_boost`).
+STARTUP_NICE = -10
+
+
+def _boosted_start(nice: int) -> None:
+    """In the child: PDEATHSIG, then the start-up boost. Each node runs in a session of its
+    own, and with the kernel's autogroup scheduling (``sched_autogroup_enabled``) a session
+    competes with the others as one group whatever its threads' nice values: so the boost
+    is the nice value of the child's new autogroup, and (for kernels without autogroup) of
+    its main thread. Not permitted (no CAP_SYS_NICE): the start-up runs unboosted."""
+    _die_with_parent()
+    try:
+        with open('/proc/self/autogroup', 'w') as f:
+            f.write(str(nice))
+    except OSError:
+        pass
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except OSError:
+        pass
+
+
 def install_sigterm_as_interrupt() -> None:
     """Let SIGTERM unwind like Ctrl-C, so ``finally`` blocks stop the nodes."""
     def handler(signum, frame):  # noqa: ARG001
@@ -126,7 +150,19 @@ class NodeProcess:
         self.proc: subprocess.Popen | None = None
         self._log = None
 
-    def start(self) -> NodeProcess:
+    def start(self, boost: bool = False) -> NodeProcess:
+        """Start the process. ``boost``: its start-up (interpreter, imports, compiled
+        kernels, node creation: about 1 s of CPU) runs at :data:`STARTUP_NICE`, so that a
+        node restarted into a running graph that keeps the cores busy is up in about that
+        time (measured: 0.95 s against 5.9 s for the imports alone) and not in several
+        seconds; the node returns to the normal priority itself once it is up."""
+        env = self.env
+        pre = _die_with_parent
+        if boost:
+            # back to: the launcher's thread nice value, and nice 0 for the new autogroup
+            # (what a session started without the boost has)
+            env = dict(env, FD_STARTUP_NICE=f'{os.getpriority(os.PRIO_PROCESS, 0)},0')
+            pre = functools.partial(_boosted_start, STARTUP_NICE)
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             self._log = open(self.log_dir / f'{self.name.strip("/").replace("/", "_")}.log',
@@ -134,9 +170,9 @@ class NodeProcess:
             out = self._log
         else:
             out = subprocess.DEVNULL
-        self.proc = subprocess.Popen(self.cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT,
+        self.proc = subprocess.Popen(self.cmd, env=env, stdout=out, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                     preexec_fn=_die_with_parent)
+                                     preexec_fn=pre)
         return self
 
     @property

@@ -324,7 +324,7 @@ class FaultRecord:
     safe_by: str = ''
     cleared: float | None = None
     restarted: float | None = None
-    up: float | None = None          # the restarted node's first /rosout record
+    up: float | None = None          # the restarted node's first /rosout record (its stamp)
     rejoined: float | None = None
     notes: str = ''
 
@@ -647,8 +647,15 @@ class Monitor:
     def _on_log(self, msg: Any) -> None:
         with self.lock:
             rec = self.starting.pop(msg.name, None)
-            if rec is not None and rec.up is None:
-                rec.up = self.now()
+            if rec is None or rec.up is not None:
+                return
+            now = self.now()
+            if not self.lockstep:
+                # when the node logged it (its clock is the system clock in realtime), not
+                # when this reader was matched with the node's rosout writer and got it
+                age = time.time() - (msg.stamp.sec + msg.stamp.nanosec * 1e-9)
+                now -= min(max(age, 0.0), now - (rec.restarted or 0.0))
+            rec.up = now
 
     def arm(self, rec: FaultRecord, exp: Expect) -> None:
         with self.lock:

@@ -310,6 +310,12 @@ def test_lockstep_runtime_switch_to_a_law_with_more_inputs(domain, tmp_path: Pat
     assert all(laws[k] == 'skyhook_on_off' for k in steps if k >= switched[0])
 
 
+def _has_cap_sys_nice() -> bool:
+    with open('/proc/self/status') as f:
+        eff = next(ln.split()[1] for ln in f if ln.startswith('CapEff:'))
+    return bool(int(eff, 16) >> 23 & 1)      # CAP_SYS_NICE = 23
+
+
 def _nice_values(pid: int) -> tuple[str, set[int]]:
     with open(f'/proc/{pid}/autogroup') as f:
         group = f.read().split()[-1]
@@ -332,7 +338,7 @@ def test_boosted_restart_returns_to_normal_priority_once_up(domain, tmp_path: Pa
                           env=procs.ros_env(domain), log_dir=tmp_path / 'logs')
     p.start(boost=True)
     try:
-        if os.geteuid() == 0:   # CAP_SYS_NICE: the boost is set before the exec returns
+        if _has_cap_sys_nice():   # the boost is set before the exec returns
             assert _nice_values(p.pid)[0] == str(procs.STARTUP_NICE), _nice_values(p.pid)
         end = time.monotonic() + 60
         while 'drive /rr' not in p.log_text() and time.monotonic() < end and p.alive():

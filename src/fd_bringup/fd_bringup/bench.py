@@ -42,17 +42,6 @@ from fd_bringup.graph import run_graph
 from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
 
-CLK_TCK = os.sysconf('SC_CLK_TCK')
-
-
-def _cpu_seconds(pid: int) -> float:
-    try:
-        with open(f'/proc/{pid}/stat') as f:
-            parts = f.read().rsplit(')', 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / CLK_TCK
-    except (OSError, IndexError, ValueError):
-        return float('nan')
-
 
 def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) -> float:
     """Sim time over the master's wall time from t_0 to the last step (start-up excluded)."""
@@ -134,12 +123,12 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
                 time.sleep(0.1)
             time.sleep(1.0)
             pids = {n: p.pid for n, p in running.items() if n != '/recorder'}
-            c0 = {n: _cpu_seconds(pid) for n, pid in pids.items()}
+            c0 = {n: procs.cpu_seconds(pid) for n, pid in pids.items()}
             a = len(w.boxes['/diagnostics'])
             t0 = time.monotonic()
             time.sleep(window)
             dt = time.monotonic() - t0
-            res['cpu'] = {n: (_cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
+            res['cpu'] = {n: (procs.cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
             res['diag_window'] = (a, len(w.boxes['/diagnostics']))
             probe = BackgroundProbe(d, topics, lockstep=False, name='fd_bench_streams')
             probes.append(probe)

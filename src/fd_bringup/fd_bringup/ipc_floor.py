@@ -38,6 +38,8 @@ import subprocess
 import sys
 import time
 
+from fd_bringup.procs import cpu_seconds
+
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
@@ -96,58 +98,33 @@ def _rt_role(role: str) -> None:
     name, _, corner = role.partition(':')
     node = rclpy.create_node(f'rt_{name}_{corner}' if corner else f'rt_{name}')
     w = watched_qos(0.05, 0.05)
+    # what each place of the graph publishes on its timer and subscribes to, with the
+    # realtime graph's QoS (the watched streams: valve currents, working spaces, friction)
+    motion = [(DamperMotion, f'/{c}/damper_motion', QOS_STREAM) for c in CORNERS]
+    friction = [(FrictionForce, f'/{c}/friction_force', w) for c in CORNERS]
+    currents = [(ValveCommand, f'/{c}/valve_current', w) for c in CORNERS]
+    road = (RoadProfile, 'road/profile', QOS_STREAM)
+    ws = (WorkingSpace, 'plant/working_space', w)
+    rate, pubs, subs = {
+        'road': (500.0, [road], []),
+        'plant': (500.0, [*motion, ws], [road, *friction]),
+        'drive': (500.0, [(FrictionForce, f'/{corner}/friction_force', w)],
+                  [(DamperMotion, f'/{corner}/damper_motion', QOS_STREAM),
+                   (ValveCommand, f'/{corner}/valve_current', w)]),
+        'controller': (100.0, currents, [ws]),
+    }[name]
+    writers = [(ty, node.create_publisher(ty, topic, q)) for ty, topic, q in pubs]
+    for ty, topic, q in subs:
+        node.create_subscription(ty, topic, lambda m: None, q)
     ticks = [0]
-    rate = 100.0 if name == 'controller' else 500.0
-    if name == 'road':
-        pub = node.create_publisher(RoadProfile, 'road/profile', QOS_STREAM)
 
-        def tick():
-            m = RoadProfile()
-            m.header.stamp = node.get_clock().now().to_msg()
-            m.step = ticks[0]
-            pub.publish(m)
-    elif name == 'plant':
-        motion = {c: node.create_publisher(DamperMotion, f'/{c}/damper_motion', QOS_STREAM)
-                  for c in CORNERS}
-        ws = node.create_publisher(WorkingSpace, 'plant/working_space', w)
-        node.create_subscription(RoadProfile, 'road/profile', lambda m: None, QOS_STREAM)
-        for c in CORNERS:
-            node.create_subscription(FrictionForce, f'/{c}/friction_force', lambda m: None, w)
-
-        def tick():
-            stamp = node.get_clock().now().to_msg()
-            for c in CORNERS:
-                m = DamperMotion()
-                m.header.stamp = stamp
-                m.step = ticks[0]
-                motion[c].publish(m)
-            m = WorkingSpace()
+    def tick():
+        stamp = node.get_clock().now().to_msg()
+        for ty, pub in writers:
+            m = ty()
             m.header.stamp = stamp
             m.step = ticks[0]
-            ws.publish(m)
-    elif name == 'drive':
-        pub = node.create_publisher(FrictionForce, f'/{corner}/friction_force', w)
-        node.create_subscription(DamperMotion, f'/{corner}/damper_motion', lambda m: None,
-                                 QOS_STREAM)
-        node.create_subscription(ValveCommand, f'/{corner}/valve_current', lambda m: None, w)
-
-        def tick():
-            m = FrictionForce()
-            m.header.stamp = node.get_clock().now().to_msg()
-            m.step = ticks[0]
             pub.publish(m)
-    else:
-        cur = {c: node.create_publisher(ValveCommand, f'/{c}/valve_current', w)
-               for c in CORNERS}
-        node.create_subscription(WorkingSpace, 'plant/working_space', lambda m: None, w)
-
-        def tick():
-            stamp = node.get_clock().now().to_msg()
-            for c in CORNERS:
-                m = ValveCommand()
-                m.header.stamp = stamp
-                m.step = ticks[0]
-                cur[c].publish(m)
 
     def on_timer():
         try:
@@ -181,11 +158,11 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
             for r in roles}
     try:
         time.sleep(warmup)
-        c0 = {r: _cpu_seconds(k.pid) for r, k in kids.items()}
+        c0 = {r: cpu_seconds(k.pid) for r, k in kids.items()}
         t0 = time.monotonic()
         time.sleep(window)
         dt = time.monotonic() - t0
-        cpu = {r: (_cpu_seconds(k.pid) - c0[r]) / dt for r, k in kids.items()}
+        cpu = {r: (cpu_seconds(k.pid) - c0[r]) / dt for r, k in kids.items()}
     finally:
         for k in kids.values():
             k.terminate()
@@ -200,12 +177,6 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
             rates[r] = float('nan')
     return {'realtime_floor_cpu_cores': sum(cpu.values()), 'realtime_floor_cpu_per_role': cpu,
             'realtime_floor_min_rate_ratio': min(rates.values()), 'window_s': window}
-
-
-def _cpu_seconds(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as f:
-        parts = f.read().rsplit(')', 1)[1].split()
-    return (int(parts[11]) + int(parts[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, float]:
@@ -253,13 +224,13 @@ def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, flo
     time.sleep(0.5)
     ex.spin_once(timeout_sec=0.05)
     c0 = time.process_time()
-    k0 = sum(_cpu_seconds(p) for p in kids)
+    k0 = sum(cpu_seconds(p) for p in kids)
     send(0)
     t_end = time.monotonic() + 120
     while state['step'] <= steps + 100 and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.5)
     cpu = time.process_time() - c0
-    kcpu = sum(_cpu_seconds(p) for p in kids) - k0
+    kcpu = sum(cpu_seconds(p) for p in kids) - k0
     node.destroy_node()
     rclpy.try_shutdown()
     done = state['step'] - 101

@@ -20,6 +20,8 @@ from pathlib import Path
 
 from fd_common.schema import FdError
 
+from fd_common import sched
+
 REPO = Path(os.environ.get('FD_REPO') or Path(__file__).resolve().parents[3])
 WS = REPO / 'ros2_ws'
 DDS_PROFILE = WS / 'fastdds_localhost.xml'
@@ -105,27 +107,24 @@ def _die_with_parent() -> None:
         pass
 
 
-#: Nice value of a (re)started node's start-up with ``NodeProcess.start(boost=True)``; the
-#: node drops the boost once it is up (:func:`fd_common.node.end_startup_boost`).
-STARTUP_NICE = -10
+#: Nice value of a (re)started node's start-up with ``NodeProcess.start(boost=True)``.
+STARTUP_NICE = sched.STARTUP_NICE
 
 
 def _boosted_start(nice: int) -> None:
-    """In the child: PDEATHSIG, then the start-up boost. Each node runs in a session of its
-    own, and with the kernel's autogroup scheduling (``sched_autogroup_enabled``) a session
-    competes with the others as one group whatever its threads' nice values: so the boost
-    is the nice value of the child's new autogroup, and (for kernels without autogroup) of
-    its main thread. Not permitted (no CAP_SYS_NICE): the start-up runs unboosted."""
+    """In the child: PDEATHSIG, then the start-up boost (:mod:`fd_common.sched`)."""
     _die_with_parent()
+    sched.set_nice(nice)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] a process has used so far (``/proc``), NaN if it is gone."""
     try:
-        with open('/proc/self/autogroup', 'w') as f:
-            f.write(str(nice))
-    except OSError:
-        pass
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, nice)
-    except OSError:
-        pass
+        with open(f'/proc/{pid}/stat') as f:
+            parts = f.read().rsplit(')', 1)[1].split()
+        return (int(parts[11]) + int(parts[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, IndexError, ValueError):
+        return float('nan')
 
 
 def install_sigterm_as_interrupt() -> None:
@@ -159,9 +158,7 @@ class NodeProcess:
         env = self.env
         pre = _die_with_parent
         if boost:
-            # back to: the launcher's thread nice value, and nice 0 for the new autogroup
-            # (what a session started without the boost has)
-            env = dict(env, FD_STARTUP_NICE=f'{os.getpriority(os.PRIO_PROCESS, 0)},0')
+            env = sched.boost_env(env)
             pre = functools.partial(_boosted_start, STARTUP_NICE)
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)

@@ -43,7 +43,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from fd_common import intra
+from fd_common import intra, sched
 from fd_common.params import common_specs
 from fd_common.schema import FdError, ParameterError, ParamSpec
 
@@ -690,35 +690,6 @@ def close_nodes(nodes: Sequence[Node]) -> None:
         n.destroy_node()
 
 
-def end_startup_boost() -> None:
-    """Drop the start-up boost of a launcher that started this node at a higher priority
-    (``fd_bringup.procs.NodeProcess.start(boost=True)``, which sets ``FD_STARTUP_NICE`` to
-    ``<thread nice>,<autogroup nice>``): the nice value of this process's autogroup, and of
-    every thread (Linux keeps one per thread, and the DDS threads created during the
-    start-up inherited the boost). Raising a nice value is always permitted."""
-    value = os.environ.pop('FD_STARTUP_NICE', None)
-    if value is None:
-        return
-    try:
-        thread_nice, group_nice = (int(v) for v in value.split(','))
-    except ValueError:
-        return
-    try:
-        with open('/proc/self/autogroup', 'w') as f:
-            f.write(str(group_nice))
-    except OSError:
-        pass
-    try:
-        tids = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        tids = [0]
-    for tid in tids:
-        try:
-            os.setpriority(os.PRIO_PROCESS, tid, thread_nice)
-        except OSError:
-            pass
-
-
 def run_node(factory: Callable[..., Node], args: list[str] | None = None,
              name: str = 'node') -> int:
     """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line.
@@ -742,7 +713,7 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
         executor = make_executor(kind)
         executor.add_node(node)
-        end_startup_boost()     # the node is up (kernels loaded, entities created)
+        sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
         spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

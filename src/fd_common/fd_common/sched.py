@@ -1,0 +1,64 @@
+"""Process priority of a node's start-up (no rclpy): the start-up boost of a restarted node.
+
+A launcher that restarts a node into a running graph (``fd_bringup.procs.NodeProcess.start``
+with ``boost=True``) gives the new process a higher priority for its start-up, and the node
+drops it once it is up (:func:`end_startup_boost`, called by ``fd_common.node.run_node``).
+
+Every node runs in a session of its own, and with the kernel's autogroup scheduling
+(``/proc/sys/kernel/sched_autogroup_enabled``) a session competes with the others as one
+group whatever its threads' nice values; so the priority is set on both: the process's
+autogroup and its threads (the latter for kernels without autogroup). Lowering a nice value
+needs CAP_SYS_NICE (without it the start-up runs unboosted); raising one is always permitted.
+"""
+
+from __future__ import annotations
+
+import os
+
+#: Nice value of a boosted start-up.
+STARTUP_NICE = -10
+
+#: Environment variable through which a boosted node learns the priority to return to:
+#: ``<thread nice>,<autogroup nice>``.
+ENV = 'FD_STARTUP_NICE'
+
+
+def set_nice(value: int, all_threads: bool = False) -> None:
+    """Nice value of this process's autogroup and of this thread (or of every thread)."""
+    try:
+        with open('/proc/self/autogroup', 'w') as f:
+            f.write(str(value))
+    except OSError:
+        pass
+    tids = [0]
+    if all_threads:
+        try:
+            tids = [int(t) for t in os.listdir('/proc/self/task')]
+        except OSError:
+            pass
+    for tid in tids:
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, value)
+        except OSError:
+            pass
+
+
+def boost_env(env: dict[str, str]) -> dict[str, str]:
+    """``env`` plus what a boosted child needs to return to the launcher's thread nice value
+    and to nice 0 for its new autogroup (what a session started without the boost has)."""
+    return dict(env, **{ENV: f'{os.getpriority(os.PRIO_PROCESS, 0)},0'})
+
+
+def end_startup_boost() -> None:
+    """Drop the start-up boost, if this process was started with one: the autogroup and
+    every thread (Linux keeps a nice value per thread, and the DDS threads created during
+    the start-up inherited the boost)."""
+    value = os.environ.pop(ENV, None)
+    if value is None:
+        return
+    try:
+        thread_nice, group_nice = (int(v) for v in value.split(','))
+    except ValueError:
+        return
+    set_nice(group_nice)
+    set_nice(thread_nice, all_threads=True)

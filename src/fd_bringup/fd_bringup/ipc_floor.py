@@ -57,9 +57,27 @@ def _qos():
     return q
 
 
+def _serve(node, on_exit=None) -> None:
+    """Serve a floor process as the graph's nodes are served (``fd_common.node.spin`` on the
+    EventsExecutor: many events per call) until SIGINT or SIGTERM, then shut down."""
+    import rclpy
+    from fd_common.node import make_executor, spin
+    from rclpy.executors import ExternalShutdownException
+    ex = make_executor('events')
+    ex.add_node(node)
+    try:
+        spin(ex, node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if on_exit is not None:
+            on_exit()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def _echo(corner: str) -> None:
     import rclpy
-    from rclpy.experimental import EventsExecutor
 
     from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
@@ -74,24 +92,13 @@ def _echo(corner: str) -> None:
         out.friction_force = -m.x_dot
         pub.publish(out)
     node.create_subscription(DamperMotion, f'/{corner}/damper_motion', on_motion, q)
-    ex = EventsExecutor()
-    ex.add_node(node)
-    try:
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, Exception):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    _serve(node)
 
 
 def _rt_role(role: str) -> None:
     """One process of the realtime skeleton (see the module docstring)."""
     import rclpy
     from fd_common.node import QOS_STREAM, watched_qos
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
 
     from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, ValveCommand, WorkingSpace
     rclpy.init()
@@ -135,19 +142,10 @@ def _rt_role(role: str) -> None:
             return
         ticks[0] += 1
     node.create_timer(1.0 / rate, on_timer)
-    ex = EventsExecutor()
-    ex.add_node(node)
     t0 = time.monotonic()
-    try:
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        print(json.dumps({'role': role, 'rate': ticks[0] / (time.monotonic() - t0),
-                          'set_rate': rate}), flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    _serve(node, on_exit=lambda: print(json.dumps(
+        {'role': role, 'rate': ticks[0] / (time.monotonic() - t0), 'set_rate': rate}),
+        flush=True))
 
 
 def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object]:
@@ -176,12 +174,16 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
             k.kill()
             rates[r] = float('nan')
     return {'realtime_floor_cpu_cores': sum(cpu.values()), 'realtime_floor_cpu_per_role': cpu,
-            'realtime_floor_min_rate_ratio': min(rates.values()), 'window_s': window}
+            # a role that reported nothing makes the lowest rate unknown (NaN), not skipped
+            'realtime_floor_min_rate_ratio': float('nan') if any(
+                v != v for v in rates.values()) else min(rates.values()),
+            'realtime_floor_rate_ratio_per_role': rates, 'window_s': window}
 
 
 def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, float]:
     import rclpy
-    from rclpy.experimental import EventsExecutor
+    from fd_common.node import make_executor
+    from rclpy.task import Future
 
     from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
@@ -189,6 +191,7 @@ def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, flo
     q = _qos()
     pubs = {c: node.create_publisher(DamperMotion, f'/{c}/damper_motion', q) for c in corners}
     state = {'step': 0, 'got': set(), 't_first': None, 't_last': None}
+    finished = Future()
     msg = DamperMotion()
 
     def send(k: int) -> None:
@@ -211,10 +214,12 @@ def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, flo
             state['step'] += 1
             if state['step'] <= steps + 100:
                 send(state['step'])
+            else:
+                finished.set_result(True)
     for c in corners:
         node.create_subscription(FrictionForce, f'/{c}/friction_force',
                                  lambda m, c=c: on_force(c, m), q)
-    ex = EventsExecutor()
+    ex = make_executor('events')
     ex.add_node(node)
     # wait until every echo is matched both ways
     t_end = time.monotonic() + 60
@@ -227,8 +232,8 @@ def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, flo
     k0 = sum(cpu_seconds(p) for p in kids)
     send(0)
     t_end = time.monotonic() + 120
-    while state['step'] <= steps + 100 and time.monotonic() < t_end:
-        ex.spin_once(timeout_sec=0.5)
+    while not finished.done() and time.monotonic() < t_end:   # served as the graph's nodes
+        ex.spin_until_future_complete(finished, timeout_sec=0.5)
     cpu = time.process_time() - c0
     kcpu = sum(cpu_seconds(p) for p in kids) - k0
     node.destroy_node()

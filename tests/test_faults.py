@@ -43,6 +43,42 @@ def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path)
         assert 5 <= t['recovery_commands'] <= 6, t
 
 
+def test_stale_commands_with_the_qos_watchdog(domain, tmp_path: Path):
+    """``qos_watchdog:=true``: the drive watches its commands with the QoS deadline and
+    liveliness as well; the bound and the recovery are the same."""
+    r = stale_command_trials(2, domain=domain, log_dir=tmp_path, qos_watchdog=True)
+    assert r['trials'] == 2
+    for t in r['per_trial']:
+        assert 'latency' in t, t
+        assert r['stale_timeout'] * 0.99 <= t['latency'] < r['stale_timeout'] + 0.5, t
+        assert t['detected_by'] in ('QoS deadline missed', 'publisher liveliness lost') or \
+            t['detected_by'].startswith('older than'), t
+        assert 5 <= t['recovery_commands'] <= 6, t
+
+
+def test_qos_watchdog_decides_which_publishers_a_drive_accepts(launch, probe):
+    """A realtime drive takes commands of the plain stream QoS by default (its age check is
+    the watchdog); with ``qos_watchdog:=true`` it requests the deadline and liveliness, does
+    not connect to such a publisher and reports the incompatible QoS as an ERROR."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    for ns, on in (('qa', 'false'), ('qb', 'true')):
+        launch(f'/{ns}/drive', 'fd_drive', 'drive', [
+            '-p', 'time_mode:=realtime', '-p', f'qos_watchdog:={on}',
+            '-r', f'__ns:=/{ns}', '-r', '__node:=drive'])
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    pubs = {ns: probe.node.create_publisher(ValveCommand, f'/{ns}/valve_current', QOS_STREAM)
+            for ns in ('qa', 'qb')}
+
+    def incompatible() -> bool:
+        return any(st.name.startswith('/qb/drive') and st.level == DiagnosticStatus.ERROR
+                   and 'incompatible QoS' in st.message for _, a in diags for st in a.status)
+    assert probe.spin_until(lambda: pubs['qa'].get_subscription_count() > 0
+                            and incompatible(), 60.0)
+    probe.spin_for(1.0)
+    assert pubs['qa'].get_subscription_count() == 1
+    assert pubs['qb'].get_subscription_count() == 0
+
+
 def _fault_scenario(tmp_path: Path) -> Path:
     """The shipped random-road scenario plus a fault schedule in its fdsim section."""
     data = yaml.safe_load((scenario_dir() / 'full_car_random_50.yaml').read_text())

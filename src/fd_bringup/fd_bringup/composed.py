@@ -22,6 +22,8 @@ from fd_common.schema import FdError
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 
+from fd_common import sched
+
 
 def overrides(values: dict[str, Any]) -> list[Parameter]:
     out = []
@@ -100,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         ex = make_executor(args.executor)
         for n in nodes:
             ex.add_node(n)
+        sched.freeze_startup_heap()
         spin(ex, *nodes)
         code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -10,8 +10,9 @@ The relay forwards the serialized messages unchanged (no deserialisation, no reo
 dropping each with probability ``drop_rate`` and delaying each by ``latency`` seconds; both
 can be changed at runtime (``ros2 param set /fault_relay_rr_valve_current drop_rate 0.2``).
 It subscribes with the plain stream QoS (matches any publisher of the graph) and publishes
-with the watched-stream QoS of the subscriber (``stale_timeout``), so the subscriber's QoS
-deadline and liveliness watchdog see exactly the faulted stream. Counts are reported on
+with the watched-stream QoS of the subscriber (``stale_timeout``; it offers the deadline and
+liveliness, so it connects whether the subscriber has ``qos_watchdog`` or not), so the
+subscriber's watchdog sees exactly the faulted stream. Counts are reported on
 /diagnostics (``received``, ``forwarded``, ``dropped``).
 """
 

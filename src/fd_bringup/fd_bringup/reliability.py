@@ -5,9 +5,9 @@ Trials (each prints its counts and a PASS/FAIL outcome; ``--json`` prints one ob
 ``stale``
     one drive process in realtime fed by this process at the command rate; the commands
     stop; the time from the last command sent to the first ``drive_state`` in the safe state
-    (its header stamp, same system clock) must be within the QoS deadline (``stale_timeout``)
-    plus one drive period; the drive must leave the safe state after ``recover_count`` fresh
-    commands. N trials.
+    (its header stamp, same system clock) must be within ``stale_timeout`` (the QoS deadline
+    with ``qos_watchdog``) plus one drive period; the drive must leave the safe state after
+    ``recover_count`` fresh commands. N trials.
 ``kill``
     the whole graph in realtime; ``/rr/drive`` is SIGKILLed mid-run and restarted after 1 s
     (:mod:`fd_bringup.faults`): the plant must report the stale corner and apply 0 N there,
@@ -52,9 +52,11 @@ CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
                          stale_timeout: float = 0.05, command_rate: float = 100.0,
-                         on_time: float = 0.2, log: Callable[[str], None] = print
-                         ) -> dict[str, Any]:
-    """``n`` stale-command trials against one realtime drive process (see module doc)."""
+                         on_time: float = 0.2, log: Callable[[str], None] = print,
+                         qos_watchdog: bool = False) -> dict[str, Any]:
+    """``n`` stale-command trials against one realtime drive process (see module doc); with
+    ``qos_watchdog`` the drive watches its commands with the QoS deadline and liveliness as
+    well (the commands are always published with that QoS: it connects either way)."""
     from diagnostic_msgs.msg import DiagnosticArray
     from fd_common.node import QOS_STREAM, watched_qos
 
@@ -70,6 +72,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     proc = procs.NodeProcess('/wd/drive', 'fd_drive', 'drive', [
         '-p', 'time_mode:=realtime', '-p', f'stale_timeout:={stale_timeout}',
         '-p', f'recover_count:={recover}', '-p', f'command_rate:={command_rate}',
+        '-p', f'qos_watchdog:={str(qos_watchdog).lower()}',
         '-r', '__ns:=/wd', '-r', '__node:=drive'], env=procs.ros_env(domain), log_dir=log_dir)
     probe = Probe(domain, name='fd_watchdog_trials')
     trials: list[dict[str, Any]] = []

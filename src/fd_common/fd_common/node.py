@@ -92,14 +92,21 @@ def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> 
     """:data:`QOS_STREAM` with a deadline (and MANUAL_BY_TOPIC liveliness) for watchdogs.
 
     The watched streams of a realtime graph (valve commands, working spaces, friction forces)
-    use ``watched_qos(stale_timeout, stale_timeout)`` on both sides. DDS matches a reader only
-    with writers that offer at least what it requests (offered deadline and lease <= requested),
-    so a subscriber's ``stale_timeout`` must be >= its publisher's; when it is not the stream
-    does not connect, the subscriber stays in its safe state and reports ``incompatible QoS``
-    as an ERROR on /diagnostics (fail safe). A foreign publisher feeding a realtime node
-    (a test, a relay) must offer this profile too. MANUAL_BY_TOPIC: every publish asserts
-    liveliness, so a hung publisher (process alive, executor blocked) loses it; AUTOMATIC
-    liveliness would be asserted by the DDS threads and miss it.
+    are always watched by the subscriber's own age check, every period of its timer
+    (:class:`InputWatch`: stale after ``stale_timeout``, so detected within ``stale_timeout``
+    plus one period). With the parameter ``qos_watchdog`` they are watched by DDS as well:
+    ``watched_qos(stale_timeout, stale_timeout)`` on both sides. That is off by default: the
+    deadline and liveliness timers of every sample cost DDS event-thread wake-ups (measured
+    on the per-node realtime graph: about 0.2 core of its 1.3-1.6, the same detection bound).
+    DDS matches a reader only with writers that offer at least what it requests (offered
+    deadline and lease <= requested), so with ``qos_watchdog`` a subscriber's
+    ``stale_timeout`` must be >= its publisher's, and its publishers must have
+    ``qos_watchdog`` too; when not, the stream does not connect, the subscriber stays in its
+    safe state and reports ``incompatible QoS`` as an ERROR on /diagnostics (fail safe). A
+    publisher offering this profile connects to every subscriber of the graph (a test, a
+    relay). MANUAL_BY_TOPIC: every publish asserts liveliness, so a hung publisher (process
+    alive, executor blocked) loses it; AUTOMATIC liveliness would be asserted by the DDS
+    threads and miss it.
     """
     q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                    reliability=ReliabilityPolicy.RELIABLE,
@@ -155,7 +162,8 @@ class FdNode(Node):
     #: parameters of every node that are read-only at runtime although the schema lets a
     #: YAML file set them: the watchdog configuration (the QoS deadline and liveliness lease
     #: are fixed when the subscriptions are created; a runtime change could disable a watchdog)
-    RUNTIME_READ_ONLY: frozenset[str] = frozenset({'stale_timeout', 'recover_count'})
+    RUNTIME_READ_ONLY: frozenset[str] = frozenset({'stale_timeout', 'recover_count',
+                                                   'qos_watchdog'})
 
     def __init__(self, name: str, specs: Sequence[ParamSpec], *, default_rate: float,
                  runtime_read_only: Iterable[str] = (), **kwargs: Any) -> None:
@@ -355,22 +363,30 @@ class FdNode(Node):
 
     def watched_publisher(self, msg_type: Any, topic: str) -> Any:
         """Publisher of a watched stream: :func:`stream_qos` in lockstep (the barrier is the
-        watchdog there), :func:`watched_qos` with this node's ``stale_timeout`` in realtime."""
+        watchdog there); in realtime the same with ``qos_watchdog`` off (the subscriber's age
+        check watches it), :func:`watched_qos` with this node's ``stale_timeout`` with it
+        on."""
         if self.lockstep:
             return self.create_publisher(msg_type, topic, stream_qos(True))
-        t = self.values['stale_timeout']
         cbs = PublisherEventCallbacks(
             incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
-        return self.create_publisher(msg_type, topic, watched_qos(t, t), event_callbacks=cbs)
+        t = self.values['stale_timeout']
+        q = watched_qos(t, t) if self.values['qos_watchdog'] else stream_qos(False)
+        return self.create_publisher(msg_type, topic, q, event_callbacks=cbs)
 
     def watched_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
                              watch: InputWatch) -> Any:
-        """Subscription of a watched stream; in realtime its QoS deadline and liveliness events
-        put ``watch`` into the stale state at once (the age check of the timer is the
-        backstop)."""
+        """Subscription of a watched stream. In realtime ``watch`` is checked by the node's
+        timer every period (:meth:`report_watch`); with ``qos_watchdog`` the QoS deadline and
+        liveliness events also put it into the stale state at once."""
         if self.lockstep:
             return self.create_subscription(msg_type, topic, callback, stream_qos(True))
         t = self.values['stale_timeout']
+        if not self.values['qos_watchdog']:
+            cbs = SubscriptionEventCallbacks(
+                incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
+            return self.create_subscription(msg_type, topic, callback, stream_qos(False),
+                                            event_callbacks=cbs)
 
         def deadline(e: QoSRequestedDeadlineMissedInfo) -> None:
             watch.deadline_missed = int(e.total_count)
@@ -394,8 +410,10 @@ class FdNode(Node):
         except Exception:  # pragma: no cover
             policy = str(e.last_policy_kind)
         self.set_status(f'qos {topic}', DiagnosticStatus.ERROR,
-                        f'{topic}: incompatible QoS ({policy}); a subscriber\'s stale_timeout '
-                        'must be >= its publisher\'s: the stream is not connected (safe state)',
+                        f'{topic}: incompatible QoS ({policy}); with qos_watchdog a '
+                        'subscriber\'s stale_timeout must be >= its publisher\'s and its '
+                        'publishers need qos_watchdog too: the stream is not connected (safe '
+                        'state)',
                         policy=policy, count=e.total_count)
 
     def report_watch(self, watch: InputWatch, key: str, now: float, stale_text: str,
@@ -714,6 +732,7 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         executor = make_executor(kind)
         executor.add_node(node)
         sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
+        sched.freeze_startup_heap()
         spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

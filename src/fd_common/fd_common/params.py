@@ -20,8 +20,14 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
                   '(rclpy.experimental.EventsExecutor, fastest) or single '
                   '(SingleThreadedExecutor)', choices=('events', 'single'), read_only=True),
         ParamSpec('stale_timeout', 'float', 0.05, 'age after which an input counts as stale '
-                  '(realtime mode watchdog; also the QoS deadline)', unit='s', lo=1e-3, hi=60.0,
+                  '(realtime mode watchdog, checked every period; with qos_watchdog also the '
+                  'QoS deadline and liveliness lease)', unit='s', lo=1e-3, hi=60.0,
                   read_only=True),
+        ParamSpec('qos_watchdog', 'bool', False, 'realtime: watch the watched streams with DDS '
+                  'as well (QoS deadline and MANUAL_BY_TOPIC liveliness of stale_timeout, on '
+                  'both sides) besides the age check every period; costs about 0.2 core in '
+                  'the per-node graph (measured); a subscriber with it on only connects to '
+                  'publishers with it on', read_only=True),
         ParamSpec('recover_count', 'int', 5, 'fresh messages needed to leave a stale/safe state',
                   lo=1, hi=10000, read_only=True),
         ParamSpec('intra_process', 'bool', False, 'lockstep only: hand messages to subscribers '

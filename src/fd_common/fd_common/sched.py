@@ -1,4 +1,5 @@
-"""Process priority of a node's start-up (no rclpy): the start-up boost of a restarted node.
+"""Process priority of a node's start-up (no rclpy): the start-up boost of a restarted node,
+and the heap frozen once a node is up (:func:`freeze_startup_heap`).
 
 A launcher that restarts a node into a running graph (``fd_bringup.procs.NodeProcess.start``
 with ``boost=True``) gives the new process a higher priority for its start-up, and the node
@@ -62,3 +63,18 @@ def end_startup_boost() -> None:
         return
     set_nice(group_nice)
     set_nice(thread_nice, all_threads=True)
+
+
+def freeze_startup_heap() -> None:
+    """Move every object alive now (modules, compiled kernels, entities) out of the garbage
+    collector's reach (:func:`gc.freeze`), once a node is up.
+
+    A node's heap after start-up is large (rclpy, numpy, numba, scipy) and lives until the
+    end; a full collection walks all of it. Measured on the per-node realtime graph: each
+    node paused once for 74-237 ms in its first 20 s (the first full collection), longer than
+    ``stale_timeout``, so its consumers took its stream for stale. Frozen, a full collection
+    walks only what was allocated since.
+    """
+    import gc
+    gc.collect()
+    gc.freeze()

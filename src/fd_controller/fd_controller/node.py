@@ -12,9 +12,10 @@ Law and gains are parameters, changeable at runtime and validated; a change is b
 the working spaces of step k (and the extras the law needs: plant state of step k, drive
 states of step k-1) are in.
 
-Realtime watchdog: ``plant/working_space`` is a watched stream (QoS deadline and
-MANUAL_BY_TOPIC liveliness, ``fd_common.node.watched_qos``): a missed deadline or a lost plant
-gives zero demand at the next sample; the valve commands are published with the same profile
+Realtime watchdog: ``plant/working_space`` is a watched stream (age checked every sample;
+with ``qos_watchdog`` also QoS deadline and MANUAL_BY_TOPIC liveliness,
+``fd_common.node.watched_qos``): working spaces older than ``stale_timeout`` or a lost plant
+give zero demand at the next sample; the valve commands are published with the same profile
 for the drives' watchdogs.
 
 Malformed inputs (NaN or inf in any float field) are refused and counted (``inputs`` on

@@ -14,11 +14,12 @@ the back-pressure level), flags ``safe_state`` and reports on /diagnostics; it l
 safe state after ``recover_count`` fresh commands. Lockstep runs have no staleness: the
 barrier waits for every command.
 
-Realtime watchdog: ``valve_current`` is a watched stream (QoS deadline and MANUAL_BY_TOPIC
-liveliness of ``stale_timeout``, see ``fd_common.node.watched_qos``): a missed deadline or a
-lost publisher puts the drive into the safe state at once; the age check of the exchange timer
-is the backstop. ``friction_force`` is published with the same profile for the plant's
-watchdog. A refused (non-finite) command is not fresh and selects the safe current at once.
+Realtime watchdog: ``valve_current`` is a watched stream: a command older than
+``stale_timeout`` (checked every exchange period) puts the drive into the safe state; with
+``qos_watchdog`` a missed QoS deadline or a lost publisher (MANUAL_BY_TOPIC liveliness, see
+``fd_common.node.watched_qos``) does so at once as well. ``friction_force`` is published
+with the same profile for the plant's watchdog. A refused (non-finite) command is not fresh
+and selects the safe current at once.
 
 Runtime read-only (safety): ``rated_current`` (it sets the spool gain kz and the safe vent
 current), ``underlap`` (kz) and ``pad_area`` (force per pressure) must agree with the

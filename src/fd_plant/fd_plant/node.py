@@ -14,11 +14,13 @@ a diagnostic, ``friction_stale`` in the state) until ``recover_count`` fresh sam
 Lockstep mode: step k is integrated once the road profile and the four friction forces of
 step k are in; the outputs are stamped k+1.
 
-Realtime watchdog: the four ``friction_force`` inputs are watched streams (QoS deadline and
-MANUAL_BY_TOPIC liveliness, ``fd_common.node.watched_qos``): a killed or hung drive makes its
-corner stale at once (zero force there, ``<corner>_friction`` WARN on /diagnostics); a
-restarted drive (its step counter starts again) rejoins after ``recover_count`` samples.
-``plant/working_space`` is published with the same profile for the controller's watchdog.
+Realtime watchdog: the four ``friction_force`` inputs are watched streams (age checked every
+step; with ``qos_watchdog`` also QoS deadline and MANUAL_BY_TOPIC liveliness,
+``fd_common.node.watched_qos``): a killed or hung drive makes its corner stale within
+``stale_timeout`` plus one step (zero force there, ``<corner>_friction`` WARN on
+/diagnostics); a restarted drive (its step counter starts again) rejoins after
+``recover_count`` samples. ``plant/working_space`` is published with the same profile for
+the controller's watchdog.
 
 Malformed inputs (a NaN or inf in any float field) are refused and counted (``inputs`` on
 /diagnostics, ``bad_inputs``): a road profile is replaced by the last good one, a friction

@@ -172,7 +172,7 @@ def test_off_without_the_parameter_and_in_realtime(domain):
         rt = _Node('rt', context=g.ctx, parameter_overrides=[
             Parameter('time_mode', value='realtime'), Parameter('intra_process', value=True)])
         g.nodes.append(rt)
-        # realtime watched topics rely on DDS deadline/liveliness events: never intra
+        # realtime (wall-clock timers, watched streams, optional DDS deadline): never intra
         assert not isinstance(rt.create_publisher(UInt64, 'y', 10), intra.IntraPublisher)
     finally:
         g.close()

@@ -28,10 +28,11 @@ dispatch), which is most of a composed lockstep step. This module does for rclpy
   drain yields to the executor after ``budget`` seconds (parameter services, timers and
   DDS traffic are served) and resumes from a periodic timer.
 
-Only for lockstep graphs: a realtime watched topic relies on DDS deadline and liveliness
-events, which intra-process delivery would not feed, so the nodes use it in lockstep mode
-only. A subscriber gets the very message object the publisher built; the fd nodes build a
-new message for every publish and never modify a received one.
+Only for lockstep graphs: a realtime graph watches its streams (age checks, and with
+``qos_watchdog`` DDS deadline and liveliness events, which intra-process delivery would not
+feed) and runs on wall-clock timers, so the nodes use it in lockstep mode only. A
+subscriber gets the very message object the publisher built; the fd nodes build a new
+message for every publish and never modify a received one.
 """
 
 from __future__ import annotations

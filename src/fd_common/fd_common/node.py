@@ -340,7 +340,11 @@ class FdNode(Node):
         self.create_timer(1.0 / self.rate, self._rt_tick)
 
     def _rt_tick(self) -> None:
-        due = int((time.monotonic() - self._rt_t0) * self.rate) + 1 - self._rt_done
+        now = time.monotonic()
+        # how late this node serves its first pending period: about 0 when it keeps pace,
+        # the length of the stall when its process was not running (see report_watch)
+        self.rt_lateness = max(0.0, now - (self._rt_t0 + self._rt_done / self.rate))
+        due = int((now - self._rt_t0) * self.rate) + 1 - self._rt_done
         if due > self._rt_burst:
             self.skipped_periods += due - self._rt_burst
             self._rt_done += due - self._rt_burst
@@ -419,8 +423,16 @@ class FdNode(Node):
     def report_watch(self, watch: InputWatch, key: str, now: float, stale_text: str,
                      fresh_text: str) -> bool:
         """Age check of ``watch`` and its /diagnostics report on every change; returns the
-        stale flag."""
-        stale = watch.check(now)
+        stale flag.
+
+        The age is taken at the time the node's pending period was due, ``now`` minus its
+        lateness (:meth:`start_realtime`): when this node's own process did not run for a
+        while (a loaded machine), the periods it missed are served in a burst before the
+        inputs that arrived meanwhile are taken, and its inputs would otherwise look stale
+        although their publishers never stopped (measured: all four friction inputs of the
+        plant at once, several times a second on a loaded machine). A publisher that stops
+        while the node keeps pace is detected after ``stale_timeout`` as before."""
+        stale = watch.check(now - getattr(self, 'rt_lateness', 0.0))
         change = watch.take_change()
         if change is True:
             age = (now - watch.last_time) if watch.last_time is not None else float('nan')

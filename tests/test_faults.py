@@ -43,23 +43,23 @@ def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path)
         assert 5 <= t['recovery_commands'] <= 6, t
 
 
-def test_stale_commands_with_the_qos_watchdog(domain, tmp_path: Path):
-    """``qos_watchdog:=true``: the drive watches its commands with the QoS deadline and
-    liveliness as well; the bound and the recovery are the same."""
-    r = stale_command_trials(2, domain=domain, log_dir=tmp_path, qos_watchdog=True)
+def test_stale_commands_with_the_age_check_only(domain, tmp_path: Path):
+    """``qos_watchdog:=false``: the drive watches its commands by their age alone (no QoS
+    deadline or liveliness); the bound and the recovery are the same."""
+    r = stale_command_trials(2, domain=domain, log_dir=tmp_path, qos_watchdog=False)
     assert r['trials'] == 2
     for t in r['per_trial']:
         assert 'latency' in t, t
         assert r['stale_timeout'] * 0.99 <= t['latency'] < r['stale_timeout'] + 0.5, t
-        assert t['detected_by'] in ('QoS deadline missed', 'publisher liveliness lost') or \
-            t['detected_by'].startswith('older than'), t
+        assert t['detected_by'].startswith('older than'), t
         assert 5 <= t['recovery_commands'] <= 6, t
 
 
 def test_qos_watchdog_decides_which_publishers_a_drive_accepts(launch, probe):
-    """A realtime drive takes commands of the plain stream QoS by default (its age check is
-    the watchdog); with ``qos_watchdog:=true`` it requests the deadline and liveliness, does
-    not connect to such a publisher and reports the incompatible QoS as an ERROR."""
+    """A realtime drive with ``qos_watchdog:=false`` takes commands of the plain stream QoS
+    (its age check is the watchdog); with ``qos_watchdog:=true`` (the default) it requests
+    the deadline and liveliness, does not connect to such a publisher and reports the
+    incompatible QoS as an ERROR."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     for ns, on in (('qa', 'false'), ('qb', 'true')):
         launch(f'/{ns}/drive', 'fd_drive', 'drive', [

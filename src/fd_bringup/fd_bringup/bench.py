@@ -8,7 +8,9 @@
   over a window), p50/p99/max period error of the working-space stream as received,
   end-to-end latency working space → valve current → drive (header stamps), CPU per node
   (``/proc``; composed: the one process). The ``realtime_*`` keys are the per-node graph
-  (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one;
+  (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one,
+  ``realtime_*_age_watchdog`` the per-node graph with ``qos_watchdog:=false`` (the streams
+  watched by their age alone, no QoS deadline or liveliness);
 * the batch engine's real-time factor (full car with four drives, quarter car);
 * the floor of the per-node lockstep exchange (``fd_bringup.ipc_floor``: processes that only
   exchange the graph's motion and friction messages in its pattern, no model work), measured
@@ -91,8 +93,8 @@ def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
 
 
 def realtime_figures(duration: float, out: Path, window: float = 8.0,
-                     data_window: float = 3.0, process_model: str = 'per-node'
-                     ) -> dict[str, Any]:
+                     data_window: float = 3.0, process_model: str = 'per-node',
+                     qos_watchdog: bool = True) -> dict[str, Any]:
     """Realtime figures, in two windows so that the instrument does not load what it
     measures:
 
@@ -107,6 +109,8 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
 
     from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
     scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
+    for values in scn.nodes.values():
+        values['qos_watchdog'] = qos_watchdog
     d = procs.allocate_domain()
     topics = {'plant/working_space': WorkingSpace, '/fl/valve_current': ValveCommand,
               '/fl/drive_state': DriveState}
@@ -271,11 +275,14 @@ def main(argv: list[str]) -> int:
     fig.update(ipc_floor(realtime=True))
     log(f'bench: realtime_floor_cpu_cores = '
         f'{fig.get("realtime_floor_cpu_cores", float("nan")):.2f}')
-    for pm in ('per-node', 'composed'):
-        log(f'bench: realtime, {pm} ...')
-        rt = realtime_figures(dur + 16.0, out, process_model=pm)
-        if pm == 'composed':   # one process: its CPU is the graph's, not split per node
-            rt = {f'{k}_composed': v for k, v in rt.items() if k != 'realtime_cpu_per_node'}
+    for pm, qw, suffix in (('per-node', True, ''), ('per-node', False, '_age_watchdog'),
+                           ('composed', True, '_composed')):
+        log(f'bench: realtime, {pm}{"" if qw else ", qos_watchdog:=false"} ...')
+        rt = realtime_figures(dur + 16.0, out / f'qos_watchdog-{str(qw).lower()}',
+                              process_model=pm, qos_watchdog=qw)
+        if suffix:   # composed: one process, its CPU is the graph's, not split per node
+            rt = {f'{k}{suffix}': v for k, v in rt.items()
+                  if suffix == '_age_watchdog' or k != 'realtime_cpu_per_node'}
         fig.update(rt)
     log('bench: batch engine ...')
     try:

@@ -20,8 +20,9 @@ writer has matched its readers, only the durable history guarantees that).
 ``--realtime`` measures the same floor for the realtime graph: seven processes in the
 graph's places (road, plant, four drives, controller), each on a wall-clock timer at the
 graph's default rate (500 Hz; controller 100 Hz) publishing the graph's messages with its
-realtime QoS (``--qos-watchdog``: the watched streams with a deadline and MANUAL_BY_TOPIC
-liveliness, as the graph with ``qos_watchdog:=true``) and doing nothing else; it prints
+realtime QoS (the watched streams with their deadline and MANUAL_BY_TOPIC liveliness;
+``--no-qos-watchdog``: without, as the graph with ``qos_watchdog:=false``) and doing
+nothing else; it prints
 their CPU over a window (``realtime_floor_cpu_cores``), the least CPU in which rclpy
 processes can run that pattern here, to be read against ``realtime_cpu_cores`` (target:
 under 1.2 cores).
@@ -106,8 +107,8 @@ def _rt_role(role: str) -> None:
     name, _, corner = role.partition(':')
     node = rclpy.create_node(f'rt_{name}_{corner}' if corner else f'rt_{name}')
     # the watched streams (valve currents, working spaces, friction) with the realtime graph's
-    # QoS: the plain stream QoS, or with --qos-watchdog the DDS deadline and liveliness
-    w = watched_qos(0.05, 0.05) if os.environ.get('FD_FLOOR_QOS_WATCHDOG') else QOS_STREAM
+    # QoS: the DDS deadline and liveliness, or with --no-qos-watchdog the plain stream QoS
+    w = QOS_STREAM if os.environ.get('FD_FLOOR_NO_QOS_WATCHDOG') else watched_qos(0.05, 0.05)
     # what each place of the graph publishes on its timer and subscribes to
     motion = [(DamperMotion, f'/{c}/damper_motion', QOS_STREAM) for c in CORNERS]
     friction = [(FrictionForce, f'/{c}/friction_force', w) for c in CORNERS]
@@ -258,9 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--realtime', action='store_true',
                     help='the realtime skeleton: CPU of seven timer-driven processes')
     ap.add_argument('--window', type=float, default=8.0, help='realtime: CPU window [s]')
-    ap.add_argument('--qos-watchdog', action='store_true',
-                    help='realtime: the watched streams with QoS deadline and liveliness (the '
-                         'graph with qos_watchdog:=true)')
+    ap.add_argument('--no-qos-watchdog', action='store_true',
+                    help='realtime: the watched streams without QoS deadline and liveliness '
+                         '(the graph with qos_watchdog:=false)')
     ap.add_argument('--echo', help=argparse.SUPPRESS)
     ap.add_argument('--role', help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -271,10 +272,10 @@ def main(argv: list[str] | None = None) -> int:
         _rt_role(a.role)
         return 0
     if a.realtime:
-        if a.qos_watchdog:
-            os.environ['FD_FLOOR_QOS_WATCHDOG'] = '1'
+        if a.no_qos_watchdog:
+            os.environ['FD_FLOOR_NO_QOS_WATCHDOG'] = '1'
         res = realtime_floor(a.window)
-        res['qos_watchdog'] = a.qos_watchdog
+        res['qos_watchdog'] = not a.no_qos_watchdog
         if a.json:
             print(json.dumps(res))
         else:

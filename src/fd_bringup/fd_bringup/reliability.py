@@ -53,10 +53,11 @@ CORNERS = ('fl', 'fr', 'rl', 'rr')
 def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
                          stale_timeout: float = 0.05, command_rate: float = 100.0,
                          on_time: float = 0.2, log: Callable[[str], None] = print,
-                         qos_watchdog: bool = False) -> dict[str, Any]:
+                         qos_watchdog: bool = True) -> dict[str, Any]:
     """``n`` stale-command trials against one realtime drive process (see module doc); with
-    ``qos_watchdog`` the drive watches its commands with the QoS deadline and liveliness as
-    well (the commands are always published with that QoS: it connects either way)."""
+    ``qos_watchdog`` (the nodes' default) the drive watches its commands with the QoS
+    deadline and liveliness as well as by their age (the commands are always published with
+    that QoS: it connects either way)."""
     from diagnostic_msgs.msg import DiagnosticArray
     from fd_common.node import QOS_STREAM, watched_qos
 

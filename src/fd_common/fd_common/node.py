@@ -94,10 +94,12 @@ def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> 
     The watched streams of a realtime graph (valve commands, working spaces, friction forces)
     are always watched by the subscriber's own age check, every period of its timer
     (:class:`InputWatch`: stale after ``stale_timeout``, so detected within ``stale_timeout``
-    plus one period). With the parameter ``qos_watchdog`` they are watched by DDS as well:
-    ``watched_qos(stale_timeout, stale_timeout)`` on both sides. That is off by default: the
-    deadline and liveliness timers of every sample cost DDS event-thread wake-ups (measured
-    on the per-node realtime graph: about 0.2 core of its 1.3-1.6, the same detection bound).
+    plus one period). With the parameter ``qos_watchdog`` (the default) they are watched by
+    DDS as well: ``watched_qos(stale_timeout, stale_timeout)`` on both sides; a deadline
+    event or a lost liveliness makes the input stale at once. ``qos_watchdog:=false`` on
+    every node leaves the age check alone: the deadline and liveliness timers of every
+    sample cost DDS event-thread wake-ups (measured on the per-node realtime graph: about
+    0.2 core of its 1.3-1.6; the detection bound is the same).
     DDS matches a reader only with writers that offer at least what it requests (offered
     deadline and lease <= requested), so with ``qos_watchdog`` a subscriber's
     ``stale_timeout`` must be >= its publisher's, and its publishers must have

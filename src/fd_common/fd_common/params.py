@@ -23,11 +23,12 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
                   '(realtime mode watchdog, checked every period; with qos_watchdog also the '
                   'QoS deadline and liveliness lease)', unit='s', lo=1e-3, hi=60.0,
                   read_only=True),
-        ParamSpec('qos_watchdog', 'bool', False, 'realtime: watch the watched streams with DDS '
+        ParamSpec('qos_watchdog', 'bool', True, 'realtime: watch the watched streams with DDS '
                   'as well (QoS deadline and MANUAL_BY_TOPIC liveliness of stale_timeout, on '
-                  'both sides) besides the age check every period; costs about 0.2 core in '
-                  'the per-node graph (measured); a subscriber with it on only connects to '
-                  'publishers with it on', read_only=True),
+                  'both sides) besides the age check every period; false saves about 0.2 '
+                  'core in the per-node graph (measured) and keeps the same detection bound; '
+                  'a subscriber with it on only connects to publishers with it on',
+                  read_only=True),
         ParamSpec('recover_count', 'int', 5, 'fresh messages needed to leave a stale/safe state',
                   lo=1, hi=10000, read_only=True),
         ParamSpec('intra_process', 'bool', False, 'lockstep only: hand messages to subscribers '

@@ -13,7 +13,7 @@ the working spaces of step k (and the extras the law needs: plant state of step 
 states of step k-1) are in.
 
 Realtime watchdog: ``plant/working_space`` is a watched stream (age checked every sample;
-with ``qos_watchdog`` also QoS deadline and MANUAL_BY_TOPIC liveliness,
+with ``qos_watchdog``, the default, also QoS deadline and MANUAL_BY_TOPIC liveliness,
 ``fd_common.node.watched_qos``): working spaces older than ``stale_timeout`` or a lost plant
 give zero demand at the next sample; the valve commands are published with the same profile
 for the drives' watchdogs.

@@ -16,10 +16,10 @@ barrier waits for every command.
 
 Realtime watchdog: ``valve_current`` is a watched stream: a command older than
 ``stale_timeout`` (checked every exchange period) puts the drive into the safe state; with
-``qos_watchdog`` a missed QoS deadline or a lost publisher (MANUAL_BY_TOPIC liveliness, see
-``fd_common.node.watched_qos``) does so at once as well. ``friction_force`` is published
-with the same profile for the plant's watchdog. A refused (non-finite) command is not fresh
-and selects the safe current at once.
+``qos_watchdog`` (the default) a missed QoS deadline or a lost publisher (MANUAL_BY_TOPIC
+liveliness, see ``fd_common.node.watched_qos``) does so at once as well. ``friction_force``
+is published with the same profile for the plant's watchdog. A refused (non-finite) command
+is not fresh and selects the safe current at once.
 
 Runtime read-only (safety): ``rated_current`` (it sets the spool gain kz and the safe vent
 current), ``underlap`` (kz) and ``pad_area`` (force per pressure) must agree with the

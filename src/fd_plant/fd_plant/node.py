@@ -15,7 +15,7 @@ Lockstep mode: step k is integrated once the road profile and the four friction 
 step k are in; the outputs are stamped k+1.
 
 Realtime watchdog: the four ``friction_force`` inputs are watched streams (age checked every
-step; with ``qos_watchdog`` also QoS deadline and MANUAL_BY_TOPIC liveliness,
+step; with ``qos_watchdog``, the default, also QoS deadline and MANUAL_BY_TOPIC liveliness,
 ``fd_common.node.watched_qos``): a killed or hung drive makes its corner stale within
 ``stale_timeout`` plus one step (zero force there, ``<corner>_friction`` WARN on
 /diagnostics); a restarted drive (its step counter starts again) rejoins after

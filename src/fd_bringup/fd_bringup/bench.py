@@ -5,7 +5,8 @@
   the median of ``--repeat`` rounds (default 3), each round running every configuration
   once, the rounds kept as ``<key>_rounds``;
 * realtime mode, per-node and composed: achieved rate of every node (its own sample counter
-  over a window), p50/p99/max period error of the working-space stream as received,
+  over a window; the per-node graphs in ``--repeat`` rounds, the record is the round with the
+  median CPU), p50/p99/max period error of the working-space stream as received,
   end-to-end latency working space → valve current → drive (header stamps), CPU per node
   (``/proc``; composed: the one process). The ``realtime_*`` keys are the per-node graph
   (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one,
@@ -275,15 +276,26 @@ def main(argv: list[str]) -> int:
     fig.update(ipc_floor(realtime=True))
     log(f'bench: realtime_floor_cpu_cores = '
         f'{fig.get("realtime_floor_cpu_cores", float("nan")):.2f}')
-    for pm, qw, suffix in (('per-node', True, ''), ('per-node', False, '_age_watchdog'),
-                           ('composed', True, '_composed')):
-        log(f'bench: realtime, {pm}{"" if qw else ", qos_watchdog:=false"} ...')
-        rt = realtime_figures(dur + 16.0, out / f'qos_watchdog-{str(qw).lower()}',
-                              process_model=pm, qos_watchdog=qw)
-        if suffix:   # composed: one process, its CPU is the graph's, not split per node
-            rt = {f'{k}{suffix}': v for k, v in rt.items()
-                  if suffix == '_age_watchdog' or k != 'realtime_cpu_per_node'}
-        fig.update(rt)
+    # the realtime graphs: ``repeat`` rounds of the two per-node graphs (with and without the
+    # QoS watchdog, interleaved, so that a slow spell of the machine loads both), the composed
+    # one once; a figure's record is the round with the median CPU, the CPU of every round is
+    # kept as ``<key>_rounds``
+    rounds: dict[str, list[dict[str, Any]]] = {}
+    configs = [('per-node', True, ''), ('per-node', False, '_age_watchdog')]
+    for r in range(args.repeat):
+        for pm, qw, suffix in configs + ([('composed', True, '_composed')] if r == 0 else []):
+            log(f'bench: [{r + 1}/{args.repeat}] realtime, {pm}'
+                f'{"" if qw else ", qos_watchdog:=false"} ...')
+            rounds.setdefault(suffix, []).append(realtime_figures(
+                dur + 16.0, out / f'round{r + 1}' / f'qos_watchdog-{str(qw).lower()}',
+                process_model=pm, qos_watchdog=qw))
+    for suffix, rts in rounds.items():
+        cpus = [rt['realtime_cpu_cores'] for rt in rts]
+        rt = dict(rts[int(np.argsort(cpus)[len(cpus) // 2])])
+        if suffix == '_composed':   # one process: its CPU is the graph's, not split per node
+            rt.pop('realtime_cpu_per_node', None)
+        fig.update({f'{k}{suffix}': v for k, v in rt.items()})
+        fig[f'realtime_cpu_cores{suffix}_rounds'] = cpus
     log('bench: batch engine ...')
     try:
         from fd_bringup.batch import bench_batch

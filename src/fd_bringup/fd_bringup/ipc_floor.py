@@ -22,10 +22,9 @@ graph's places (road, plant, four drives, controller), each on a wall-clock time
 graph's default rate (500 Hz; controller 100 Hz) publishing the graph's messages with its
 realtime QoS (the watched streams with their deadline and MANUAL_BY_TOPIC liveliness;
 ``--no-qos-watchdog``: without, as the graph with ``qos_watchdog:=false``) and doing
-nothing else; it prints
-their CPU over a window (``realtime_floor_cpu_cores``), the least CPU in which rclpy
-processes can run that pattern here, to be read against ``realtime_cpu_cores`` (target:
-under 1.2 cores).
+nothing else; it prints their CPU over a window (``realtime_floor_cpu_cores``), the least
+CPU in which rclpy processes can run that pattern here, to be read against
+``realtime_cpu_cores`` (target: under 1.2 cores).
 
 Figures, not assertions. The processes get their DDS environment from the caller
 (``fdsim env`` or :func:`fd_bringup.procs.ros_env`).

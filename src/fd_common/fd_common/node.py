@@ -387,10 +387,9 @@ class FdNode(Node):
         liveliness events also put it into the stale state at once."""
         if self.lockstep:
             return self.create_subscription(msg_type, topic, callback, stream_qos(True))
-        t = self.values['stale_timeout']
+        cbs = SubscriptionEventCallbacks(
+            incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
         if not self.values['qos_watchdog']:
-            cbs = SubscriptionEventCallbacks(
-                incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
             return self.create_subscription(msg_type, topic, callback, stream_qos(False),
                                             event_callbacks=cbs)
 
@@ -403,9 +402,8 @@ class FdNode(Node):
                 watch.liveliness_lost += 1
                 watch.force_stale(self.now_s(), 'publisher liveliness lost')
 
-        cbs = SubscriptionEventCallbacks(
-            deadline=deadline, liveliness=liveliness,
-            incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
+        cbs.deadline, cbs.liveliness = deadline, liveliness
+        t = self.values['stale_timeout']
         return self.create_subscription(msg_type, topic, callback, watched_qos(t, t),
                                         event_callbacks=cbs)
 

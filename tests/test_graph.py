@@ -55,6 +55,49 @@ def test_lockstep_per_node_runs_and_leaves_nothing(domain, tmp_path: Path):
     assert _procs_mentioning(str(tmp_path / 'r')) == []
 
 
+def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: Path):
+    """The graph's counts run ahead of DDS matching: the master also waits for every node's
+    report of its DDS-matched peers (fd_common.lockstep.matching_missing)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from fd_bringup.master import parse_ready
+    from fd_common.lockstep import decode_matching, matching_missing
+    from fd_common.node import MATCHING_TOPIC
+
+    scn = load_scenario('full_car_random_50', duration=1.0)
+    bp = BackgroundProbe(domain, {MATCHING_TOPIC: DiagnosticStatus}, lockstep=True)
+    try:
+        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'r',
+                  domain=domain, record={'output': str(tmp_path / 'bag')})
+        time.sleep(0.5)
+    finally:
+        bp.close()
+    graph = json.loads((tmp_path / 'r' / 'graph.json').read_text())
+    mp = graph['nodes']['/lockstep_master']['params']
+    nodes = mp['ready_nodes'].split(',')
+    assert set(nodes) == set(graph['nodes']) - {'/lockstep_master'}
+    assert '/recorder' in nodes
+    ready = [('/' + t.lstrip('/'), p, s) for t, p, s in parse_ready(mp['ready_topics'])]
+    reports = {}
+    for _, m in bp.boxes[MATCHING_TOPIC]:     # in order: the last report of a node wins
+        reports[m.name] = decode_matching((kv.key, kv.value) for kv in m.values)
+    # a node reports until its sim time moves: its last report is the state the master
+    # started on (or a later, more complete one), and it met the master's condition
+    assert matching_missing(ready, reports, nodes) == []
+    assert ('pub', '/rr/damper_motion', 2) in reports['/plant']      # the drive, the recorder
+    assert ('sub', '/rr/valve_current', 1) in reports['/rr/drive']
+
+
+def test_lockstep_master_names_a_node_that_never_reports(domain, tmp_path: Path):
+    scn = load_scenario('full_car_random_50', duration=1.0)
+    with pytest.raises(GraphError) as ei:
+        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'g',
+                  domain=domain, extra_ros_args={'/lockstep_master': [
+                      '-p', 'ready_nodes:=/road,/ghost', '-p', 'ready_timeout:=4.0']})
+    assert '/ghost: no matching report' in str(ei.value)
+    time.sleep(0.5)
+    assert _procs_mentioning(str(tmp_path / 'g')) == []
+
+
 def test_killing_a_node_stops_the_rest_and_names_it(domain, tmp_path: Path):
     scn = load_scenario('full_car_random_50', duration=60.0)
 

@@ -128,6 +128,7 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
                                                                 str(scn.nodes['/controller']
                                                                     ['law'])),
                                                    ready_extra),
+                       'ready_nodes': ','.join(nodes),
                        'ready_timeout': float(ready_timeout),
                        'wait_recorder': record is not None, 'time_mode': 'lockstep'}}
     return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}

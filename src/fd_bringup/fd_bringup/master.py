@@ -1,10 +1,16 @@
 """ROS node ``lockstep_master``: the one clock of a lockstep run.
 
-It waits until the graph is ready (every topic in ``ready_topics`` has its publishers and
-subscribers matched), publishes ``/clock`` = t_0, and advances the clock to t_k only when
-the plant has published its working spaces stamped k (``plant/working_space``, every step:
-the barrier; every input of the steps before k has then been consumed) and, with
-``wait_recorder``, the recorder is at most ``recorder_lag`` steps behind.
+It waits until the graph is ready: every topic in ``ready_topics`` has its publishers and
+subscribers in the ROS graph, every node of ``ready_nodes`` has reported its DDS matching
+on ``/lockstep/matching`` (``fd_common.node.FdNode.report_matching``), and every reported
+endpoint on a listed topic is matched by DDS with all of that topic's expected peers
+(``fd_common.lockstep.matching_missing``; the graph's counts run ahead of DDS matching, and a
+run started on them alone lost up to 0.9 s on its first steps, waiting for the reliable
+protocol to repair what unmatched writers had sent). Then it publishes ``/clock`` = t_0,
+and advances the clock to t_k only when the plant has published its working spaces stamped
+k (``plant/working_space``, every step: the barrier; every input of the steps before k has
+then been consumed) and, with ``wait_recorder``, the recorder is at most ``recorder_lag``
+steps behind.
 After ``duration`` it publishes the final tick and ``lockstep/done``.
 
 ``/clock`` ticks at ``clock_rate`` (the bring-up sets the controller rate): the tick t_k is
@@ -22,9 +28,20 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from fd_common.lockstep import decimation
-from fd_common.node import QOS_CLOCK, QOS_LATCHED, FdNode, run_node, stream_qos
+from diagnostic_msgs.msg import DiagnosticStatus
+from fd_common.lockstep import decimation, decode_matching, matching_missing
+from fd_common.node import (
+    MATCHING_TOPIC,
+    QOS_CLOCK,
+    QOS_LATCHED,
+    QOS_MATCHING_SUB,
+    FdNode,
+    endpoint_matching,
+    run_node,
+    stream_qos,
+)
 from fd_common.schema import ParameterError, ParamSpec
+from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
 
@@ -38,6 +55,9 @@ MASTER_SPECS = [
               hi=10000.0, read_only=True),
     ParamSpec('ready_topics', 'str', '', 'comma list of topic:publishers:subscribers that must '
               'be matched before t_0 (empty: start at once)', read_only=True),
+    ParamSpec('ready_nodes', 'str', '', 'comma list of the nodes (fully qualified) whose DDS '
+              'matching reports must be in before t_0 (empty: none waited for)',
+              read_only=True),
     ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
               '(wall clock)', unit='s', lo=0.1, hi=3600.0, read_only=True),
     ParamSpec('wait_recorder', 'bool', False, 'also wait for the recorder acknowledgements '
@@ -63,10 +83,19 @@ def parse_ready(text: str) -> list[tuple[str, int, int]]:
 class LockstepMaster(FdNode):
     """See the module docstring."""
 
+    REPORTS_MATCHING = False   # it waits for the reports and looks at its own endpoints
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('lockstep_master', MASTER_SPECS, default_rate=500.0, **kwargs)
         self.qos = stream_qos(self.lockstep)
-        self.ready_list = parse_ready(self.values['ready_topics'])
+        self.ready_list = [('/' + t.lstrip('/'), p, s)
+                           for t, p, s in parse_ready(self.values['ready_topics'])]
+        self.ready_nodes = [n.strip() for n in self.values['ready_nodes'].split(',')
+                            if n.strip()]
+        self.matching: dict[str, list[tuple[str, str, int]]] = {}
+        if self.ready_nodes:
+            Node.create_subscription(self, DiagnosticStatus, MATCHING_TOPIC, self._on_matching,
+                                     QOS_MATCHING_SUB)
         self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
         self.clock_decim = decimation(self.values['exchange_rate'], self.values['clock_rate'],
                                       'clock_rate')
@@ -84,13 +113,24 @@ class LockstepMaster(FdNode):
         self._t_wait = self.get_clock().now()
         self._poll = self.create_timer(0.05, self._check_ready)
 
+    def _on_matching(self, msg: DiagnosticStatus) -> None:
+        self.matching[msg.name] = decode_matching((kv.key, kv.value) for kv in msg.values)
+
+    def matching_missing(self) -> list[str]:
+        """What DDS has not matched yet (empty without ``ready_nodes``)."""
+        if not self.ready_nodes:
+            return []
+        reports = dict(self.matching)
+        reports[self.get_fully_qualified_name()] = endpoint_matching(self)
+        return matching_missing(self.ready_list, reports, self.ready_nodes)
+
     def _graph_ready(self) -> bool:
         for topic, npub, nsub in self.ready_list:
             if self.count_publishers(topic) < npub or self.count_subscribers(topic) < nsub:
                 return False
         if self.values['wait_recorder'] and self.count_publishers('recorder/ack') < 1:
             return False
-        return True
+        return not self.matching_missing()
 
     def _check_ready(self) -> None:
         if self.started:
@@ -108,6 +148,10 @@ class LockstepMaster(FdNode):
             missing = [f'{t} ({self.count_publishers(t)}/{p} pub, {self.count_subscribers(t)}/'
                        f'{s} sub)' for t, p, s in self.ready_list
                        if self.count_publishers(t) < p or self.count_subscribers(t) < s]
+            if self.values['wait_recorder'] and self.count_publishers('recorder/ack') < 1:
+                missing.append('recorder/ack (no publisher)')
+            if not missing:
+                missing = ['DDS matching: ' + '; '.join(self.matching_missing()[:8])]
             self.get_logger().error('graph not ready: ' + ', '.join(missing))
             print('error: lockstep_master: graph not ready after '
                   f'{self.values["ready_timeout"]:g} s: ' + ', '.join(missing), flush=True)

@@ -79,3 +79,63 @@ class StepInbox:
 
     def pending(self) -> int:
         return len(self._slots)
+
+
+# -- readiness by DDS matching -------------------------------------------------------------
+#
+# The ROS graph (``count_publishers``/``count_subscribers``) learns of a remote endpoint from
+# the rmw's discovery info, which can be ahead of DDS matching the endpoint with the local
+# ones by up to a second here; a sample published by a writer that has not matched a reader
+# yet reaches it only through the reliable protocol's repair (a heartbeat period later), and
+# a lockstep run started on the graph counts alone lost up to 0.9 s on its first steps.
+# So every lockstep node reports how many peers DDS has matched with each of its endpoints
+# (:func:`encode_matching`), and the master starts only when every endpoint on a topic of its
+# readiness list is matched with all of that topic's expected peers (:func:`matching_missing`).
+
+Endpoint = tuple[str, str, int]
+"""``(kind, topic, matched)``: ``kind`` is ``pub`` or ``sub``, ``topic`` the fully qualified
+name, ``matched`` the number of peers DDS has matched (subscribers of a publisher, publishers
+of a subscription)."""
+
+
+def encode_matching(endpoints: Iterable[Endpoint]) -> list[tuple[str, str]]:
+    """Key/value pairs of a matching report (``'pub /topic'``, ``'2'``), sorted."""
+    return sorted((f'{kind} {topic}', str(int(n))) for kind, topic, n in endpoints)
+
+
+def decode_matching(pairs: Iterable[tuple[str, str]]) -> list[Endpoint]:
+    """Inverse of :func:`encode_matching`; malformed pairs are skipped."""
+    out = []
+    for key, value in pairs:
+        kind, _, topic = key.partition(' ')
+        if kind not in ('pub', 'sub') or not topic:
+            continue
+        try:
+            out.append((kind, topic, int(value)))
+        except ValueError:
+            continue
+    return out
+
+
+def matching_missing(ready: Iterable[tuple[str, int, int]],
+                     reports: dict[str, list[Endpoint]],
+                     nodes: Iterable[str] = ()) -> list[str]:
+    """What keeps a lockstep graph from starting, by DDS matching; empty when it may start.
+
+    ``ready`` lists ``(topic, publishers, subscribers)`` (fully qualified names); ``reports``
+    maps a node to its endpoints; every node of ``nodes`` must have reported. An endpoint on a
+    listed topic must be matched with at least that topic's expected number of peers (a
+    publisher with ``subscribers``, a subscription with ``publishers``); endpoints on other
+    topics are not waited for (a stray reader with an incompatible QoS must not stall a run).
+    """
+    need = {t: (p, s) for t, p, s in ready}
+    missing = [f'{n}: no matching report' for n in nodes if n not in reports]
+    for node in sorted(reports):
+        for kind, topic, n in reports[node]:
+            if topic not in need:
+                continue
+            want = need[topic][1] if kind == 'pub' else need[topic][0]
+            if n < want:
+                peers = 'subscribers' if kind == 'pub' else 'publishers'
+                missing.append(f'{node}: {kind} {topic} matched {n}/{want} {peers}')
+    return missing

@@ -25,6 +25,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.event_handler import (
     PublisherEventCallbacks,
@@ -44,6 +45,7 @@ from rclpy.qos import (
 )
 
 from fd_common import intra, sched
+from fd_common.lockstep import encode_matching
 from fd_common.params import common_specs
 from fd_common.schema import FdError, ParameterError, ParamSpec
 
@@ -86,6 +88,33 @@ QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+#: Lockstep matching reports (:meth:`FdNode.report_matching`): the writer keeps its latest
+#: report for a late-joining master; the reader queues many (the replays of every node's
+#: latest report may arrive in one burst), so no node's latest report is dropped.
+MATCHING_TOPIC = '/lockstep/matching'
+QOS_MATCHING_PUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_MATCHING_SUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: s (steady clock) between two looks at a node's DDS matching before a lockstep run
+MATCHING_PERIOD = 0.02
+#: topics of the ROS infrastructure, not of the graph: never waited for
+_INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/diagnostics', MATCHING_TOPIC})
+
+
+def endpoint_matching(node: Node) -> list[tuple[str, str, int]]:
+    """``(kind, topic, matched)`` of every publisher and subscription of ``node`` (the
+    infrastructure topics aside): the number of peers DDS has matched with it, which can lag
+    the ROS graph's counts (:mod:`fd_common.lockstep`, readiness by DDS matching)."""
+    out = [('pub', p.topic_name, int(p.get_subscription_count())) for p in node.publishers
+           if p.topic_name not in _INFRA_TOPICS]
+    out += [('sub', s.topic_name, int(s.get_publisher_count())) for s in node.subscriptions
+            if s.topic_name not in _INFRA_TOPICS]
+    return out
 
 
 def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> QoSProfile:
@@ -209,6 +238,40 @@ class FdNode(Node):
         self._diag_status: dict[str, tuple[bytes, str, dict[str, str]]] = {}
         if self.values['diagnostics_period'] > 0:
             self.create_timer(self.values['diagnostics_period'], self.publish_diagnostics)
+        if self.lockstep and self.REPORTS_MATCHING:
+            self._start_matching_report()
+
+    # lockstep readiness by DDS matching (fd_common.lockstep.matching_missing) -------------
+    #: whether this node reports its DDS matching in lockstep mode (the master, which waits
+    #: for the reports, looks at its own endpoints directly)
+    REPORTS_MATCHING = True
+
+    def _start_matching_report(self) -> None:
+        # plain rclpy endpoints (never intra-process): the master gets the latest report from
+        # DDS's durable history, whenever it joins
+        self._match_pub = Node.create_publisher(self, DiagnosticStatus, MATCHING_TOPIC,
+                                                QOS_MATCHING_PUB)
+        self._match_sent: list[tuple[str, str]] | None = None
+        self._match_timer = Node.create_timer(self, MATCHING_PERIOD, self.report_matching,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def report_matching(self) -> None:
+        """Publish this node's DDS matching (:func:`endpoint_matching`) on
+        ``/lockstep/matching`` when it has changed, every :data:`MATCHING_PERIOD` of the
+        steady clock until the node's sim time moves (the run is under way; a node without
+        sim time reports all run long)."""
+        clock = self.get_clock()
+        if getattr(clock, 'ros_time_is_active', False) and clock.now().nanoseconds > 0:
+            self._match_timer.cancel()
+            return
+        pairs = encode_matching(endpoint_matching(self))
+        if pairs == self._match_sent:
+            return
+        self._match_sent = pairs
+        self._match_pub.publish(DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+            message='DDS matching of the endpoints (peers matched)',
+            values=[KeyValue(key=k, value=v) for k, v in pairs]))
 
     # intra-process delivery (composed lockstep graphs; fd_common.intra) -------------------
     def _enable_intra_process(self) -> None:

@@ -38,8 +38,8 @@ def _payloads(domain: int, tmp: Path, process_model: str, name: str,
               scenario: str = 'full_car_random_50', duration: float = 2.0):
     scn = load_scenario(scenario, duration=duration)
     bp = BackgroundProbe(domain, {}, lockstep=True)
-    from fd_common.node import stream_qos
-    boxes = {t: bp.probe.subscribe(ty, t, stream_qos(True)) for t, ty in TOPICS.items()}
+    from fd_bringup.probe import observer_qos
+    boxes = {t: bp.probe.subscribe(ty, t, observer_qos(True)) for t, ty in TOPICS.items()}
     try:
         run_graph(scn, mode='lockstep', process_model=process_model, out_dir=tmp / name,
                   domain=domain, ready_extra=','.join(f'{t}:1:1' for t in TOPICS))
@@ -92,7 +92,7 @@ def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
     run = simulate(scn)
     batch_acc = np.asarray(run['cg_acc'])
     steps = [k for k in sorted(states) if k < len(batch_acc)]
-    assert len(steps) >= 700
+    assert len(steps) >= 700, len(steps)
     graph_acc = np.array([states[k].cg_acc for k in steps])
     rms_g = float(np.sqrt(np.mean(graph_acc ** 2)))
     rms_b = float(np.sqrt(np.mean(batch_acc[steps] ** 2)))

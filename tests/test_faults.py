@@ -320,14 +320,13 @@ def test_lockstep_runtime_switch_to_a_law_with_more_inputs(domain, tmp_path: Pat
     """Lockstep, per-node: switching the controller at runtime to a law that needs
     ``plant/state`` (which the plant only publishes while someone subscribes) neither
     deadlocks nor drops a sample: the controller keeps its law until the state flows."""
-    from fd_bringup.probe import BackgroundProbe
-    from fd_common.node import stream_qos
+    from fd_bringup.probe import BackgroundProbe, observer_qos
 
     from fd_msgs.msg import ControllerStatus
     scn = load_scenario('full_car_random_50', duration=3.0)
     assert scn.nodes['/controller']['law'] == 'multivariable'
     bp = BackgroundProbe(domain, {}, lockstep=True)
-    box = bp.probe.subscribe(ControllerStatus, 'controller/status', stream_qos(True))
+    box = bp.probe.subscribe(ControllerStatus, 'controller/status', observer_qos(True))
     faults = [{'at': 1.0, 'node': '/controller', 'set': {'law': 'skyhook_on_off'}}]
     try:
         run_with_faults(scn, faults, mode='lockstep', out_dir=tmp_path / 'sw', domain=domain,

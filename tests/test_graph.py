@@ -42,7 +42,7 @@ def test_lockstep_per_node_runs_and_leaves_nothing(domain, tmp_path: Path):
                                   '/rr/valve_current': ValveCommand}, lockstep=True)
     try:
         res = run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'r',
-                        domain=domain)
+                        domain=domain, ready_extra='plant/state:1:1,/rr/valve_current:1:1')
         time.sleep(0.5)
     finally:
         bp.close()
@@ -208,7 +208,7 @@ def test_ipc_floor_exchanges_every_step(domain):
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res['corners'] == 2 and res['steps'] == 200, res
     assert res['steps_per_s'] > 0 and res['hub_cpu_ms_per_step'] > 0, res
-    assert 'TRANSIENT_LOCAL' in res['qos']
+    assert "VOLATILE" in res["qos"]
 
 
 def test_ipc_floor_realtime_skeleton_reports_every_role(domain):

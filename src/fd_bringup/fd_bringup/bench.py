@@ -303,6 +303,9 @@ def main(argv: list[str]) -> int:
     except ImportError as e:  # pragma: no cover
         log(f'bench: batch engine not available ({e})')
     fig['machine']['load_avg_end'] = os.getloadavg()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'bench.json').write_text(json.dumps(fig, indent=1, default=float))
+    log(f'bench: figures written to {out / "bench.json"}')
     if args.json:
         print(json.dumps(fig, indent=1, default=float))
     else:

@@ -105,15 +105,26 @@ def get_parameters(probe: Probe, node_fqn: str, names: list[str],
         probe.node.destroy_client(cli)
 
 
+def observer_qos(lockstep: bool, depth: int = 20000) -> QoSProfile:
+    """The graph's stream QoS with a reader queue of ``depth`` samples: an observer in a
+    Python thread may fall far behind a lockstep graph running several times faster than
+    real time, and what DDS has received waits in the reader's queue (the queue's depth is
+    the reader's own; it does not have to match the writers')."""
+    from fd_common.node import stream_qos
+    base = stream_qos(lockstep)
+    return QoSProfile(history=base.history, depth=max(base.depth, depth),
+                      reliability=base.reliability, durability=base.durability)
+
+
 class BackgroundProbe:
     """A :class:`Probe` spinning in a thread, for observing a graph while the calling thread
-    blocks (e.g. in :func:`fd_bringup.graph.run_graph`)."""
+    blocks (e.g. in :func:`fd_bringup.graph.run_graph`); its subscriptions have the stream
+    QoS with a deep reader queue (:func:`observer_qos`)."""
 
     def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool,
                  name: str = 'fd_probe') -> None:
-        from fd_common.node import stream_qos
         self.probe = Probe(domain, name=name)
-        self.boxes = {t: self.probe.subscribe(ty, t, stream_qos(lockstep))
+        self.boxes = {t: self.probe.subscribe(ty, t, observer_qos(lockstep))
                       for t, ty in topics.items()}
         self._stop = False
         self._th = threading.Thread(target=self._run, daemon=True)

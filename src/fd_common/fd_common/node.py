@@ -59,24 +59,24 @@ BIG_INT = 2**62
 # QoS (stated once, used by every publisher and subscription of the graph)
 # --------------------------------------------------------------------------------------------
 
-#: Data streams of the graph (road profile, motions, forces, currents, states): RELIABLE so the
-#: lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a slow reader can lag
-#: 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner replay).
+#: Data streams of the graph (road profile, motions, forces, currents, states), in both time
+#: modes: RELIABLE so the lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a
+#: slow reader can lag 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner
+#: replay). Lockstep needs no durable history: nothing is published on them before t_0, and
+#: the master starts t_0 only once DDS has matched every writer of the graph's topics with
+#: every reader (fd_common.lockstep, readiness by DDS matching). TRANSIENT_LOCAL, which the
+#: lockstep streams had while the start waited for the graph's counts alone, cost about 12 %
+#: of the per-node lockstep rate (interleaved runs, 1 kHz).
 QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
-#: Lockstep data streams: as QOS_STREAM but TRANSIENT_LOCAL, so a sample published before a
-#: reader was matched (discovery of a multi-process graph is not instantaneous) is delivered
-#: when it is: the barrier then never waits for a sample that was lost at start-up.
-QOS_STREAM_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                                 reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
 
 def stream_qos(lockstep: bool) -> QoSProfile:
-    """QoS of the graph's data streams in the given time mode."""
-    return QOS_STREAM_LOCKSTEP if lockstep else QOS_STREAM
+    """QoS of the graph's data streams in the given time mode (the same in both now; the
+    argument stays so that a call states the mode it is for)."""
+    del lockstep
+    return QOS_STREAM
 
 
 #: Run metadata (parameters of every node, scenario, seed): latched for late joiners.
@@ -301,19 +301,13 @@ class FdNode(Node):
             callback = reg.guard(callback)
         return super().create_timer(timer_period_sec, callback, *args, **kwargs)
 
-    #: lockstep: analysis topics are always published over the first steps of a run, so a
-    #: reader the bring-up waited for (graph discovery) but whose writer matched it a moment
-    #: later still gets them from the durable (TRANSIENT_LOCAL) history
-    WANTED_WARMUP_STEPS = 500
-
     def wanted(self, pub: Any, step: int | None = None) -> bool:
         """Whether a message for ``pub`` is worth building now (analysis-only topics):
-        someone is subscribed, or (lockstep) the run is in its first
-        :attr:`WANTED_WARMUP_STEPS` steps. A lockstep participant that needs such a topic
-        is in the bring-up's readiness list; one that subscribes at runtime waits until the
-        topic flows (the controller's deferred law switch)."""
-        if self.lockstep and step is not None and step < self.WANTED_WARMUP_STEPS:
-            return True
+        someone is subscribed. A lockstep participant that needs such a topic is in the
+        bring-up's readiness list, so DDS has matched it before t_0; one that subscribes at
+        runtime waits until the topic flows (the controller's deferred law switch).
+        ``step`` is accepted for the callers' symmetry and not used."""
+        del step
         if isinstance(pub, intra.IntraPublisher):
             return pub.wanted()
         return pub.get_subscription_count() > 0

@@ -61,10 +61,12 @@ def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: P
     from diagnostic_msgs.msg import DiagnosticStatus
     from fd_bringup.master import parse_ready
     from fd_common.lockstep import decode_matching, matching_missing
-    from fd_common.node import MATCHING_TOPIC
+    from fd_common.node import MATCHING_TOPIC, QOS_MATCHING_SUB
 
     scn = load_scenario('full_car_random_50', duration=1.0)
-    bp = BackgroundProbe(domain, {MATCHING_TOPIC: DiagnosticStatus}, lockstep=True)
+    bp = BackgroundProbe(domain, {}, lockstep=True)
+    # the reports are latched: a late observer gets each node's latest one
+    box = bp.probe.subscribe(DiagnosticStatus, MATCHING_TOPIC, QOS_MATCHING_SUB)
     try:
         run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'r',
                   domain=domain, record={'output': str(tmp_path / 'bag')})
@@ -78,13 +80,23 @@ def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: P
     assert '/recorder' in nodes
     ready = [('/' + t.lstrip('/'), p, s) for t, p, s in parse_ready(mp['ready_topics'])]
     reports = {}
-    for _, m in bp.boxes[MATCHING_TOPIC]:     # in order: the last report of a node wins
+    for _, m in box:     # in order: the last report of a node wins
         reports[m.name] = decode_matching((kv.key, kv.value) for kv in m.values)
     # a node reports until its sim time moves: its last report is the state the master
     # started on (or a later, more complete one), and it met the master's condition
     assert matching_missing(ready, reports, nodes) == []
     assert ('pub', '/rr/damper_motion', 2) in reports['/plant']      # the drive, the recorder
     assert ('sub', '/rr/valve_current', 1) in reports['/rr/drive']
+
+
+def test_lockstep_master_also_waits_for_the_fd_nodes_the_graph_shows(domain, tmp_path: Path):
+    """A graph brought up by hand has no ready_nodes list: the master waits for the matching
+    reports of every fd node it sees on the listed topics."""
+    scn = load_scenario('full_car_random_50', duration=0.5)
+    run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'a',
+              domain=domain, extra_ros_args={'/lockstep_master': ['-p', 'ready_nodes:=/road']})
+    log = (tmp_path / 'a' / 'logs' / 'lockstep_master.log').read_text()
+    assert 'graph ready (DDS matching of 7 nodes)' in log, log[-2000:]
 
 
 def test_lockstep_master_names_a_node_that_never_reports(domain, tmp_path: Path):

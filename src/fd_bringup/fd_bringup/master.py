@@ -1,12 +1,14 @@
 """ROS node ``lockstep_master``: the one clock of a lockstep run.
 
 It waits until the graph is ready: every topic in ``ready_topics`` has its publishers and
-subscribers in the ROS graph, every node of ``ready_nodes`` has reported its DDS matching
-on ``/lockstep/matching`` (``fd_common.node.FdNode.report_matching``), and every reported
-endpoint on a listed topic is matched by DDS with all of that topic's expected peers
-(``fd_common.lockstep.matching_missing``; the graph's counts run ahead of DDS matching, and a
-run started on them alone lost up to 0.9 s on its first steps, waiting for the reliable
-protocol to repair what unmatched writers had sent). Then it publishes ``/clock`` = t_0,
+subscribers in the ROS graph, every node of ``ready_nodes`` and every fd node the graph shows
+on those topics has reported its DDS matching on ``/lockstep/matching``
+(``fd_common.node.FdNode.report_matching``, :meth:`LockstepMaster.reporting_nodes`), and
+every reported endpoint on a listed topic is matched by DDS with all of that topic's
+expected peers (``fd_common.lockstep.matching_missing``; the graph's counts run ahead of DDS
+matching, and a run started on them alone lost up to 0.9 s on its first steps, waiting for
+the reliable protocol to repair what unmatched writers had sent; with the VOLATILE streams
+it would lose those samples). Then it publishes ``/clock`` = t_0,
 and advances the clock to t_k only when the plant has published its working spaces stamped
 k (``plant/working_space``, every step: the barrier; every input of the steps before k has
 then been consumed) and, with ``wait_recorder``, the recorder is at most ``recorder_lag``
@@ -56,8 +58,8 @@ MASTER_SPECS = [
     ParamSpec('ready_topics', 'str', '', 'comma list of topic:publishers:subscribers that must '
               'be matched before t_0 (empty: start at once)', read_only=True),
     ParamSpec('ready_nodes', 'str', '', 'comma list of the nodes (fully qualified) whose DDS '
-              'matching reports must be in before t_0 (empty: none waited for)',
-              read_only=True),
+              'matching reports must be in before t_0, besides the fd nodes the graph shows on '
+              'the ready_topics (the bring-up lists all of its nodes)', read_only=True),
     ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
               '(wall clock)', unit='s', lo=0.1, hi=3600.0, read_only=True),
     ParamSpec('wait_recorder', 'bool', False, 'also wait for the recorder acknowledgements '
@@ -93,9 +95,8 @@ class LockstepMaster(FdNode):
         self.ready_nodes = [n.strip() for n in self.values['ready_nodes'].split(',')
                             if n.strip()]
         self.matching: dict[str, list[tuple[str, str, int]]] = {}
-        if self.ready_nodes:
-            Node.create_subscription(self, DiagnosticStatus, MATCHING_TOPIC, self._on_matching,
-                                     QOS_MATCHING_SUB)
+        Node.create_subscription(self, DiagnosticStatus, MATCHING_TOPIC, self._on_matching,
+                                 QOS_MATCHING_SUB)
         self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
         self.clock_decim = decimation(self.values['exchange_rate'], self.values['clock_rate'],
                                       'clock_rate')
@@ -116,13 +117,28 @@ class LockstepMaster(FdNode):
     def _on_matching(self, msg: DiagnosticStatus) -> None:
         self.matching[msg.name] = decode_matching((kv.key, kv.value) for kv in msg.values)
 
+    def reporting_nodes(self) -> list[str]:
+        """The nodes whose matching reports the start waits for: ``ready_nodes``, and every
+        node the ROS graph shows with an endpoint on a listed topic and a publisher on
+        ``/lockstep/matching`` (an fd node; a node creates that publisher before its data
+        endpoints, so the graph never shows the latter without the former). So a graph
+        brought up by hand (``ros2 run`` per node) is waited for as well; observers that do
+        not report (a probe, ``ros2 topic echo``) are covered by their publishers' counts."""
+        def fqn(info: Any) -> str:
+            return info.node_namespace.rstrip('/') + '/' + info.node_name
+        reporters = {fqn(i) for i in self.get_publishers_info_by_topic(MATCHING_TOPIC)}
+        seen: set[str] = set()
+        for topic, _p, _s in self.ready_list:
+            seen.update(fqn(i) for i in self.get_publishers_info_by_topic(topic))
+            seen.update(fqn(i) for i in self.get_subscriptions_info_by_topic(topic))
+        auto = (seen & reporters) - {self.get_fully_qualified_name()}
+        return sorted(set(self.ready_nodes) | auto)
+
     def matching_missing(self) -> list[str]:
-        """What DDS has not matched yet (empty without ``ready_nodes``)."""
-        if not self.ready_nodes:
-            return []
+        """What DDS has not matched yet (:func:`fd_common.lockstep.matching_missing`)."""
         reports = dict(self.matching)
         reports[self.get_fully_qualified_name()] = endpoint_matching(self)
-        return matching_missing(self.ready_list, reports, self.ready_nodes)
+        return matching_missing(self.ready_list, reports, self.reporting_nodes())
 
     def _graph_ready(self) -> bool:
         for topic, npub, nsub in self.ready_list:
@@ -138,7 +154,9 @@ class LockstepMaster(FdNode):
         if self._graph_ready():
             self.started = True
             self._poll.cancel()
-            self.get_logger().info(f'graph ready: running {self.n_steps} steps')
+            self.get_logger().info(
+                f'graph ready (DDS matching of {len(self.reporting_nodes())} nodes): running '
+                f'{self.n_steps} steps')
             self._t_start = time.monotonic()
             self._cpu_start = time.process_time()
             self._tick(0)

@@ -20,7 +20,17 @@ NODES = [
      '(four instances, namespaces fl fr rl rr)'),
     ('controller', 'fd_controller', 'controller', 'every control law behind one interface'),
     ('recorder', 'fd_bringup', 'recorder', 'rosbag2 recorder'),
+    ('master', 'fd_bringup', 'lockstep_master', 'the one clock of a lockstep run (started by '
+     '`fdsim run` in lockstep mode)'),
 ]
+
+
+def specs_of(kind: str):
+    if kind == 'master':
+        from fd_bringup.master import MASTER_SPECS
+        from fd_common.params import common_specs
+        return list(common_specs(500.0)) + list(MASTER_SPECS)
+    return node_specs(kind)
 
 
 def render() -> str:
@@ -31,7 +41,7 @@ def render() -> str:
     for kind, pkg, exe, what in NODES:
         out += [f'## `{exe}` ({pkg}): {what}', '', f'`ros2 run {pkg} {exe}`', '']
         seen = {}
-        for s in node_specs(kind):
+        for s in specs_of(kind):
             seen[s.name] = s
         out += [markdown_table(seen.values()), '']
     return '\n'.join(out)

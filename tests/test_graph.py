@@ -220,7 +220,7 @@ def test_ipc_floor_exchanges_every_step(domain):
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res['corners'] == 2 and res['steps'] == 200, res
     assert res['steps_per_s'] > 0 and res['hub_cpu_ms_per_step'] > 0, res
-    assert "VOLATILE" in res["qos"]
+    assert 'TRANSIENT_LOCAL' in res['qos']
 
 
 def test_ipc_floor_realtime_skeleton_reports_every_role(domain):

@@ -10,13 +10,12 @@ the highest exchange rate a per-node lockstep graph of rclpy processes can run a
 ``fdsim bench``'s ``lockstep_rtf_per_node_1khz`` is to be read against it (floor / 1000).
 
     python -m fd_bringup.ipc_floor [--corners 4] [--steps 3000] [--json]
-                                   [--best-effort] [--transient-local]
+                                   [--best-effort] [--volatile]
 
 ``fdsim bench`` runs it (``lockstep_floor_per_node_1khz``). ``--best-effort`` and
-``--transient-local`` show what other stream QoS would cost or save against the graph's
-(RELIABLE, VOLATILE); the graph stays RELIABLE, because a lockstep barrier must never lose a
-sample, and VOLATILE is enough since its start waits until DDS has matched every writer with
-every reader.
+``--volatile`` show what the lockstep streams' QoS (RELIABLE, TRANSIENT_LOCAL) costs; the graph
+keeps it, because a lockstep barrier must never lose a sample (at start-up, before every
+writer has matched its readers, only the durable history guarantees that).
 
 ``--realtime`` measures the same floor for the realtime graph: seven processes in the
 graph's places (road, plant, four drives, controller), each on a wall-clock timer at the
@@ -49,15 +48,13 @@ def _qos():
     """The lockstep stream QoS, or the variant named in ``FD_FLOOR_QOS`` (set by the
     options, inherited by the echo processes)."""
     from fd_common.node import stream_qos
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    base = stream_qos(True)
-    q = QoSProfile(history=base.history, depth=base.depth, reliability=base.reliability,
-                   durability=base.durability)
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    q = stream_qos(True)
     v = os.environ.get('FD_FLOOR_QOS', '').split(',')
     if 'best_effort' in v:
         q.reliability = ReliabilityPolicy.BEST_EFFORT
-    if 'transient_local' in v:
-        q.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    if 'volatile' in v:
+        q.durability = DurabilityPolicy.VOLATILE
     return q
 
 
@@ -257,8 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--steps', type=int, default=3000)
     ap.add_argument('--json', action='store_true')
     ap.add_argument('--best-effort', action='store_true', help='BEST_EFFORT instead of RELIABLE')
-    ap.add_argument('--transient-local', action='store_true',
-                    help='TRANSIENT_LOCAL instead of VOLATILE')
+    ap.add_argument('--volatile', action='store_true', help='VOLATILE instead of TRANSIENT_LOCAL')
     ap.add_argument('--realtime', action='store_true',
                     help='the realtime skeleton: CPU of seven timer-driven processes')
     ap.add_argument('--window', type=float, default=8.0, help='realtime: CPU window [s]')
@@ -287,8 +283,7 @@ def main(argv: list[str] | None = None) -> int:
                   f'cores ({per}); lowest rate {res["realtime_floor_min_rate_ratio"]:.4f} of '
                   'the set rate')
         return 0
-    variant = [n for n, on in (('best_effort', a.best_effort),
-                               ('transient_local', a.transient_local)) if on]
+    variant = [n for n, on in (('best_effort', a.best_effort), ('volatile', a.volatile)) if on]
     os.environ['FD_FLOOR_QOS'] = ','.join(variant)
     corners = CORNERS[:a.corners]
     kids = [subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--echo', c],
@@ -303,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
                 k.wait(10)
             except subprocess.TimeoutExpired:
                 k.kill()
-    res['qos'] = ','.join(variant) or 'lockstep streams (RELIABLE, VOLATILE)'
+    res['qos'] = ','.join(variant) or 'lockstep streams (RELIABLE, TRANSIENT_LOCAL)'
     if a.json:
         print(json.dumps(res))
     else:

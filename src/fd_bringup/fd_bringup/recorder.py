@@ -8,10 +8,9 @@ bound in :mod:`fd_bringup.bagio`). Stored with the bag: the run metadata (``meta
 recorder's own parameters, as ``run_metadata.json``, in every segment's metadata.yaml
 ``custom_data`` and as the latched ``/fd/run_metadata`` message.
 
-Lockstep mode: subscriptions use the stream QoS (RELIABLE, VOLATILE, depth ``queue_depth``;
-the master starts t_0 once DDS has matched them); after writing each ``plant/state`` the
-recorder publishes ``recorder/ack`` (std_msgs/UInt64, the highest state step written), which
-the lockstep master waits for.
+Lockstep mode: subscriptions use the lockstep stream QoS (transient-local, depth
+``queue_depth``); after writing each ``plant/state`` the recorder publishes ``recorder/ack``
+(std_msgs/UInt64, the highest state step written), which the lockstep master waits for.
 
 Stopping: as its own process (``main``) SIGINT/SIGTERM stop the spin, the recorder keeps
 taking what DDS already delivered for ``drain_time`` (at most ``drain_max``), then closes the

@@ -1,12 +1,11 @@
 """``ros2_ws/fdsim replay BAG``: republish a recorded run, so any node can run against it.
 
 Messages go out serialised, exactly as recorded, on their recorded topics with the QoS the
-bag stores for them (a topic recorded transient-local, such as the run metadata or the
-lockstep streams of older bags, is re-latched), in bag-time order. ``--rate R`` plays R times
-as fast as recorded (1: the recorded timing); ``--rate 0`` plays as fast as possible.
-``--clock`` publishes ``/clock`` = bag time before every new timestamp, so nodes with
-``use_sim_time`` follow the replay. ``--loop`` starts over at the end (the clock then jumps
-back). Ctrl-C stops.
+bag stores for them (the lockstep streams are re-latched: transient-local), in bag-time
+order. ``--rate R`` plays R times as fast as recorded (1: the recorded timing); ``--rate 0``
+plays as fast as possible. ``--clock`` publishes ``/clock`` = bag time before every new
+timestamp, so nodes with ``use_sim_time`` follow the replay. ``--loop`` starts over at the
+end (the clock then jumps back). Ctrl-C stops.
 """
 
 from __future__ import annotations

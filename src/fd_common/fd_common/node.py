@@ -59,24 +59,27 @@ BIG_INT = 2**62
 # QoS (stated once, used by every publisher and subscription of the graph)
 # --------------------------------------------------------------------------------------------
 
-#: Data streams of the graph (road profile, motions, forces, currents, states), in both time
-#: modes: RELIABLE so the lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a
-#: slow reader can lag 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner
-#: replay). Lockstep needs no durable history: nothing is published on them before t_0, and
-#: the master starts t_0 only once DDS has matched every writer of the graph's topics with
-#: every reader (fd_common.lockstep, readiness by DDS matching). TRANSIENT_LOCAL, which the
-#: lockstep streams had while the start waited for the graph's counts alone, cost about 12 %
-#: of the per-node lockstep rate (interleaved runs, 1 kHz).
+#: Data streams of the graph (road profile, motions, forces, currents, states): RELIABLE so the
+#: lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a slow reader can lag
+#: 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner replay).
 QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
+#: Lockstep data streams: as QOS_STREAM but TRANSIENT_LOCAL, so a sample published before a
+#: writer has matched a reader is delivered when it does: the barrier never waits for a lost
+#: sample. The start waits for DDS matching (fd_common.lockstep), but it can only count a
+#: writer's matches, not name them: an observer outside the graph matched first can stand in
+#: the count for a graph reader not matched yet. VOLATILE streams were about 12 % faster
+#: (per-node, 1 kHz) and deadlocked a test run that way, so the graph keeps the durable ones.
+QOS_STREAM_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                                 reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 
 def stream_qos(lockstep: bool) -> QoSProfile:
-    """QoS of the graph's data streams in the given time mode (the same in both now; the
-    argument stays so that a call states the mode it is for)."""
-    del lockstep
-    return QOS_STREAM
+    """QoS of the graph's data streams in the given time mode."""
+    return QOS_STREAM_LOCKSTEP if lockstep else QOS_STREAM
 
 
 #: Run metadata (parameters of every node, scenario, seed): latched for late joiners.

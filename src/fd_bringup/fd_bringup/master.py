@@ -7,12 +7,11 @@ on those topics has reported its DDS matching on ``/lockstep/matching``
 every reported endpoint on a listed topic is matched by DDS with all of that topic's
 expected peers (``fd_common.lockstep.matching_missing``; the graph's counts run ahead of DDS
 matching, and a run started on them alone lost up to 0.9 s on its first steps, waiting for
-the reliable protocol to repair what unmatched writers had sent; with the VOLATILE streams
-it would lose those samples). Then it publishes ``/clock`` = t_0,
-and advances the clock to t_k only when the plant has published its working spaces stamped
-k (``plant/working_space``, every step: the barrier; every input of the steps before k has
-then been consumed) and, with ``wait_recorder``, the recorder is at most ``recorder_lag``
-steps behind.
+the reliable protocol to repair what unmatched writers had sent). Then it publishes
+``/clock`` = t_0, and advances the clock to t_k only when the plant has published its
+working spaces stamped k (``plant/working_space``, every step: the barrier; every input of
+the steps before k has then been consumed) and, with ``wait_recorder``, the recorder is at
+most ``recorder_lag`` steps behind.
 After ``duration`` it publishes the final tick and ``lockstep/done``.
 
 ``/clock`` ticks at ``clock_rate`` (the bring-up sets the controller rate): the tick t_k is

@@ -110,6 +110,33 @@ def test_lockstep_master_names_a_node_that_never_reports(domain, tmp_path: Path)
     assert _procs_mentioning(str(tmp_path / 'g')) == []
 
 
+def test_a_stalled_lockstep_run_ends_with_an_error_naming_the_step(domain, tmp_path: Path):
+    """A hung drive (SIGSTOP) stops the barrier: the master reports the stall after
+    stall_timeout instead of the run waiting for the bring-up's wall-clock limit."""
+    import signal
+    scn = load_scenario('full_car_random_50', duration=600.0)
+
+    def freezer(running):
+        def later():
+            time.sleep(4.0)
+            running['/rr/drive'].signal(signal.SIGSTOP)
+            t_end = time.monotonic() + 120.0
+            while running['/lockstep_master'].poll() is None and time.monotonic() < t_end:
+                time.sleep(0.1)
+            running['/rr/drive'].signal(signal.SIGCONT)
+        threading.Thread(target=later, daemon=True).start()
+
+    with pytest.raises(GraphError) as ei:
+        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 's',
+                  domain=domain, on_started=freezer,
+                  extra_ros_args={'/lockstep_master': ['-p', 'stall_timeout:=3.0']})
+    msg = str(ei.value)
+    assert '/lockstep_master' in msg and 'stalled' in msg and 'the plant has published step' \
+        in msg, msg
+    time.sleep(0.5)
+    assert _procs_mentioning(str(tmp_path / 's')) == []
+
+
 def test_killing_a_node_stops_the_rest_and_names_it(domain, tmp_path: Path):
     scn = load_scenario('full_car_random_50', duration=60.0)
 

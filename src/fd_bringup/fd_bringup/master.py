@@ -61,6 +61,10 @@ MASTER_SPECS = [
               'the ready_topics (the bring-up lists all of its nodes)', read_only=True),
     ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
               '(wall clock)', unit='s', lo=0.1, hi=3600.0, read_only=True),
+    ParamSpec('stall_timeout', 'float', 30.0, 'end the run with an error naming the step when '
+              'neither the plant nor the recorder has made progress for this long (wall '
+              'clock; a node hung or an input lost)', unit='s', lo=1.0, hi=3600.0,
+              read_only=True),
     ParamSpec('wait_recorder', 'bool', False, 'also wait for the recorder acknowledgements '
               '(lossless recording at any load)', read_only=True),
     ParamSpec('recorder_lag', 'int', 40, 'steps the recorder may lag behind the clock',
@@ -158,6 +162,8 @@ class LockstepMaster(FdNode):
                 f'{self.n_steps} steps')
             self._t_start = time.monotonic()
             self._cpu_start = time.process_time()
+            self._progress = (self.plant_step, self.ack, self._t_start)
+            self.create_timer(1.0, self._check_stall)
             self._tick(0)
             return
         waited = (self.get_clock().now() - self._t_wait).nanoseconds * 1e-9
@@ -173,6 +179,30 @@ class LockstepMaster(FdNode):
             print('error: lockstep_master: graph not ready after '
                   f'{self.values["ready_timeout"]:g} s: ' + ', '.join(missing), flush=True)
             self.finish(3)
+
+    def _check_stall(self) -> None:
+        """A lockstep run cannot slow down, only stop: no new plant step and no new recorder
+        acknowledgement for ``stall_timeout`` is a hung node or a lost input. End the run
+        with an error that names where it stopped (instead of waiting for the bring-up's
+        wall-clock limit)."""
+        if self.done or self.finished:
+            return
+        now = time.monotonic()
+        plant, ack, since = self._progress
+        if (self.plant_step, self.ack) != (plant, ack):
+            self._progress = (self.plant_step, self.ack, now)
+            return
+        if now - since < self.values['stall_timeout']:
+            return
+        waits = [f'the plant has published step {self.plant_step}, the clock is at '
+                 f'step {self.step}']
+        if self.values['wait_recorder']:
+            waits.append(f'the recorder has acknowledged step {self.ack}')
+        why = (f'no progress for {now - since:.0f} s ({"; ".join(waits)}): a node of the '
+               'graph is hung or has lost an input')
+        self.get_logger().error('lockstep run stalled: ' + why)
+        print(f'error: lockstep_master: lockstep run stalled: {why}', flush=True)
+        self.finish(4)
 
     def _tick(self, step: int) -> None:
         self.step = step

@@ -181,10 +181,10 @@ class LockstepMaster(FdNode):
             self.finish(3)
 
     def _check_stall(self) -> None:
-        """A lockstep run cannot slow down, only stop: no new plant step and no new recorder
-        acknowledgement for ``stall_timeout`` is a hung node or a lost input. End the run
-        with an error that names where it stopped (instead of waiting for the bring-up's
-        wall-clock limit)."""
+        """A lockstep run waits for every input however long it takes: no new plant step and
+        no new recorder acknowledgement for ``stall_timeout`` is a hung node or a lost input.
+        End the run with an error that names where it stopped (instead of waiting for the
+        bring-up's wall-clock limit)."""
         if self.done or self.finished:
             return
         now = time.monotonic()

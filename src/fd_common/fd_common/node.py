@@ -59,12 +59,16 @@ BIG_INT = 2**62
 # QoS (stated once, used by every publisher and subscription of the graph)
 # --------------------------------------------------------------------------------------------
 
+def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    """RELIABLE, KEEP_LAST(``depth``) with ``durability``: every profile of the graph."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+
 #: Data streams of the graph (road profile, motions, forces, currents, states): RELIABLE so the
 #: lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a slow reader can lag
 #: 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner replay).
-QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
+QOS_STREAM = _reliable(100, DurabilityPolicy.VOLATILE)
 
 #: Lockstep data streams: as QOS_STREAM but TRANSIENT_LOCAL, so a sample published before a
 #: writer has matched a reader is delivered when it does: the barrier never waits for a lost
@@ -72,9 +76,7 @@ QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 #: writer's matches, not name them: an observer outside the graph matched first can stand in
 #: the count for a graph reader not matched yet. VOLATILE streams were about 12 % faster
 #: (per-node, 1 kHz) and deadlocked a test run that way, so the graph keeps the durable ones.
-QOS_STREAM_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                                 reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_STREAM_LOCKSTEP = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stream_qos(lockstep: bool) -> QoSProfile:
@@ -83,26 +85,18 @@ def stream_qos(lockstep: bool) -> QoSProfile:
 
 
 #: Run metadata (parameters of every node, scenario, seed): latched for late joiners.
-QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_LATCHED = _reliable(10, DurabilityPolicy.TRANSIENT_LOCAL)
 
 #: /clock from the lockstep master (transient-local for the same reason as the streams).
-QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_CLOCK = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 #: Lockstep matching reports (:meth:`FdNode.report_matching`): the writer keeps its latest
 #: report for a late-joining master; the reader queues many (the replays of every node's
 #: latest report may arrive in one burst), so no node's latest report is dropped.
 MATCHING_TOPIC = '/lockstep/matching'
-QOS_MATCHING_PUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                              reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
-QOS_MATCHING_SUB = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                              reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_MATCHING_PUB = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_MATCHING_SUB = _reliable(200, DurabilityPolicy.TRANSIENT_LOCAL)
 #: s (steady clock) between two looks at a node's DDS matching before a lockstep run
 MATCHING_PERIOD = 0.02
 #: topics of the ROS infrastructure, not of the graph: never waited for
@@ -142,9 +136,7 @@ def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> 
     alive, executor blocked) loses it; AUTOMATIC liveliness would be asserted by the DDS
     threads and miss it.
     """
-    q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                   reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.VOLATILE)
+    q = _reliable(100, DurabilityPolicy.VOLATILE)   # QOS_STREAM, a new object to modify
     if deadline_s:
         q.deadline = Duration(seconds=deadline_s)
     if liveliness_s:

@@ -27,9 +27,8 @@ NODES = [
 
 def specs_of(kind: str):
     if kind == 'master':
-        from fd_bringup.master import MASTER_SPECS
-        from fd_common.params import common_specs
-        return list(common_specs(500.0)) + list(MASTER_SPECS)
+        from fd_bringup.master import master_specs
+        return master_specs()
     return node_specs(kind)
 
 

@@ -78,7 +78,7 @@ def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: P
     nodes = mp['ready_nodes'].split(',')
     assert set(nodes) == set(graph['nodes']) - {'/lockstep_master'}
     assert '/recorder' in nodes
-    ready = [('/' + t.lstrip('/'), p, s) for t, p, s in parse_ready(mp['ready_topics'])]
+    ready = parse_ready(mp['ready_topics'])
     reports = {}
     for _, m in box:     # in order: the last report of a node wins
         reports[m.name] = decode_matching((kv.key, kv.value) for kv in m.values)

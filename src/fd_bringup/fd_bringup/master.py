@@ -72,14 +72,22 @@ MASTER_SPECS = [
 ]
 
 
+def master_specs() -> list[ParamSpec]:
+    """Every parameter of the master: the common ones and :data:`MASTER_SPECS`."""
+    from fd_common.params import common_specs
+    return list(common_specs(500.0)) + list(MASTER_SPECS)
+
+
 def parse_ready(text: str) -> list[tuple[str, int, int]]:
+    """``topic:publishers:subscribers,...`` as ``(topic, p, s)``, the topic fully qualified
+    (the master lives in the root namespace)."""
     out = []
     for item in [t.strip() for t in text.split(',') if t.strip()]:
         parts = item.split(':')
         if len(parts) != 3:
             raise ParameterError(f'ready_topics: {item!r} is not topic:publishers:subscribers')
         try:
-            out.append((parts[0], int(parts[1]), int(parts[2])))
+            out.append(('/' + parts[0].lstrip('/'), int(parts[1]), int(parts[2])))
         except ValueError:
             raise ParameterError(f'ready_topics: {item!r} has non-integer counts') from None
     return out
@@ -93,8 +101,7 @@ class LockstepMaster(FdNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('lockstep_master', MASTER_SPECS, default_rate=500.0, **kwargs)
         self.qos = stream_qos(self.lockstep)
-        self.ready_list = [('/' + t.lstrip('/'), p, s)
-                           for t, p, s in parse_ready(self.values['ready_topics'])]
+        self.ready_list = parse_ready(self.values['ready_topics'])
         self.ready_nodes = [n.strip() for n in self.values['ready_nodes'].split(',')
                             if n.strip()]
         self.matching: dict[str, list[tuple[str, str, int]]] = {}

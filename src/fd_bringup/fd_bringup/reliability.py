@@ -372,7 +372,7 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     from fd_common.params import common_specs
 
     from fd_bringup.graph import describe
-    from fd_bringup.master import MASTER_SPECS
+    from fd_bringup.master import master_specs
     from fd_bringup.probe import Probe
     from fd_bringup.relay import RELAY_SPECS
     from fd_bringup.scenario import NODES, load_scenario, node_specs
@@ -396,7 +396,7 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
         '-p', 'time_mode:=realtime'], env=env, log_dir=work / 'logs')
     specs = {fqn: node_specs(kind) for fqn, (kind, _p, _e) in NODES.items()}
     specs['/recorder'] = node_specs('recorder')
-    specs['/lockstep_master'] = list(common_specs(500.0)) + list(MASTER_SPECS)
+    specs['/lockstep_master'] = master_specs()
     specs['/fault_relay'] = list(common_specs(1000.0)) + list(RELAY_SPECS)
     probe = Probe(domain, name='fd_param_fuzz')
     nodes: list[dict[str, Any]] = []

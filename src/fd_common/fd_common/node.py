@@ -296,13 +296,11 @@ class FdNode(Node):
             callback = reg.guard(callback)
         return super().create_timer(timer_period_sec, callback, *args, **kwargs)
 
-    def wanted(self, pub: Any, step: int | None = None) -> bool:
+    def wanted(self, pub: Any) -> bool:
         """Whether a message for ``pub`` is worth building now (analysis-only topics):
         someone is subscribed. A lockstep participant that needs such a topic is in the
         bring-up's readiness list, so DDS has matched it before t_0; one that subscribes at
-        runtime waits until the topic flows (the controller's deferred law switch).
-        ``step`` is accepted for the callers' symmetry and not used."""
-        del step
+        runtime waits until the topic flows (the controller's deferred law switch)."""
         if isinstance(pub, intra.IntraPublisher):
             return pub.wanted()
         return pub.get_subscription_count() > 0

@@ -277,7 +277,7 @@ class ControllerNode(FdNode):
             m.current = float(out.current[i])
             m.normal_force_demand = float(out.fn_demand[i])
             self.pub_cmd[i].publish(m)
-        if not self.wanted(self.pub_status, step):   # analysis only: nobody listens
+        if not self.wanted(self.pub_status):   # analysis only: nobody listens
             return
         s = ControllerStatus()
         s.header.stamp = stamp

@@ -161,7 +161,7 @@ class DriveNode(FdNode):
         self.pub_force.publish(f)
         applied = command_current(self.values, self.p, current)
         self.drive.advance(applied, self.x_dot, self.dt)
-        if k % self.values['state_decimation'] == 0 and self.wanted(self.pub_state, k):
+        if k % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             st = self.drive.state()
             s = DriveState()
             s.header.stamp = stamp

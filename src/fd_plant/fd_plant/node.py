@@ -209,7 +209,7 @@ class PlantNode(FdNode):
             w.x = [float(v) for v in x_meas]
             w.valid = [bool(v) for v in valid]
             self.pub_ws.publish(w)
-        if step % self.values['state_decimation'] == 0 and self.wanted(self.pub_state, step):
+        if step % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
 
     def _state_msg(self, step: int, stamp, out, fd_applied) -> VehicleState:

@@ -14,9 +14,10 @@ drive:
     relief_gain: 1.0e+9
     # Supply line volume Vhose; App. D exponent doubtful (1e-5 alternative) [m^3]
     hose_volume: 0.001
-    # Hold Ps at the cracking pressure (stiff laboratory supply) instead of integrating the
-    # pump/relief/hose model
-    ideal_supply: false
+    # Hold Ps at the cracking pressure Pc: the thesis model's assumption (§4.2.2, the relief
+    # valve always open, so eq 4.30 holds with Ps = Pc). false integrates the physical
+    # pump/relief/hose circuit (N27-N32) and warns once if the relief valve closes
+    ideal_supply: true
     # Actuator chamber volume Vt incl. damper pipe and hose (App. D); 1e-5 alternative, 2e-6 for
     # the valve alone on the bench [m^3]
     actuator_volume: 0.0001

@@ -81,7 +81,11 @@ class DriveNode(FdNode):
                               'normal')
         self.get_logger().info(
             f'drive {self.get_namespace()}: mu={self.p.mu:g}, supply '
-            f'{self.values["supply_mode"]}, {self.rate:g} Hz, {self.mode}')
+            f'{self.values["supply_mode"]}'
+            f'{" (ideal, Ps = Pc)" if self.p.ideal_supply else " (pump/relief model)"}, '
+            f'{self.rate:g} Hz, {self.mode}')
+        for w in self.drive.take_new_warnings():
+            self.get_logger().warning(w)
 
     # parameters -------------------------------------------------------------------------
     def check_values(self, values: dict[str, Any]) -> None:
@@ -161,6 +165,8 @@ class DriveNode(FdNode):
         self.pub_force.publish(f)
         applied = command_current(self.values, self.p, current)
         self.drive.advance(applied, self.x_dot, self.dt)
+        for w in self.drive.take_new_warnings():    # once: a physical supply's relief closing
+            self.get_logger().warning(w)
         if k % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
             st = self.drive.state()
             s = DriveState()

@@ -18,6 +18,7 @@ from fd_drive.core import (
 
 P = DriveParams()
 U = P.underlap
+PHYS = dataclasses.replace(P, ideal_supply=False)   # the pump/relief/hose circuit (N27-N32)
 
 
 def n40(z, ps, u):
@@ -117,7 +118,7 @@ def test_pressure_pole_matches_tau_h(zfrac):
 def test_volume_conservation():
     """B/Vt * integral(Q1 - Q3) = delta PA and B/Vhose * integral(Qp - Q1 - Qrv) = delta Ps."""
     rng = np.random.default_rng(1)
-    p = DriveParams()
+    p = PHYS
     d = Drive(p, current=0.0)
     dt = 1e-3
     s0 = d.state()
@@ -215,7 +216,7 @@ def test_bad_dt_and_current_raise():
 
 
 def test_shared_supply_equals_split_supply_when_valves_draw_alike():
-    p = DriveParams()
+    p = PHYS
     shared = SharedSupplyDrives([p] * 4, currents=[0.2] * 4)
     single = Drive(split_supply(p, 4), current=0.2)
     assert shared.ps == pytest.approx(single.ps, rel=1e-6)
@@ -232,7 +233,7 @@ def test_shared_supply_equals_split_supply_when_valves_draw_alike():
 
 
 def test_shared_supply_with_one_valve_equals_drive():
-    p = DriveParams(bulk_model='dissolving_air')
+    p = DriveParams(bulk_model='dissolving_air', ideal_supply=False)
     shared = SharedSupplyDrives([p], currents=[-0.3])
     single = Drive(p, current=-0.3)
     rng = np.random.default_rng(4)
@@ -249,7 +250,7 @@ def test_shared_supply_with_one_valve_equals_drive():
 
 def test_shared_supply_sums_the_valve_flows():
     """At rest the pump flow equals the four valves' Q1 plus the relief flow."""
-    p = dataclasses.replace(DriveParams(), max_substep=1e-2)
+    p = dataclasses.replace(PHYS, max_substep=1e-2)
     cur = [-1.0, -0.5, 0.3, 1.0]
     shared = SharedSupplyDrives([p] * 4, currents=cur)
     for _ in range(2000):

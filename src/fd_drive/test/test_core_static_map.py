@@ -52,17 +52,18 @@ def test_static_map_monotone(leak, ideal):
 
 
 def test_static_supply_flow_balance():
-    """Qp = Q1 + max(Ps-Pc, 0)/krv with Q1 = Q3 from the orifice law."""
+    """Physical supply: Qp = Q1 + max(Ps-Pc, 0)/krv with Q1 = Q3 from the orifice law."""
+    p = dataclasses.replace(P, ideal_supply=False)
     for z in np.linspace(-U, U, 15):
         for leak in (False, True):
-            ps = static_supply_pressure(z, P, leakage=leak)
-            pa = static_pressure(z, P, leakage=leak)
-            a1, a3 = flow_areas(z, P, leak)
-            q1 = a1 * math.sqrt(2 * max(ps - pa, 0.0) / P.oil_density)
-            q3 = a3 * math.sqrt(2 * max(pa - P.tank_pressure, 0.0) / P.oil_density)
-            qrv = max(ps - P.cracking_pressure, 0.0) / P.relief_gain
+            ps = static_supply_pressure(z, p, leakage=leak)
+            pa = static_pressure(z, p, leakage=leak)
+            a1, a3 = flow_areas(z, p, leak)
+            q1 = a1 * math.sqrt(2 * max(ps - pa, 0.0) / p.oil_density)
+            q3 = a3 * math.sqrt(2 * max(pa - p.tank_pressure, 0.0) / p.oil_density)
+            qrv = max(ps - p.cracking_pressure, 0.0) / p.relief_gain
             assert q1 == pytest.approx(q3, rel=1e-9, abs=1e-15)
-            assert q1 + qrv == pytest.approx(P.pump_flow, rel=1e-9)
+            assert q1 + qrv == pytest.approx(p.pump_flow, rel=1e-9)
 
 
 def test_kp_is_slope_of_n40_at_centre():

@@ -111,6 +111,35 @@ def _warm_up(d: Drive) -> None:
     kernel.drive_advance(st, d._kc, np.zeros(4), 0.0, 1, 1e-6, ht, hv, hidx, 0.0)
 
 
+def relief_closed_warning(ps: float, p: DriveParams, t: float) -> str:
+    """Text of the once-only warning that the relief valve has closed (Ps < Pc)."""
+    return (f'drive: relief valve closed at t = {t:.4g} s (Ps = {ps / 1e5:.4g} bar < Pc = '
+            f'{p.cracking_pressure / 1e5:.4g} bar): the pump flow {p.pump_flow:.3g} m^3/s does '
+            f'not keep it open, so the supply is below the thesis\'s assumption of §4.2.2 '
+            f'(ideal_supply true holds Ps = Pc)')
+
+
+class _ReliefWatch:
+    """Once-only warning when a physical supply falls below the cracking pressure."""
+
+    __slots__ = ('warnings', '_taken', '_warned')
+
+    def __init__(self) -> None:
+        self.warnings: list[str] = []
+        self._taken = 0
+        self._warned = False
+
+    def check(self, ps: float, p: DriveParams, t: float) -> None:
+        if not self._warned and not p.ideal_supply and ps < p.cracking_pressure:
+            self._warned = True
+            self.warnings.append(relief_closed_warning(ps, p, t))
+
+    def take_new(self) -> list[str]:
+        new = self.warnings[self._taken:]
+        self._taken = len(self.warnings)
+        return new
+
+
 def _check_dt(dt: float) -> None:
     if not (dt > 0.0 and math.isfinite(dt)):
         raise DriveError(f'dt: {dt!r} s must be a finite number > 0')
@@ -139,6 +168,7 @@ class Drive:
         self.p = params
         self.pad = FrictionPad(params)
         self._spool_cache: dict[float, np.ndarray] = {}
+        self._relief = _ReliefWatch()
         self._configure(params)
         self.reset(current)
         _warm_up(self)
@@ -206,6 +236,17 @@ class Drive:
         q1, q3, qrv = self._flows()
         self._q1m, self._q3m, self._qrvm = q1, q3, qrv
         self.pad.reset(t, p.pad_area * self.pa if self.pa > 0.0 else 0.0)
+        self._relief.check(self.ps, p, t)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Warnings issued so far (each kind once): the relief valve of a physical supply
+        (``ideal_supply`` false) closing, i.e. Ps falling below the cracking pressure."""
+        return self._relief.warnings
+
+    def take_new_warnings(self) -> list[str]:
+        """Warnings issued since the last call (for a node's logger)."""
+        return self._relief.take_new()
 
     def set_params(self, params: DriveParams) -> None:
         """Swap in new parameters between exchange steps, keeping the hydraulic state and
@@ -268,6 +309,7 @@ class Drive:
                 break
             pad.reserve(n)
         self.current = current
+        self._relief.check(self.ps, p, self.t)
 
     def _flows(self) -> tuple[float, float, float]:
         p = self.p
@@ -317,6 +359,7 @@ class SharedSupplyDrives:
         self.valves = [_Valve(q) for q in self.params]
         self.n = len(self.valves)
         self._spool_cache: dict[tuple[int, float], tuple[float, float, float, float]] = {}
+        self._relief = _ReliefWatch()
         self.reset(currents)
 
     def reset(self, currents: Sequence[float] | None = None, *, t: float = 0.0) -> None:
@@ -358,6 +401,16 @@ class SharedSupplyDrives:
             v.q1m = v.q3m = 0.0
             v.pad.reset(t, v.p.pad_area * max(v.pa, 0.0))
         self._qrvm = 0.0
+        self._relief.check(ps, sp, t)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Warnings issued so far: the shared relief valve closing (see :class:`Drive`)."""
+        return self._relief.warnings
+
+    def take_new_warnings(self) -> list[str]:
+        """Warnings issued since the last call."""
+        return self._relief.take_new()
 
     def output(self, x: Sequence[float], x_dot: Sequence[float]
                ) -> tuple[list[float], list[float]]:
@@ -468,6 +521,7 @@ class SharedSupplyDrives:
         for v, fns in zip(vals, hist_fn):
             v.pad.extend(hist_t, fns)
             v.pad.trim(t)
+        self._relief.check(ps, sp, t)
 
     @property
     def supply_power(self) -> float:

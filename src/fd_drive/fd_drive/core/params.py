@@ -79,8 +79,12 @@ class DriveParams:
         1e-3, 'Supply line volume Vhose; App. D exponent doubtful (1e-5 alternative)',
         unit='m^3', lo=1e-9, hi=1.0)
     ideal_supply: bool = pfield(
-        False, 'Hold Ps at the cracking pressure (stiff laboratory supply) instead of '
-        'integrating the pump/relief/hose model')
+        True, 'Hold Ps at the cracking pressure Pc: the thesis model\'s assumption (§4.2.2: '
+        '"the pump is supposed to supply enough flow so as to keep the relief valve always '
+        'open", so eq 4.30 holds with Ps = Pc at every spool position). false integrates the '
+        'physical pump/relief/hose circuit (N27-N32); with the App. D pump flow the relief '
+        'valve then closes near mid-stroke (Ps about 19 bar at z = 0) and the drive warns '
+        'once')
     # --- actuator chamber and bulk modulus (N31-N32, N43) ---
     actuator_volume: float = pfield(
         1e-4, 'Actuator chamber volume Vt incl. damper pipe and hose (App. D); 1e-5 '

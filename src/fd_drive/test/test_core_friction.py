@@ -77,8 +77,8 @@ def test_delay_not_multiple_of_step_interpolates():
         assert min(a, b) - 1e-6 <= fd[k] <= max(a, b) + 1e-6
 
 
-def test_reading_b_lags_the_velocity_sign():
-    p = dataclasses.replace(P, friction_memory='velocity_sign')
+def test_reading_b_transport_delay_lags_the_velocity_sign():
+    p = dataclasses.replace(P, friction_memory='velocity_sign', sign_memory='delay')
     dt = 1e-3
     m = round(p.tau_l / dt)
     k_rev = 60
@@ -95,7 +95,7 @@ def test_reading_b_lags_the_velocity_sign():
 
 
 def test_reading_both_delays_force_and_sign():
-    p = dataclasses.replace(P, friction_memory='both')
+    p = dataclasses.replace(P, friction_memory='both', sign_memory='delay')
     dt = 1e-3
     m = round(p.tau_l / dt)
 
@@ -105,6 +105,104 @@ def test_reading_both_delays_force_and_sign():
     for k in range(m, len(fd)):
         assert fd[k] == pytest.approx(-p.mu * fn[k - m] * math.copysign(1.0, v[k - m]),
                                       rel=1e-9)
+
+
+def _const_fn_run(p, v_of_t, dt, t_end, current=0.5):
+    """Drive at a fixed current (constant normal force after the run-in) under the
+    velocity ``v_of_t``; returns t, fd, fn, v sampled at the exchange instants."""
+    d = Drive(p, current=current)
+    n = int(round(t_end / dt))
+    out = np.empty((n, 4))
+    for k in range(n):
+        t = k * dt
+        v = v_of_t(t)
+        fd, fn = d.output(0.0, v)
+        out[k] = (t, fd, fn, v)
+        d.advance(current, v, dt)
+    return out.T
+
+
+def test_reading_b_lag_relaxes_exponentially_after_a_reversal():
+    """Analytic case: constant Fn, v reverses at t_r: Fd = -mu*Fn*(s + (s0 - s)*exp(-dt/tau))
+    with the exact first-order solution, so Fd changes sign tau*ln2 after the reversal."""
+    p = dataclasses.replace(P, friction_memory='velocity_sign')
+    assert p.sign_memory == 'lag'
+    dt, t_r = 1e-3, 0.1
+    t, fd, fn, v = _const_fn_run(p, lambda t: 0.1 if t < t_r - 1e-12 else -0.1, dt, 0.3)
+    fn0 = fn[0]
+    np.testing.assert_allclose(fn, fn0, rtol=1e-9)          # constant normal force
+    after = t >= t_r - 1e-12
+    w = -1.0 + 2.0 * np.exp(-(t[after] - (t_r - dt)) / p.tau_l)
+    np.testing.assert_allclose(fd[after], -p.mu * fn0 * w, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fd[~after], -p.mu * fn0, rtol=1e-12)
+    t_cross = t[after][np.argmax(fd[after] > 0.0)] - t_r
+    assert t_cross == pytest.approx(p.tau_l * math.log(2.0), abs=2 * dt)
+
+
+@pytest.mark.parametrize('memory', ['velocity_sign', 'both'])
+def test_reading_b_positive_power_only_within_tau_l_of_a_reversal(memory):
+    """Under (b) Fd*v may be positive, but only for at most tauL after the last velocity
+    reversal, and |Fd| never exceeds mu times the normal force it is built from."""
+    p = dataclasses.replace(P, friction_memory=memory)
+    rng = np.random.default_rng(3)
+    dt = 2e-3
+    d = Drive(p, current=0.0)
+    t_rev = -1.0
+    s_prev = 0.0
+    worst = 0.0
+    n_pos = 0
+    fn_hist = []
+    phase = rng.uniform(0, 2 * np.pi, 3)
+    for k in range(3000):
+        t = k * dt
+        # multi-harmonic velocity with reversals at many spacings (0.7 .. 15 Hz)
+        v = (0.10 * math.sin(2 * math.pi * 0.7 * t + phase[0])
+             + 0.05 * math.sin(2 * math.pi * 4.0 * t + phase[1])
+             + 0.03 * math.sin(2 * math.pi * 15.0 * t + phase[2]))
+        if v != 0.0 and math.copysign(1.0, v) != s_prev:
+            t_rev, s_prev = t, math.copysign(1.0, v)
+        fd, fn = d.output(0.0, v)
+        fn_hist.append(fn)
+        # velocity_sign: |Fd| <= mu*Fn(t) at every instant; both: <= mu*max of the history
+        bound = fn if memory == 'velocity_sign' else max(fn_hist)
+        assert abs(fd) <= p.mu * bound * (1 + 1e-12)
+        if fd * v > 0.0:
+            n_pos += 1
+            worst = max(worst, t - t_rev)
+        d.advance(rng.uniform(-1.0, 1.0), v, dt)
+    assert n_pos > 0                     # the memory does show
+    assert worst <= p.tau_l + 1e-12
+
+
+@pytest.mark.parametrize('f', [1.0, 5.0, 12.5, 20.0])
+def test_reading_b_lag_dissipates_on_every_sinusoid(f):
+    """Mean friction power on v = V sin(wt) at constant Fn (describing function of the
+    relay through the first-order lag): -(2/pi)*mu*Fn*V/(1 + (w*tau)^2) < 0 at every w."""
+    p = dataclasses.replace(P, friction_memory='velocity_sign')
+    dt, vamp = 5e-5, 0.1          # fine exchange step: the sampled sign adds ~w*dt/2 of phase
+    cycles = 10
+    t_end = 1.0 + cycles / f
+    t, fd, fn, v = _const_fn_run(p, lambda t: vamp * math.sin(2 * math.pi * f * t), dt, t_end)
+    m = t >= t_end - cycles / f
+    power = np.mean(fd[m] * v[m])
+    wt = 2 * math.pi * f * p.tau_l
+    expect = -(2 / math.pi) * p.mu * fn[-1] * vamp / (1 + wt * wt)
+    assert power < 0.0
+    assert power == pytest.approx(expect, rel=0.05)
+
+
+def test_transport_delay_pumps_energy_near_half_the_inverse_delay():
+    """The cause of the full-car divergence under a pure delay of sgn(v): the mean power
+    on v = V sin(wt) is -(2/pi)*mu*Fn*V*cos(w*tau), positive for 1/(4 tau) < f < 3/(4 tau),
+    largest at f = 1/(2 tau) = 12.5 Hz, where the wheel hop sits."""
+    p = dataclasses.replace(P, friction_memory='velocity_sign', sign_memory='delay')
+    dt, vamp, f = 2e-4, 0.1, 1.0 / (2 * P.tau_l)
+    cycles = 10
+    t_end = 1.0 + cycles / f
+    t, fd, fn, v = _const_fn_run(p, lambda t: vamp * math.sin(2 * math.pi * f * t), dt, t_end)
+    m = t >= t_end - cycles / f
+    power = np.mean(fd[m] * v[m])
+    assert power == pytest.approx((2 / math.pi) * p.mu * fn[-1] * vamp, rel=0.05)
 
 
 def test_stribeck_limits():

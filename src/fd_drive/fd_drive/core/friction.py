@@ -2,7 +2,8 @@
 
 Sign convention (model-notes N1/N14): the returned force ``Fd`` [N] acts on the body corner,
 positive up, with the reaction on the wheel; ``v`` is the working-space rate
-``x_dot = d(x1 - x2)/dt`` [m/s]. Under reading (a) ``Fd*v <= 0`` always.
+``x_dot = d(x1 - x2)/dt`` [m/s]. Under reading (a) ``Fd*v <= 0`` always; under reading (b)
+``Fd*v`` may be positive for a bounded time after a velocity reversal.
 
 Laws (``friction_model``)
 -------------------------
@@ -19,18 +20,39 @@ Laws (``friction_model``)
     The pre-sliding spring stores and returns energy, so ``Fd*v`` may be briefly positive.
 
 The memory ``tauL`` (``friction_memory``): ``normal_force`` -> ``Fn_m = Fn(t - tauL)``,
-``v_m = v(t)`` (reading (a)); ``velocity_sign`` -> ``Fn_m = Fn(t)``, ``v_m = v(t - tauL)``
-(reading (b)); ``both`` delays both. The normal-force history is sampled at every internal
-substep of the drive and interpolated linearly; the velocity history is sampled at the
-exchange instants (the calls of :meth:`FrictionPad.force`) and held (zero-order hold).
-Before the first sample the histories are taken as constant.
+``v_m = v(t)`` (reading (a)); ``velocity_sign`` -> ``Fn_m = Fn(t)`` with the velocity
+memory below (reading (b)); ``both`` -> ``Fn_m = Fn(t - tauL)`` with the velocity memory.
+The normal-force history is sampled at every internal substep of the drive and
+interpolated linearly. Before the first sample the histories are taken as constant.
+
+Velocity memory (``sign_memory``, coulomb and stribeck laws):
+
+``lag`` (default)
+    the friction coefficient relaxes toward its steady value: ``tauL*dw/dt = c(v) - w``
+    with ``c(v) = mu*sgn(v)`` (coulomb) or ``[mu + (mu_static - mu)*exp(-(|v|/v_s)^delta)]
+    *sgn(v)`` (stribeck), and ``Fd = -Fn_m*w`` (``- k_v*v``). Solved exactly between two
+    exchange instants with ``c`` of the newer velocity held over the interval (tauL = 0
+    gives the static law). §5.6 itself calls the measured 40 ms pure delay "approximately
+    a first order lag (Pade approximations)". Properties: ``|w| <= max|c|``, so
+    ``|Fd| <= mu*Fn_m`` (coulomb); after a velocity reversal ``Fd*v > 0`` for at most
+    ``tauL*ln 2`` (w starts at most at the old steady value); on ``v = V sin(wt)`` at
+    constant Fn the mean power is ``-(2/pi)*mu*Fn*V/(1 + (w*tauL)^2) < 0`` at every
+    frequency.
+``delay``
+    the transport delay as printed in model-notes (b): ``v_m = v(t - tauL)``, the velocity
+    history sampled at the exchange instants and held. On ``v = V sin(wt)`` its mean power
+    is ``-(2/pi)*mu*Fn*V*cos(w*tauL)``, positive for ``1/(4 tauL) < f < 3/(4 tauL)``
+    (6.25-18.75 Hz) and largest at ``1/(2 tauL)`` = 12.5 Hz: it feeds the wheel-hop modes
+    (13-17 Hz), and with balance logic (Fn proportional to |x|) the feed grows with the
+    amplitude, so a car with little viscous damping at the corners diverges until the
+    pressure saturates.
 
 Implementation: the normal-force history lives in float64 buffers handled by the compiled
 functions of :mod:`fd_drive.core.kernel` (trim, linear interpolation, append), and the
 coulomb and stribeck laws with an undelayed velocity (``normal_force`` memory, the default)
 are evaluated there too (:func:`~fd_drive.core.kernel.pad_force`), so the drive nodes and the
-batch engine run one implementation. The velocity history and the seven-parameter law stay
-in Python.
+batch engine run one implementation. The velocity memory (lag state or history) and the
+seven-parameter law stay in Python (the batch engine then steps these same objects).
 """
 
 from __future__ import annotations
@@ -88,11 +110,13 @@ class FrictionPad:
         self._p = p
         self._delay_fn = p.friction_memory in ('normal_force', 'both') and \
             p.friction_model != 'seven_parameter'
-        self._delay_v = p.friction_memory in ('velocity_sign', 'both') or \
-            p.friction_model == 'seven_parameter'
+        vel_mem = p.friction_memory in ('velocity_sign', 'both')
+        self._lag_v = vel_mem and p.sign_memory == 'lag' and \
+            p.friction_model != 'seven_parameter'
+        self._delay_v = (vel_mem and not self._lag_v) or p.friction_model == 'seven_parameter'
         self._fp = kernel.friction_array(p)
         #: True when :func:`fd_drive.core.kernel.pad_force` evaluates this pad's law
-        self.compiled = bool(self._fp[0] >= 0.0) and not self._delay_v
+        self.compiled = bool(self._fp[0] >= 0.0) and not self._delay_v and not self._lag_v
         # room for about two live windows of the tau_l delay (the buffers also grow on demand)
         need = min(2 * (int(math.ceil(p.tau_l / p.max_substep)) + 64), _MAX_PREALLOC)
         if self._ht.shape[0] < need:
@@ -131,6 +155,12 @@ class FrictionPad:
         self._mus = 0.0                 # 1, static-friction excess frozen at breakaway
         self._last_fd = 0.0             # N
         self._last_v = 0.0              # m/s
+        # lagged friction coefficient w (sign_memory 'lag'): value at the last committed
+        # exchange instant and the value at the latest call
+        self._w_t: float | None = None  # s, time of the latest call
+        self._w_prev = 0.0              # 1, w at the previous exchange instant
+        self._w_tprev = t               # s, that instant
+        self._w = 0.0                   # 1, w at the latest call
 
     # -- histories -----------------------------------------------------------------------
     def _grow(self, m: int) -> None:
@@ -192,6 +222,28 @@ class FrictionPad:
             vv.popleft()
         return vv[0]
 
+    def _lagged_coefficient(self, t: float, c_ss: float) -> float:
+        """Signed friction coefficient ``w`` [1] at ``t`` [s] relaxing toward ``c_ss``.
+
+        ``tau_l*dw/dt = c_ss - w`` solved exactly over the interval since the previous
+        exchange instant with ``c_ss`` (the steady-state value at the present velocity) held
+        over it; a second call at the same instant recomputes from the same start (as the
+        velocity history replaces its last sample). The first call starts in steady state.
+        """
+        if self._w_t is None:
+            self._w_prev = c_ss
+            self._w_tprev = t
+            self._w_t = t
+        elif t > self._w_t + _T_TOL:
+            self._w_prev = self._w
+            self._w_tprev = self._w_t
+            self._w_t = t
+        tau = self.p.tau_l
+        h = t - self._w_tprev
+        a = math.exp(-h / tau) if tau > 0.0 else 0.0
+        self._w = c_ss + (self._w_prev - c_ss) * a
+        return self._w
+
     # -- force ---------------------------------------------------------------------------
     def force(self, t: float, x: float, v: float, fn_now: float) -> float:
         """Friction force [N] on the body corner at time ``t`` [s].
@@ -212,12 +264,20 @@ class FrictionPad:
                                           fn_now))
         p = self.p
         fn = self.delayed_normal_force(t) if self._delay_fn else fn_now
+        model = p.friction_model
+        if self._lag_v:
+            if model == 'coulomb':
+                c_ss = p.mu * sgn(v, p.v_eps)
+                return -fn * self._lagged_coefficient(t, c_ss)
+            av = abs(v) / p.stribeck_velocity
+            coef = p.mu + (p.mu_static - p.mu) * math.exp(-(av ** p.stribeck_exponent))
+            w = self._lagged_coefficient(t, coef * sgn(v, p.v_eps))
+            return -fn * w - p.viscous_coefficient * v
         if self._delay_v:
             self._record_velocity(t, v)
             vm = self._delayed_velocity(t)
         else:
             vm = v
-        model = p.friction_model
         if model == 'coulomb':
             return -p.mu * fn * sgn(vm, p.v_eps)
         if model == 'stribeck':

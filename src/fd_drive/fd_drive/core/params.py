@@ -44,13 +44,14 @@ from fd_common.schema import FdError, ParameterError, pfield
 
 __all__ = [
     'DriveError', 'DriveParams', 'BULK_MODELS', 'FRICTION_MODELS', 'FRICTION_MEMORIES',
-    'SPOOL_MODELS', 'split_supply',
+    'SPOOL_MODELS', 'SIGN_MEMORIES', 'split_supply',
 ]
 
 BULK_MODELS = ('constant', 'entrained_air', 'dissolving_air')
 FRICTION_MODELS = ('coulomb', 'stribeck', 'seven_parameter')
 FRICTION_MEMORIES = ('normal_force', 'velocity_sign', 'both')
 SPOOL_MODELS = ('second_order', 'static')
+SIGN_MEMORIES = ('lag', 'delay')
 
 
 class DriveError(FdError):
@@ -162,8 +163,23 @@ class DriveParams:
                           lo=0.0, hi=1.0)
     friction_memory: str = pfield(
         'normal_force', 'Where tauL acts: normal_force (reading (a), Fn(t-tauL)*sgn(v(t)), '
-        'strictly dissipative), velocity_sign (reading (b), Fn(t)*sgn(v(t-tauL))) or both '
-        '(Fn(t-tauL)*sgn(v(t-tauL)))', choices=FRICTION_MEMORIES)
+        'eq 4.3 as OCR\'d, strictly dissipative), velocity_sign (reading (b), the lag of the '
+        'friction force behind the velocity of §2.8.2, §5.6 and §6.4: Fn(t) with the velocity '
+        'memory of sign_memory) or both (Fn(t-tauL) with the velocity memory). Default (a): '
+        'of the controlled-vs-passive findings the thesis states for its simulations (§5.3, '
+        '§5.4, §7.4) it reproduces more than (b), consistent with the thesis having '
+        'simulated eq 4.3 as printed; (b) fits the pilot rig off resonance and the full '
+        'car\'s random-road acceleration better (src/fd_bringup/STUDIES.md)',
+        choices=FRICTION_MEMORIES)
+    sign_memory: str = pfield(
+        'lag', 'Form of the velocity memory of friction_memory velocity_sign / both: lag '
+        '(the friction coefficient relaxes toward its steady value, tauL*dw/dt = '
+        'mu*sgn(v) - w, Fd = -Fn*w; §5.6: "the pure delay from a dynamic viewpoint behaves '
+        'approximately as a first order lag"; |Fd| <= mu*Fn, Fd*v > 0 for at most '
+        'tauL*ln2 after a reversal, dissipative over every sinusoidal cycle) or delay '
+        '(the transport delay sgn(v(t-tauL)) as printed; it feeds energy into modes near '
+        '1/(2*tauL) = 12.5 Hz, the wheel hop, and the full car with little residual '
+        'damping diverges)', choices=SIGN_MEMORIES)
     friction_model: str = pfield(
         'coulomb', 'Friction law: coulomb (N23), stribeck (th. 2.44 scaled by Fn) or '
         'seven_parameter (N24-N26 scaled by Fn; tauL acts on the Stribeck term only)',
@@ -225,6 +241,9 @@ class DriveParams:
         if self.friction_memory not in FRICTION_MEMORIES:
             raise ParameterError(f'friction_memory: {self.friction_memory!r} is not one of '
                                  f'{", ".join(FRICTION_MEMORIES)}')
+        if self.sign_memory not in SIGN_MEMORIES:
+            raise ParameterError(f'sign_memory: {self.sign_memory!r} is not one of '
+                                 f'{", ".join(SIGN_MEMORIES)}')
         if self.spool_model not in SPOOL_MODELS:
             raise ParameterError(f'spool_model: {self.spool_model!r} is not one of '
                                  f'{", ".join(SPOOL_MODELS)}')

@@ -18,7 +18,8 @@ integer-nanosecond period of the graph):
    extras)``; the currents are held until the next controller step. Extras as the
    controller node fills them: plant state of step k (corner accelerations, absolute corner
    and wheel velocities; the wheel velocity uses the road rate of step k-1, which is what
-   the plant node holds when it publishes step k) for the laws that need it, the actuator
+   the plant node holds when it publishes step k; the working-space rate for
+   ``signal_chain`` thesis) for the laws and chains that need it, the actuator
    pressures after step k-1 (the drive states stamped k-1) for the pressure laws, NaN at
    k = 0;
 4. each drive: current clipped to +-rated (non-finite -> vent current) as the drive node
@@ -88,12 +89,7 @@ import yaml
 from fd_common.lockstep import decimation, dt_ns
 from fd_common.schema import FdError
 from fd_controller.core import Controller, ControllerExtras
-from fd_controller.core.params import (
-    NEEDS_BODY_ACC,
-    NEEDS_BODY_VEL,
-    NEEDS_PRESSURE,
-    NEEDS_WHEEL_VEL,
-)
+from fd_controller.core.params import NEEDS_PRESSURE, needs_state
 from fd_controller.params import build_controller
 from fd_drive.core import Drive, SharedSupplyDrives
 from fd_drive.core import kernel as dkernel
@@ -118,7 +114,6 @@ __all__ = [
 
 DRIVE_FQNS = tuple(f'/{c}/drive' for c in CORNER_NS)
 _FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
-_NEEDS_STATE = NEEDS_BODY_ACC | NEEDS_BODY_VEL | NEEDS_WHEEL_VEL
 
 
 class BatchError(FdError):
@@ -397,19 +392,22 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         cur = out.current.tolist()
         return cur, out.fn_demand.tolist(), [_applied(j, cur[j]) for j in range(4)]
 
-    def _extras(law: str, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
+    def _extras(cpar: Any, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
                 pa: Any) -> ControllerExtras | None:
         # as the controller node fills them (plant/state of step k, drive_state of k-1)
-        if law not in _NEEDS_STATE and law not in NEEDS_PRESSURE:
+        law = cpar.law
+        state = needs_state(law, cpar.signal_chain)
+        if not state and law not in NEEDS_PRESSURE:
             return None
         kw: dict[str, Any] = {}
         if law in NEEDS_PRESSURE:
             kw['pressure'] = nan4.copy() if pa is None else np.array(pa)
-        if law in _NEEDS_STATE:
+        if state:
             uv = cu @ y[qd_sl] + du @ held
             kw['body_acc'] = y[ca_sl].copy()
             kw['body_vel'] = uv + wsr
             kw['wheel_vel'] = uv
+            kw['ws_rate'] = np.array(wsr)
         return ControllerExtras(**kw)
 
     compiled = (fast is not False and shared is None and not events
@@ -471,7 +469,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             x_last = x_meas
             if k0 % decim == 0:
                 t = k0 * step_ns * 1e-9
-                extras = _extras(ctrl.params.law, y, y[wsr_sl], held,
+                extras = _extras(ctrl.params, y, y[wsr_sl], held,
                                  None if k0 == 0 or not all_four else st[:, 1])
                 cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
                 cur_a[:] = applied
@@ -555,7 +553,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             wsl = ws.tolist()
             wsrl = wsr.tolist()
             if k % decim == 0:
-                extras = _extras(ctrl.params.law, y, wsr, road_dot_prev, pa_prev)
+                extras = _extras(ctrl.params, y, wsr, road_dot_prev, pa_prev)
                 cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
             if shared is not None:
                 f_l, n_l = shared.output(wsl, wsrl)

@@ -53,7 +53,7 @@ class RunResult:
         return self.sim_time / wall if wall > 0 else float('inf')
 
 
-def ready_topics(record: bool, law: str = '') -> str:
+def ready_topics(record: bool, law: str = '', signal_chain: str = 'project') -> str:
     """Readiness conditions of a lockstep graph (``law``: the controller's, whose extra
     inputs must be matched before t_0: their publishers skip messages nobody subscribes)."""
     from fd_controller.params import needs_plant_state, needs_pressure
@@ -63,7 +63,7 @@ def ready_topics(record: bool, law: str = '') -> str:
     for c in CORNERS:
         items += [(f'/{c}/damper_motion', 1, 1 + extra), (f'/{c}/valve_current', 1, 1 + extra),
                   (f'/{c}/friction_force', 1, 1 + extra)]
-    n_state = extra + (1 if law and needs_plant_state(law) else 0)
+    n_state = extra + (1 if law and needs_plant_state(law, signal_chain) else 0)
     n_press = extra + (1 if law and needs_pressure(law) else 0)
     if record:
         items += [('controller/status', 1, 1)]
@@ -124,10 +124,10 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
             'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
                        'clock_rate': clock_rate,
-                       'ready_topics': merge_ready(ready_topics(record is not None,
-                                                                str(scn.nodes['/controller']
-                                                                    ['law'])),
-                                                   ready_extra),
+                       'ready_topics': merge_ready(ready_topics(
+                           record is not None, str(scn.nodes['/controller']['law']),
+                           str(scn.nodes['/controller'].get('signal_chain', 'project'))),
+                           ready_extra),
                        'ready_nodes': ','.join(nodes),
                        'ready_timeout': float(ready_timeout),
                        'wait_recorder': record is not None, 'time_mode': 'lockstep'}}

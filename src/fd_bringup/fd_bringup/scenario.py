@@ -217,7 +217,8 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
                             f'every controller step ({controller_rate:g} Hz)')
     from fd_controller.params import needs_plant_state, needs_pressure
     law = ctrl['law']
-    if needs_plant_state(law) and nodes['/plant']['state_decimation'] != 1:
+    if needs_plant_state(law, str(ctrl.get('signal_chain', 'project'))) and \
+            nodes['/plant']['state_decimation'] != 1:
         raise ScenarioError(f'{where}: law {law} needs plant/state at every step: '
                             '/plant state_decimation must be 1')
     if needs_pressure(law) and any(nodes[f'/{c}/drive']['state_decimation'] != 1

@@ -9,7 +9,13 @@ import pytest
 pytestmark = pytest.mark.graph
 
 
-def test_lockstep_graph_equals_batch_engine(tmp_path):
+@pytest.mark.parametrize('overrides', [
+    None,
+    # reading (b) of the frictional memory (Python pad) and the thesis's signal chain (ideal
+    # rate from plant/state, linear demand map)
+    {'drive': {'friction_memory': 'velocity_sign'}, 'controller': {'signal_chain': 'thesis'}},
+], ids=['default', 'memory_b_thesis_chain'])
+def test_lockstep_graph_equals_batch_engine(tmp_path, overrides):
     bagio = pytest.importorskip('fd_bringup.bagio')
     pytest.importorskip('rclpy')
     pytest.importorskip('fd_bringup.recorder')
@@ -18,7 +24,8 @@ def test_lockstep_graph_equals_batch_engine(tmp_path):
 
     from fd_bringup import batch
 
-    scn = load_scenario('quarter_car_random_50', duration=0.6)
+    scn = (load_scenario('quarter_car_random_50', duration=0.6) if overrides is None
+           else batch.load('quarter_car_random_50', None, overrides, duration=0.6))
     record = {'output': str(tmp_path / 'bag'), 'storage': 'mcap',
               'metadata_json': json.dumps({'scenario': scn.as_dict(), 'mode': 'lockstep'},
                                           default=list)}

@@ -97,14 +97,15 @@ class ControllerNode(FdNode):
         self.inbox = StepInbox(('ws',))
         self._first_step: dict[str, int] = {'ws': 0}   # first step each input came for
         self._pending: tuple[Any, Any, bool] | None = None   # lockstep: law awaiting inputs
-        self._ensure_inputs(cp.law)
+        self._ensure_inputs(cp)
         if not self.lockstep:
             self.start_realtime(self._on_timer)
         self.get_logger().info(f'controller: {cp.law}, {self.rate:g} Hz, {self.mode}')
 
     # inputs the law needs ---------------------------------------------------------------
-    def _ensure_inputs(self, law: str) -> None:
-        if needs_plant_state(law) and self._state_sub is None:
+    def _ensure_inputs(self, cp: Any) -> None:
+        law = cp.law
+        if needs_plant_state(law, cp.signal_chain) and self._state_sub is None:
             self._state_sub = self.create_subscription(VehicleState, 'plant/state',
                                                        self._on_state, self.qos)
         if needs_pressure(law) and not self._pressure_subs:
@@ -114,16 +115,17 @@ class ControllerNode(FdNode):
                 for i, c in enumerate(CORNERS)]
 
     @staticmethod
-    def _needs_of(law: str) -> tuple[str, ...]:
+    def _needs_of(cp: Any) -> tuple[str, ...]:
+        law = cp.law
         names: tuple[str, ...] = ('ws',)
-        if needs_plant_state(law):
+        if needs_plant_state(law, cp.signal_chain):
             names += ('state',)
         if needs_pressure(law):
             names += tuple(f'p_{c}' for c in CORNERS)
         return names
 
     def _needs(self) -> tuple[str, ...]:
-        return self._needs_of(self.ctrl.params.law)
+        return self._needs_of(self.ctrl.params)
 
     def _seen(self, name: str, step: int) -> None:
         if name not in self._first_step:
@@ -137,8 +139,8 @@ class ControllerNode(FdNode):
     def apply_values(self, values: dict[str, Any], changed: set[str]) -> None:
         cp, dp = build_controller(values)
         rebuild = any(k.startswith(DRIVE_PREFIX) for k in changed)
-        self._ensure_inputs(cp.law)
-        missing = [n for n in self._needs_of(cp.law) if n not in self._first_step]
+        self._ensure_inputs(cp)
+        missing = [n for n in self._needs_of(cp) if n not in self._first_step]
         if self.lockstep and missing:
             # the new law reads inputs that are not flowing yet (a subscription just made:
             # their publishers match it after discovery, and only publish what someone
@@ -222,6 +224,7 @@ class ControllerNode(FdNode):
             kw['body_acc'] = np.asarray(state.corner_acc, dtype=float)
             kw['body_vel'] = np.asarray(state.corner_vel, dtype=float)
             kw['wheel_vel'] = np.asarray(state.unsprung_vel, dtype=float)
+            kw['ws_rate'] = np.asarray(state.working_space_rate, dtype=float)
         return ControllerExtras(**kw)
 
     def _try_sample(self) -> None:
@@ -230,7 +233,7 @@ class ControllerNode(FdNode):
         pend = None
         if self._pending is not None:
             # wait at this sample for the pending law's inputs that flow from it on
-            pend = self._needs_of(self._pending[0].law)
+            pend = self._needs_of(self._pending[0])
             names += tuple(n for n in pend if n not in names
                            and self._first_step.get(n, k + 1) <= k)
         if k == 0:   # no drive state exists before step 0: use the drives' initial pressure
@@ -261,7 +264,8 @@ class ControllerNode(FdNode):
             out = self.ctrl.stale()
         else:
             law = self.ctrl.params.law
-            extras = self._extras(self.latest_state if needs_plant_state(law) else None,
+            chain = self.ctrl.params.signal_chain
+            extras = self._extras(self.latest_state if needs_plant_state(law, chain) else None,
                                   self.pressure.copy() if needs_pressure(law) else None)
             out = self.ctrl.update(now, self.x, self.valid, extras)
         self._publish(getattr(self, 'ws_step', 0), out, stale=stale)

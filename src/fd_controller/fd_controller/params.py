@@ -9,12 +9,7 @@ from fd_common.schema import ParamSpec, specs_of
 from fd_drive.core.params import DriveParams
 
 from fd_controller.core import ControllerParams
-from fd_controller.core.params import (
-    NEEDS_BODY_ACC,
-    NEEDS_BODY_VEL,
-    NEEDS_PRESSURE,
-    NEEDS_WHEEL_VEL,
-)
+from fd_controller.core.params import NEEDS_PRESSURE, needs_state
 
 DRIVE_PREFIX = 'drive.'
 
@@ -33,8 +28,10 @@ def node_specs() -> list[ParamSpec]:
     return common_specs(100.0) + controller_node_specs()
 
 
-def needs_plant_state(law: str) -> bool:
-    return law in NEEDS_BODY_ACC or law in NEEDS_BODY_VEL or law in NEEDS_WHEEL_VEL
+def needs_plant_state(law: str, signal_chain: str = 'project') -> bool:
+    """True when the controller reads ``plant/state`` (see
+    :func:`fd_controller.core.params.needs_state`)."""
+    return needs_state(law, signal_chain)
 
 
 def needs_pressure(law: str) -> bool:

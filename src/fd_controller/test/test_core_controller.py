@@ -261,3 +261,45 @@ def test_config_files_validate_against_the_schema():
         values = yaml.safe_load(path.read_text())['controller']['ros__parameters']
         params = build(ControllerParams, validate_mapping(specs_of(ControllerParams), values))
         Controller(params, DRIVE).update(0.0, np.zeros(4), np.ones(4, bool))
+
+
+# --- the thesis's signal chain (signal_chain: thesis) ------------------------------------
+def test_thesis_chain_takes_the_ideal_rate_and_the_span_map():
+    """§4.2.3: velocity as an algebraic signal (the plant's rate, not the differentiator);
+    §8.2.2: no inverse model, the demand maps linearly onto the rated drive: zero demand is
+    the vent current, fn_max the saturation current and fn_max/2 the spool centre
+    (eq 4.30: PA = Ps/2 there)."""
+    p = ControllerParams(law='balance_logic', b=2.5, signal_chain='thesis')
+    ctrl = Controller(p, DRIVE)
+    m = ctrl._maps[0]
+    i_sat = DRIVE.rated_current
+    assert m.current(0.0) == pytest.approx(-i_sat)
+    assert m.current(m.fn_max) == pytest.approx(i_sat)
+    assert m.current(0.5 * m.fn_max) == pytest.approx(0.0, abs=1e-12)
+    assert m.current(0.25 * m.fn_max) == pytest.approx(-0.5 * i_sat)
+    # the rate comes from the extras, whatever the displacement samples say: x = 1 cm held,
+    # so the differentiator would give 0, and x*v < 0 with the ideal rate -> structure on
+    x = np.full(4, 0.01)
+    wsr = np.array([-0.2, 0.1, -0.3, 0.0])
+    for k in range(3):
+        out = ctrl.update(k * T, x, None, ControllerExtras(ws_rate=wsr))
+    np.testing.assert_array_equal(out.x_dot, wsr)
+    on = x * wsr < 0.0
+    np.testing.assert_array_equal(out.active, on)
+    np.testing.assert_allclose(out.fn_demand[on], 2.5 * p.ks * 0.01)
+    np.testing.assert_allclose(out.current[on], -i_sat + 2 * i_sat * out.fn_demand[on] / m.fn_max)
+    # the project chain on the same samples: the differentiator's zero rate, no demand
+    proj = Controller(ControllerParams(law='balance_logic', b=2.5), DRIVE)
+    for k in range(3):
+        o2 = proj.update(k * T, x, None, ControllerExtras(ws_rate=wsr))
+    assert not o2.active.any() and np.all(o2.x_dot == 0.0)
+
+
+def test_thesis_chain_without_the_ideal_rate_gives_zero_demand():
+    ctrl = Controller(ControllerParams(law='balance_logic', signal_chain='thesis'), DRIVE)
+    x = np.full(4, 0.01)
+    out = ctrl.update(0.0, x, None, None)
+    assert not out.active.any() and not out.valid.any()
+    out = ctrl.update(T, x, None, ControllerExtras(ws_rate=[-0.1, math.nan, -0.1, -0.1]))
+    np.testing.assert_array_equal(out.active, [True, False, True, True])
+    assert out.current[1] == pytest.approx(ctrl._maps[1].i_min)

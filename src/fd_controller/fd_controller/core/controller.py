@@ -3,11 +3,16 @@
 Signal chain at each sample (rate ``ControllerParams.rate``, App. C):
 
 1. reject invalid / non-finite corners (zero demand there, differentiator restarted);
-2. rate estimate: backward difference + named low-pass (:mod:`.differentiator`);
+2. rate estimate: backward difference + named low-pass (:mod:`.differentiator`), or with
+   ``signal_chain`` thesis the ideal working-space rate of :class:`ControllerExtras`
+   (``ws_rate``, from the plant state; §4.2.3 took velocity as an algebraic signal; the
+   differentiator still runs so that a switch of chain is bumpless);
 3. the selected law (:mod:`.laws`) -> normal-force demand Fn* >= 0, capped at fn_max;
 4. ``corners`` mask and dead-band (§5.4) -> zero demand where they apply;
-5. demand -> current through the drive's static map (:mod:`.mapping`), plus optional dither,
-   saturated to the current limit.
+5. demand -> current through the drive's inverse static map (:mod:`.mapping`), the
+   linear slope map with ``use_inverse_map`` false, or with ``signal_chain`` thesis the
+   linear map across the rated drive (the thesis had no inverse model of the drive,
+   §8.2.2), plus optional dither, saturated to the current limit.
 
 Laws that need more than the working spaces take those signals from
 :class:`ControllerExtras`, which the caller fills from the plant state (absolute body and
@@ -55,12 +60,15 @@ class ControllerExtras:
     wheel_vel : array (4,) or None
         Absolute vertical wheel (unsprung) velocity under the corner [m/s] (groundhook); from
         the plant state as well.
+    ws_rate : array (4,) or None
+        True working-space rate [m/s] from the plant state (``signal_chain`` thesis).
     """
 
     pressure: Sequence[float] | None = None
     body_acc: Sequence[float] | None = None
     body_vel: Sequence[float] | None = None
     wheel_vel: Sequence[float] | None = None
+    ws_rate: Sequence[float] | None = None
 
 
 @dataclass
@@ -140,8 +148,8 @@ class Controller:
         for d in self._drives:
             key = id(d)
             if key not in maps:
-                maps[key] = DemandMap(d, p.current_saturation, p.use_inverse_map,
-                                      p.linear_kp)
+                maps[key] = DemandMap(d, p.current_saturation, p.inverse_map,
+                                      p.linear_kp, span=p.signal_chain == 'thesis')
             self._maps.append(maps[key])
         self._shared_map = self._maps[0] if len(maps) == 1 else None
         self._fn_max = [p.fn_max if p.fn_max > 0.0 else m.fn_max for m in self._maps]
@@ -210,6 +218,17 @@ class Controller:
                 vs[j] = est.update(j, t, xj)
             else:
                 est.restart(j)
+        if p.ideal_velocity:
+            wsr = extras.ws_rate if extras is not None else None
+            for j in range(N_CORNERS):
+                if ok[j]:
+                    vj = _extra(wsr, j)
+                    if math.isfinite(vj):
+                        vs[j] = vj
+                    else:                       # no ideal rate: no demand at this corner
+                        ok[j] = False
+                        vs[j] = 0.0
+                        xs[j] = 0.0
         fn, surf = self._law(p, xs, vs, ok, extras)
 
         act = [False] * N_CORNERS

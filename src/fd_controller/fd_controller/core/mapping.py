@@ -49,10 +49,18 @@ class DemandMap:
     linear_kp : float
         Pressure gain Kp of the linear map [Pa/m]; 0 = the local slope dPA/dz of the drive's
         static map at z = 0 (with an ideal supply and no leakage that is Ps/u, N40).
+    span : bool
+        True (overrides the two above): the linear map across the rated drive,
+        ``i* = -i_sat + 2*i_sat*Fn*/fn_max``: zero demand is the vent current (spool at -u,
+        as the relay laws' -Vmax), ``fn_max`` the saturation current, and half of it z = 0,
+        i.e. PA = Ps/2: exact at those three points of eq 4.30 and linear in between, with no
+        inverse model of the drive (the thesis chain, §8.2.2). The slope map above leaves
+        about 0.1*Ps (eq 4.30 at z = -u/2) in the chamber at zero demand.
     """
 
     def __init__(self, drive: Any, current_saturation: float = 0.0,
-                 use_inverse_map: bool = True, linear_kp: float = 0.0) -> None:
+                 use_inverse_map: bool = True, linear_kp: float = 0.0,
+                 span: bool = False) -> None:
         self.drive = drive
         self.area = _field(drive, 'pad_area', 'A')          # pad area [m^2]
         self.kz = _field(drive, 'kz')                   # spool gain [m/A]
@@ -64,7 +72,8 @@ class DemandMap:
         if self.i_sat <= 0.0 or self.kz <= 0.0:
             raise ControllerError(f'drive map: i_sat {self.i_sat} A and kz {self.kz} m/A '
                                   f'must be positive')
-        self.use_inverse_map = bool(use_inverse_map)
+        self.span = bool(span)
+        self.use_inverse_map = bool(use_inverse_map) and not self.span
         pa0 = _scalar(static_pressure(0.0, drive))
         if linear_kp > 0.0:
             self.kp = float(linear_kp)
@@ -74,11 +83,17 @@ class DemandMap:
                        - _scalar(static_pressure(-dz, drive))) / (2.0 * dz)
         self.i_bias = -pa0 / (self.kp * self.kz)        # [A]
         self._lin = 1.0 / (self.area * self.kp * self.kz)  # [A/N]
+        # Largest force the drive can produce: at the saturation current (spool at +u).
+        self.fn_max = _scalar(normal_force_for_current(self.i_sat, drive))
+        if self.span:
+            if not self.fn_max > 0.0:
+                raise ControllerError('drive map: the drive gives no normal force at the '
+                                      'saturation current (span map impossible)')
+            self.i_bias = -self.i_sat
+            self._lin = 2.0 * self.i_sat / self.fn_max
         self._i_nan = -self.i_sat                        # replaced by i_min below
         self.i_min = self.current(0.0)                   # current for zero demand [A]
         self._i_nan = self.i_min
-        # Largest force the drive can produce: at the saturation current (spool at +u).
-        self.fn_max = _scalar(normal_force_for_current(self.i_sat, drive))
 
     def saturate(self, i: float) -> float:
         """Clip a current to [-i_sat, i_sat] [A]; NaN -> the zero-demand current."""

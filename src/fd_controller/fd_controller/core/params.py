@@ -40,6 +40,13 @@ NEEDS_BODY_VEL = frozenset({'skyhook_on_off', 'skyhook_continuous'})
 NEEDS_WHEEL_VEL = frozenset({'groundhook_on_off', 'groundhook_continuous'})
 
 
+def needs_state(law: str, signal_chain: str = 'project') -> bool:
+    """True when a controller with ``law`` and ``signal_chain`` reads the plant state
+    (absolute velocities, body acceleration, or the ideal working-space rate)."""
+    return (law in NEEDS_BODY_ACC or law in NEEDS_BODY_VEL or law in NEEDS_WHEEL_VEL
+            or (signal_chain == 'thesis' and law != 'passive'))
+
+
 class ControllerError(FdError):
     """Error of the controller core (bad input shape, missing drive model, ...)."""
 
@@ -160,12 +167,34 @@ class ControllerParams:
     current_saturation: float = pfield(
         0.0, 'valve current limit |i| <= i_sat; 0 = the drive rated current', unit='A',
         lo=0.0, hi=100.0)
+    signal_chain: str = pfield(
+        'project',
+        "demand and velocity chain: project = the project's improvements (velocity from the "
+        '100 Hz backward difference + velocity_filter, demand -> current through the inverse '
+        'static map when use_inverse_map); thesis = the chain of the thesis simulations: '
+        'velocity as an ideal algebraic signal (§4.2.3: "the velocity signal is modelled as '
+        'a pure algebraic block", taken from the plant state) and a linear demand -> '
+        'current map across the rated drive, i* = -i_sat + 2*i_sat*Fn*/fn_max (zero demand '
+        '= vent, fn_max = full drive; no inverse model of the drive, §8.2.2)',
+        choices=('project', 'thesis'))
     use_inverse_map: bool = pfield(
         True, 'true: inverse static pressure map of the drive; false: thesis-like linear map '
               'i* = i_bias + Fn*/(A*Kp*kz) (model-notes 6.4)')
     linear_kp: float = pfield(0.0, 'pressure gain Kp of the linear map; 0 = local slope of the '
                               "drive's static map at z = 0 (Ps/u for N40 with a stiff supply)",
                               unit='Pa/m', lo=0.0, hi=1e14)
+
+    @property
+    def ideal_velocity(self) -> bool:
+        """True when the law takes the working-space rate from the plant state
+        (``signal_chain`` thesis) instead of the differentiator."""
+        return self.signal_chain == 'thesis'
+
+    @property
+    def inverse_map(self) -> bool:
+        """True when demands go through the inverse static map (``signal_chain`` project
+        and ``use_inverse_map``)."""
+        return self.signal_chain == 'project' and self.use_inverse_map
 
     def check(self) -> None:
         """Cross-field checks; raise :class:`ParameterError` naming the bad value."""

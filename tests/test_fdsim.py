@@ -81,3 +81,38 @@ def test_run_records_a_bag_that_regresses_and_reports(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     assert (tmp_path / 'r' / 'report' / 'report.md').exists()
     assert list((tmp_path / 'r' / 'report').glob('*.png'))
+
+
+@pytest.mark.graph
+def test_bench_smoke_exits_cleanly_and_reports_an_unmeasured_window(tmp_path):
+    """`fdsim bench --smoke`: exit code 0 after success, no abort at interpreter shutdown,
+    and the realtime run (too short for its 8 s window) reported as unmeasured (null and
+    the reason), never as a figure of 0."""
+    import json
+    out = _run('bench', '--smoke', '--json', '--out', str(tmp_path / 'b'), timeout=900)
+    assert out.returncode == 0, (out.returncode, out.stderr[-2000:])
+    assert 'terminate called' not in out.stderr
+    fig = json.loads(out.stdout)
+    assert fig == json.loads((tmp_path / 'b' / 'bench.json').read_text())
+    assert fig['lockstep_rtf_composed_500hz'] > 0
+    assert fig['realtime_cpu_cores'] is None and fig['realtime_min_rate_ratio'] is None
+    assert 'window' in fig['realtime_unmeasured']
+    assert fig['batch_rtf_full_car'] > 0
+
+
+def test_bench_summary_of_a_window_that_was_not_measured():
+    from fd_bringup.bench import realtime_summary
+    targets = {'/road': 500.0, '/plant': 500.0}
+    fig = realtime_summary({'unmeasured': 'the run ended before the measuring window opened'},
+                           [], {'plant/working_space': [], '/fl/valve_current': [],
+                                '/fl/drive_state': []}, targets)
+    assert fig['realtime_cpu_cores'] is None and fig['realtime_min_rate_ratio'] is None
+    assert fig['realtime_period_error_ms'] is None
+    assert fig['realtime_unmeasured'] == 'the run ended before the measuring window opened'
+    # a window measured while one node reported nothing: no minimum over the others
+    fig = realtime_summary({'cpu': {'/road': 0.1, '/plant': 0.2}, 'diag_window': (0, 0)}, [],
+                           {'plant/working_space': [], '/fl/valve_current': [],
+                            '/fl/drive_state': []}, targets)
+    assert fig['realtime_cpu_cores'] == pytest.approx(0.3)
+    assert fig['realtime_min_rate_ratio'] is None
+    assert '/plant' in fig['realtime_unmeasured'] and '/road' in fig['realtime_unmeasured']

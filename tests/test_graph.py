@@ -115,21 +115,30 @@ def test_a_stalled_lockstep_run_ends_with_an_error_naming_the_step(domain, tmp_p
     stall_timeout instead of the run waiting for the bring-up's wall-clock limit."""
     import signal
     scn = load_scenario('full_car_random_50', duration=600.0)
+    bp = BackgroundProbe(domain, {'plant/working_space': WorkingSpace}, lockstep=True)
 
     def freezer(running):
         def later():
-            time.sleep(4.0)
-            running['/rr/drive'].signal(signal.SIGSTOP)
-            t_end = time.monotonic() + 120.0
-            while running['/lockstep_master'].poll() is None and time.monotonic() < t_end:
+            # freeze the drive once the run is under way (the plant has stepped), however
+            # long start-up took; give up only if the graph has ended
+            box = bp.boxes['plant/working_space']
+            while running['/lockstep_master'].poll() is None:
+                if box and box[-1][1].step >= 500:
+                    running['/rr/drive'].signal(signal.SIGSTOP)
+                    break
+                time.sleep(0.05)
+            while running['/lockstep_master'].poll() is None:
                 time.sleep(0.1)
             running['/rr/drive'].signal(signal.SIGCONT)
         threading.Thread(target=later, daemon=True).start()
 
-    with pytest.raises(GraphError) as ei:
-        run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 's',
-                  domain=domain, on_started=freezer,
-                  extra_ros_args={'/lockstep_master': ['-p', 'stall_timeout:=3.0']})
+    try:
+        with pytest.raises(GraphError) as ei:
+            run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 's',
+                      domain=domain, on_started=freezer,
+                      extra_ros_args={'/lockstep_master': ['-p', 'stall_timeout:=3.0']})
+    finally:
+        bp.close()
     msg = str(ei.value)
     assert '/lockstep_master' in msg and 'stalled' in msg and 'the plant has published step' \
         in msg, msg
@@ -162,34 +171,46 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path, process_model: 
 
     def measure(running):
         def later():
+            # the window opens once both streams flow (start-up excluded, however long it
+            # took: the run's duration counts from the moment every node is up)
             box = bp.boxes['plant/working_space']
-            t_end = time.monotonic() + 60
-            while (len(box) < 200 or not all(bp.boxes.values())) and time.monotonic() < t_end:
+            while not done.is_set() and (len(box) < 200 or not all(bp.boxes.values())):
                 time.sleep(0.1)
+            if done.is_set():
+                return
             time.sleep(1.0)
             a = {t: len(b) for t, b in bp.boxes.items()}
-            time.sleep(8.0)   # a long window: catch-up bursts at its edges weigh little
-            for t, b in bp.boxes.items():
-                window[t] = list(b[a[t]:])
+            done.wait(8.0)   # a long window: catch-up bursts at its edges weigh little
+            if not done.is_set():
+                for t, b in bp.boxes.items():
+                    window[t] = list(b[a[t]:])
         threading.Thread(target=later, daemon=True).start()
 
     window: dict[str, list] = {}
+    done = threading.Event()
     try:
         run_graph(scn, mode='realtime', process_model=process_model, out_dir=tmp_path / 'rt',
                   domain=domain, on_started=measure)
     finally:
+        done.set()
         bp.close()
+    assert window, ('the 16 s run ended before the 8 s measuring window was complete: '
+                    f'samples seen {({t: len(b) for t, b in bp.boxes.items()})}')
 
     def stamp(m) -> float:
         return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
 
-    # the achieved rate from the publisher's side: its sample counter (plant: the step;
-    # controller: the samples, all delivered: RELIABLE) over the span of its own wall-clock
-    # stamps, so a lag of this observer at the window's edges does not enter
+    # the achieved rate from the publisher's side: its step counter (the plant's exchange
+    # step; the controller's commands carry the exchange step of their sample, 5 apart at
+    # 100 Hz on the 500 Hz graph) over the span of its own wall-clock stamps, so neither a
+    # lag of this observer at the window's edges nor a sample it lost enters
     ws, vc = window['plant/working_space'], window['/fl/valve_current']
-    assert len(ws) > 100 and len(vc) > 100, (len(ws), len(vc))
-    counts = {'plant': (ws[-1][1].step - ws[0][1].step) / (stamp(ws[-1][1]) - stamp(ws[0][1])),
-              'controller': (len(vc) - 1) / (stamp(vc[-1][1]) - stamp(vc[0][1]))}
+    span = {k: stamp(v[-1][1]) - stamp(v[0][1]) if len(v) > 1 else 0.0
+            for k, v in (('plant', ws), ('controller', vc))}
+    assert min(span.values()) >= 4.0, ('too little of the window was observed', span,
+                                       len(ws), len(vc))
+    counts = {'plant': (ws[-1][1].step - ws[0][1].step) / span['plant'],
+              'controller': (vc[-1][1].step - vc[0][1].step) / 5.0 / span['controller']}
     assert abs(counts['plant'] - 500.0) <= 10.0, counts
     assert abs(counts['controller'] - 100.0) <= 2.0, counts
 

@@ -119,58 +119,88 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
     probes: list[BackgroundProbe] = []
     res: dict[str, Any] = {}
     n_nodes = len(scn.nodes)
+    stop = threading.Event()       # the run has ended: the measuring thread gives up
+    threads: list[threading.Thread] = []
 
     def measure(running):
         def later():
-            t_end = time.monotonic() + 60
-            while len(_rt_counters(w.boxes['/diagnostics'])) < n_nodes \
-                    and time.monotonic() < t_end:
-                time.sleep(0.1)
-            time.sleep(1.0)
+            # every wait ends with the run: a window that cannot be completed is reported
+            # as unmeasured, never as a figure
+            while len(_rt_counters(w.boxes['/diagnostics'])) < n_nodes:
+                if stop.wait(0.1):
+                    res['unmeasured'] = ('the run ended before every node had reported its '
+                                         'period counter')
+                    return
+            if stop.wait(1.0):
+                res['unmeasured'] = 'the run ended before the measuring window opened'
+                return
             pids = {n: p.pid for n, p in running.items() if n != '/recorder'}
             c0 = {n: procs.cpu_seconds(pid) for n, pid in pids.items()}
             a = len(w.boxes['/diagnostics'])
             t0 = time.monotonic()
-            time.sleep(window)
+            if stop.wait(window):
+                res['unmeasured'] = f'the run ended within the {window:g} s CPU window'
+                return
             dt = time.monotonic() - t0
             res['cpu'] = {n: (procs.cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
             res['diag_window'] = (a, len(w.boxes['/diagnostics']))
             probe = BackgroundProbe(d, topics, lockstep=False, name='fd_bench_streams')
             probes.append(probe)
-            t_end = time.monotonic() + 30
-            while not all(len(b) > 5 for b in probe.boxes.values()) \
-                    and time.monotonic() < t_end:
-                time.sleep(0.1)
+            while not all(len(b) > 5 for b in probe.boxes.values()):
+                if stop.wait(0.1):
+                    res['streams_unmeasured'] = 'the run ended before the streams flowed'
+                    return
             n0 = {t: len(b) for t, b in probe.boxes.items()}
-            time.sleep(data_window)
+            if stop.wait(data_window):
+                res['streams_unmeasured'] = (f'the run ended within the {data_window:g} s '
+                                             'stream window')
+                return
             res['window'] = (n0, {t: len(b) for t, b in probe.boxes.items()})
-        threading.Thread(target=later, daemon=True).start()
+        th = threading.Thread(target=later, daemon=True)
+        threads.append(th)
+        th.start()
 
     try:
         run_graph(scn, mode='realtime', process_model=process_model, domain=d,
                   out_dir=out / f'realtime-{process_model}', on_started=measure)
     finally:
+        # shut down in order: the measuring thread first (it may hold a probe), then the
+        # probes' executors and contexts, then the domain
+        stop.set()
+        for th in threads:
+            th.join()
         w.close()
         for p in probes:
             p.close()
         procs.release_domain(d)
-    boxes = probes[0].boxes if probes else {t: [] for t in topics}
-    targets = {f: float(v['rate']) for f, v in scn.nodes.items()}
+    return realtime_summary(res, w.boxes['/diagnostics'],
+                            probes[0].boxes if probes else {t: [] for t in topics},
+                            {f: float(v['rate']) for f, v in scn.nodes.items()})
+
+
+def realtime_summary(res: dict[str, Any], diagnostics: list, boxes: dict[str, list],
+                     targets: dict[str, float]) -> dict[str, Any]:
+    """The realtime figures from what :func:`realtime_figures` collected: ``res`` (its
+    windows and CPU), the ``/diagnostics`` reports, the stream samples and every node's
+    target rate. A figure whose window could not be measured is ``None``, and
+    ``realtime_unmeasured`` says why."""
+    why = [res[k] for k in ('unmeasured', 'streams_unmeasured') if k in res]
     rates: dict[str, float] = {}
-    a, b = res.get('diag_window', (0, 0))
-    for node, pts in _rt_counters(w.boxes['/diagnostics'][a:b]).items():
-        if len(pts) >= 2 and pts[-1][0] > pts[0][0]:
-            rates[node] = (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
+    if 'diag_window' in res:
+        a, b = res['diag_window']
+        for node, pts in _rt_counters(diagnostics[a:b]).items():
+            if len(pts) >= 2 and pts[-1][0] > pts[0][0]:
+                rates[node] = (pts[-1][1] - pts[0][1]) / (pts[-1][0] - pts[0][0])
     ratios = {n: rates[n] / targets[n] for n in rates if n in targets}
-    if len(ratios) < len(targets):      # a node that reported nothing has no achieved rate
-        for n in targets:
-            ratios.setdefault(n, 0.0)
+    silent = sorted(set(targets) - set(ratios))
+    if 'diag_window' in res and silent:   # a node that reported nothing has no figure
+        why.append('no period counter in the window from ' + ', '.join(silent))
     # period error of the working-space stream as received
     n0, n1 = res.get('window', ({}, {}))
     ws = boxes['plant/working_space']
     a, b = n0.get('plant/working_space', 0), n1.get('plant/working_space', 0)
     arr = np.array([ws[i][0] for i in range(a, b)])
-    err = np.abs(np.diff(arr) - 1.0 / 500.0) if arr.size > 2 else np.array([np.nan])
+    err = np.abs(np.diff(arr) - 1.0 / 500.0) if arr.size > 2 else None
     # latency, over the data window: working space (plant stamp) -> valve current (controller
     # stamp) -> the first FL drive state that applies that current (drive stamp); the drive
     # latency is taken at the commands that change the current, so a sample is not matched
@@ -202,20 +232,24 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
             if abs(ds[k][1] - cur) < 1e-9:
                 lat_drive.append(ds[k][0] - t_c)
                 break
-    cpu = res.get('cpu', {})
-    return {
+    cpu = res.get('cpu')
+    out: dict[str, Any] = {
         'realtime_rates_hz': rates,
-        'realtime_min_rate_ratio': min(ratios.values()) if ratios else float('nan'),
-        'realtime_period_error_ms': {'p50': float(np.percentile(err, 50) * 1e3),
-                                     'p99': float(np.percentile(err, 99) * 1e3),
-                                     'max': float(np.max(err) * 1e3)},
+        'realtime_min_rate_ratio': min(ratios.values()) if ratios and not silent else None,
+        'realtime_period_error_ms': None if err is None else {
+            'p50': float(np.percentile(err, 50) * 1e3),
+            'p99': float(np.percentile(err, 99) * 1e3), 'max': float(np.max(err) * 1e3)},
         'realtime_latency_ws_to_current_ms': float(np.median(lat_ctrl) * 1e3) if lat_ctrl
-        else float('nan'),
+        else None,
         'realtime_latency_current_to_drive_ms': float(np.median(lat_drive) * 1e3) if lat_drive
-        else float('nan'),
+        else None,
         'realtime_cpu_per_node': cpu,
-        'realtime_cpu_cores': float(sum(v for v in cpu.values() if v == v)),
+        'realtime_cpu_cores': None if cpu is None else
+        float(sum(v for v in cpu.values() if v == v)),
     }
+    if why:
+        out['realtime_unmeasured'] = '; '.join(why)
+    return out
 
 
 def main(argv: list[str]) -> int:
@@ -225,6 +259,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--repeat', type=int, default=None,
                     help='rounds of the lockstep figures, median reported (default 3; '
                     '--quick: 1)')
+    ap.add_argument('--smoke', action='store_true',
+                    help='a check of the command, not a benchmark: one 1 s composed lockstep '
+                    'run, one realtime run too short for its measuring window (its figures '
+                    'come out unmeasured) and a short batch run')
     ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('bench-%Y%m%d-%H%M%S')
@@ -238,6 +276,13 @@ def main(argv: list[str]) -> int:
         print(s, file=sys.stderr)
 
     fig: dict[str, Any] = {'machine': {'cores': os.cpu_count(), 'load_avg': os.getloadavg()}}
+    if args.smoke:
+        fig['smoke'] = True
+        fig['lockstep_rtf_composed_500hz'] = lockstep_rtf('composed', 500.0, 1.0, out)
+        fig.update(realtime_figures(2.0, out, window=8.0))
+        from fd_bringup.batch import bench_batch
+        fig.update(bench_batch(seconds=0.2, repeats=1))
+        return _report(fig, out, args.json, log)
     # the lockstep figures: ``repeat`` rounds, each running every configuration once (so a
     # slow spell of the machine spreads over all of them), the floor just before each
     # per-node 1 kHz run; the median of the rounds is the figure, the rounds are kept
@@ -291,7 +336,9 @@ def main(argv: list[str]) -> int:
                 process_model=pm, qos_watchdog=qw))
     for suffix, rts in rounds.items():
         cpus = [rt['realtime_cpu_cores'] for rt in rts]
-        rt = dict(rts[int(np.argsort(cpus)[len(cpus) // 2])])
+        measured = [i for i, c in enumerate(cpus) if c is not None]
+        pick = sorted(measured, key=lambda i: cpus[i])[len(measured) // 2] if measured else 0
+        rt = dict(rts[pick])
         if suffix == '_composed':   # one process: its CPU is the graph's, not split per node
             rt.pop('realtime_cpu_per_node', None)
         fig.update({f'{k}{suffix}': v for k, v in rt.items()})
@@ -302,11 +349,17 @@ def main(argv: list[str]) -> int:
         fig.update(bench_batch())
     except ImportError as e:  # pragma: no cover
         log(f'bench: batch engine not available ({e})')
+    return _report(fig, out, args.json, log)
+
+
+def _report(fig: dict[str, Any], out: Path, as_json: bool, log: Any) -> int:
+    """Write ``bench.json`` and print the figures (unmeasured ones as ``null``/None)."""
     fig['machine']['load_avg_end'] = os.getloadavg()
+    fig['machine']['date'] = time.strftime('%Y-%m-%d %H:%M')
     out.mkdir(parents=True, exist_ok=True)
     (out / 'bench.json').write_text(json.dumps(fig, indent=1, default=float))
     log(f'bench: figures written to {out / "bench.json"}')
-    if args.json:
+    if as_json:
         print(json.dumps(fig, indent=1, default=float))
     else:
         for k, v in fig.items():

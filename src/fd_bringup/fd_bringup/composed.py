@@ -84,7 +84,13 @@ def main(argv: list[str] | None = None) -> int:
     args, ros_args = ap.parse_known_args(argv if argv is not None else sys.argv[1:])
     with open(args.graph_json) as f:
         graph = json.load(f)
-    from fd_common.node import check_security_env, ensure_security_capable, one_line
+    from fd_common.node import (
+        check_discoverable,
+        check_security_env,
+        ensure_security_capable,
+        one_line,
+    )
+    from fd_common.startup import mark_ready
     try:
         check_security_env()        # fail closed: never run insecure when security is asked
         ensure_security_capable()
@@ -99,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     try:
         nodes = build_nodes(graph, intra_process=not args.no_intra_process)
+        check_discoverable()
+        mark_ready('composed')
         ex = make_executor(args.executor)
         for n in nodes:
             ex.add_node(n)

@@ -14,7 +14,10 @@ node if any node fails.
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,6 +27,7 @@ from typing import Any
 import yaml
 from fd_common.lockstep import decimation
 from fd_common.schema import FdError
+from fd_common.startup import READY_DIR_ENV, ready_file
 
 from fd_bringup import procs
 from fd_bringup.scenario import NODES, Scenario, nest
@@ -144,11 +148,16 @@ def _write_params(path: Path, fqn: str, params: dict[str, Any]) -> None:
 
 def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'per-node',
               out_dir: Path, record: dict[str, Any] | None = None, domain: int | None = None,
-              wall_timeout: float | None = None, log: Callable[[str], None] = print,
+              wall_timeout: float | None = None, log: Callable[[str], None] | None = None,
               on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None,
               ready_extra: str = '',
-              extra_ros_args: dict[str, list[str]] | None = None) -> RunResult:
+              extra_ros_args: dict[str, list[str]] | None = None,
+              startup_timeout: float = 60.0) -> RunResult:
     """Run one scenario through the ROS graph; see the module docstring.
+
+    Start-up is waited for as long as it makes progress (:class:`StartupWatch`): every
+    node marks itself up (:mod:`fd_common.startup`), and a realtime run's ``duration`` and
+    the ``wall_timeout`` count from the moment they all are.
 
     ``ready_extra`` adds ``topic:publishers:subscribers`` conditions to the lockstep start
     (observers in other processes that must see the run from t_0): ``s`` subscribers on top
@@ -158,6 +167,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     node starts when DDS-Security is unavailable (``fd_common.node.ensure_security_capable``).
     """
     from fd_common.node import ensure_security_capable
+    if log is None:
+        def log(text: str) -> None:   # progress goes to stderr: stdout may carry --json
+            print(text, file=sys.stderr)
     ensure_security_capable()   # raises SecurityError (one line) instead of running insecure
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -165,6 +177,10 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     if own_domain:
         domain = procs.allocate_domain()
     env = procs.ros_env(domain)
+    ready_dir = out_dir / 'ready'
+    shutil.rmtree(ready_dir, ignore_errors=True)
+    ready_dir.mkdir()
+    env[READY_DIR_ENV] = str(ready_dir)
     graph = describe(scn, mode=mode, record=record, ready_extra=ready_extra)
     (out_dir / 'graph.json').write_text(json.dumps(graph, indent=1, default=_plain))
     pdir = out_dir / 'params'
@@ -197,8 +213,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                 running[fqn] = p.start()
         if on_started is not None:
             on_started(running)
-        t_start = time.monotonic()
         finisher = 'composed' if process_model == 'composed' else '/lockstep_master'
+        startup = StartupWatch(running, ready_dir, startup_timeout)
+        t_start = None      # every node up: a realtime run's duration counts from here
         while True:
             time.sleep(0.05)
             for name, p in running.items():
@@ -210,13 +227,21 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                 why = p.last_error() or f'exit code {rc}'
                 raise GraphError(f'node {name} died (exit code {rc}): {why}')
             else:
-                if mode == 'realtime' and time.monotonic() - t_start >= scn.duration:
+                now = time.monotonic()
+                if t_start is None:
+                    if startup.up(now):
+                        t_start = now
+                        log(f'graph up after {now - t0:.1f} s')
+                    continue
+                if mode == 'realtime' and now - t_start >= scn.duration:
                     break
-                if time.monotonic() - t0 > wall_timeout:
+                if now - t_start > wall_timeout:
                     raise GraphError(f'run did not finish within {wall_timeout:.0f} s wall '
-                                     'time (a node hung?)')
+                                     'time after start-up (a node hung?)')
                 continue
             break
+        if t_start is None:
+            t_start = t0
         wall = time.monotonic() - t_start
     finally:
         # stop the recorder last so it records what the others publish while stopping
@@ -241,6 +266,37 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     return RunResult(out_dir=out_dir, bag=bag, wall_time=wall, sim_time=scn.duration,
                      mode=mode, process_model=process_model,
                      logs={n: t[-2000:] for n, t in logs.items()}, lockstep_wall=lock_wall)
+
+
+class StartupWatch:
+    """Waits for every started process to mark itself up, bounded by progress: it fails only
+    when the processes still starting have used no CPU for ``timeout`` seconds (a hung
+    start-up), however long a loaded machine takes to import and build the nodes."""
+
+    def __init__(self, running: dict[str, procs.NodeProcess], ready_dir: Path,
+                 timeout: float) -> None:
+        self.running = running
+        self.ready_dir = ready_dir
+        self.timeout = timeout
+        self._cpu = -1.0
+        self._since = time.monotonic()
+
+    def pending(self) -> list[str]:
+        return [n for n in self.running
+                if not os.path.exists(ready_file(self.ready_dir, n))]
+
+    def up(self, now: float) -> bool:
+        pending = self.pending()
+        if not pending:
+            return True
+        cpu = sum(c for c in (procs.cpu_seconds(self.running[n].pid) for n in pending)
+                  if c == c)
+        if cpu > self._cpu + 0.02:
+            self._cpu, self._since = cpu, now
+        elif now - self._since > self.timeout:
+            raise GraphError(f'start-up made no progress for {self.timeout:g} s (no CPU used): '
+                             f'not up: {", ".join(pending)}')
+        return False
 
 
 def finisher_name(process_model: str) -> str:

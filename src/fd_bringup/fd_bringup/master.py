@@ -59,8 +59,9 @@ MASTER_SPECS = [
     ParamSpec('ready_nodes', 'str', '', 'comma list of the nodes (fully qualified) whose DDS '
               'matching reports must be in before t_0, besides the fd nodes the graph shows on '
               'the ready_topics (the bring-up lists all of its nodes)', read_only=True),
-    ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph after this long '
-              '(wall clock)', unit='s', lo=0.1, hi=3600.0, read_only=True),
+    ParamSpec('ready_timeout', 'float', 60.0, 'give up waiting for the graph when what it '
+              'waits for has not changed for this long (wall clock; the wait goes on as long '
+              'as start-up makes progress)', unit='s', lo=0.1, hi=3600.0, read_only=True),
     ParamSpec('stall_timeout', 'float', 30.0, 'end the run with an error naming the step when '
               'neither the plant nor the recorder has made progress for this long (wall '
               'clock; a node hung or an input lost)', unit='s', lo=1.0, hi=3600.0,
@@ -121,7 +122,8 @@ class LockstepMaster(FdNode):
         self.done = False
         self.finished = False
         self.exit_code = 0
-        self._t_wait = self.get_clock().now()
+        self._ready_missing: list[str] = []
+        self._ready_since = self._ready_logged = time.monotonic()
         self._poll = self.create_timer(0.05, self._check_ready)
 
     def _on_matching(self, msg: DiagnosticStatus) -> None:
@@ -150,18 +152,26 @@ class LockstepMaster(FdNode):
         reports[self.get_fully_qualified_name()] = endpoint_matching(self)
         return matching_missing(self.ready_list, reports, self.reporting_nodes())
 
-    def _graph_ready(self) -> bool:
-        for topic, npub, nsub in self.ready_list:
-            if self.count_publishers(topic) < npub or self.count_subscribers(topic) < nsub:
-                return False
+    def waiting_for(self) -> list[str]:
+        """Everything the start still waits for, one item a line: ROS graph counts short of
+        the readiness list, the recorder's acknowledgement publisher, missing matching
+        reports and unmatched endpoints (empty: the graph may start)."""
+        missing = [f'{t} ({self.count_publishers(t)}/{p} pub, {self.count_subscribers(t)}/'
+                   f'{s} sub)' for t, p, s in self.ready_list
+                   if self.count_publishers(t) < p or self.count_subscribers(t) < s]
         if self.values['wait_recorder'] and self.count_publishers('recorder/ack') < 1:
-            return False
-        return not self.matching_missing()
+            missing.append('recorder/ack (no publisher)')
+        return missing + ['DDS matching: ' + m for m in self.matching_missing()]
 
     def _check_ready(self) -> None:
+        """The start waits as long as start-up makes progress: it gives up only when what
+        it waits for has not changed for ``ready_timeout`` (a node that never comes up, an
+        endpoint DDS never matches), however long a slow machine took to get that far, and
+        then names everything still missing. What it waits for is logged every 5 s."""
         if self.started:
             return
-        if self._graph_ready():
+        missing = self.waiting_for()
+        if not missing:
             self.started = True
             self._poll.cancel()
             self.get_logger().info(
@@ -173,18 +183,18 @@ class LockstepMaster(FdNode):
             self.create_timer(1.0, self._check_stall)
             self._tick(0)
             return
-        waited = (self.get_clock().now() - self._t_wait).nanoseconds * 1e-9
-        if waited > self.values['ready_timeout']:
-            missing = [f'{t} ({self.count_publishers(t)}/{p} pub, {self.count_subscribers(t)}/'
-                       f'{s} sub)' for t, p, s in self.ready_list
-                       if self.count_publishers(t) < p or self.count_subscribers(t) < s]
-            if self.values['wait_recorder'] and self.count_publishers('recorder/ack') < 1:
-                missing.append('recorder/ack (no publisher)')
-            if not missing:
-                missing = ['DDS matching: ' + '; '.join(self.matching_missing()[:8])]
-            self.get_logger().error('graph not ready: ' + ', '.join(missing))
-            print('error: lockstep_master: graph not ready after '
-                  f'{self.values["ready_timeout"]:g} s: ' + ', '.join(missing), flush=True)
+        now = time.monotonic()
+        if missing != self._ready_missing:
+            self._ready_missing, self._ready_since = missing, now
+        if now - self._ready_logged >= 5.0:
+            self._ready_logged = now
+            self.get_logger().info(f'waiting for {len(missing)} item(s): '
+                                   + '; '.join(missing[:6]))
+        if now - self._ready_since > self.values['ready_timeout']:
+            why = (f'no start-up progress for {self.values["ready_timeout"]:g} s, still '
+                   'waiting for: ' + ', '.join(missing))
+            self.get_logger().error('graph not ready: ' + why)
+            print(f'error: lockstep_master: graph not ready: {why}', flush=True)
             self.finish(3)
 
     def _check_stall(self) -> None:

@@ -18,6 +18,7 @@ import subprocess
 import time
 from pathlib import Path
 
+from fd_common.ddsports import PRIVATE_DOMAINS
 from fd_common.schema import FdError
 
 from fd_common import sched
@@ -51,13 +52,24 @@ def executable(pkg: str, exe: str) -> Path:
 _held_locks: dict[int, int] = {}
 
 
-def allocate_domain(lo: int = 100, hi: int = 230) -> int:
-    """Reserve a free ROS_DOMAIN_ID in [lo, hi] for the life of this process."""
+def allocate_domain(lo: int = PRIVATE_DOMAINS.start, hi: int = PRIVATE_DOMAINS.stop - 1) -> int:
+    """Reserve a free ROS_DOMAIN_ID in [lo, hi] for the life of this process.
+
+    The default range (:data:`fd_common.ddsports.PRIVATE_DOMAINS`, 1-101) keeps every DDS
+    port below Linux's ephemeral range, where unrelated sockets could hold them; the domain
+    exported in ``ROS_DOMAIN_ID`` (the user's, e.g. from ``fdsim env``) is never handed out.
+    """
+    if lo < 0 or hi > 232 or lo > hi:
+        raise LaunchError(f'domain range {lo}..{hi} is not within 0..232')
     lockdir = Path(os.environ.get('FD_LOCK_DIR', '/tmp'))
+    try:
+        exported = int(os.environ.get('ROS_DOMAIN_ID', ''))
+    except ValueError:
+        exported = None
     start = (os.getpid() * 7919 + int(time.monotonic_ns() // 1000)) % (hi - lo + 1)
     for i in range(hi - lo + 1):
         d = lo + (start + i) % (hi - lo + 1)
-        if d in _held_locks:
+        if d in _held_locks or d == exported:
             continue
         fd = os.open(lockdir / f'fd-ros-domain-{d}.lock', os.O_CREAT | os.O_RDWR, 0o644)
         try:

@@ -32,8 +32,9 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from fd_common.node import QOS_LATCHED, FdNode, make_executor, stream_qos
+from fd_common.node import QOS_LATCHED, FdNode, check_discoverable, make_executor, stream_qos
 from fd_common.schema import FdError, ParameterError
+from fd_common.startup import mark_ready
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
@@ -352,6 +353,8 @@ def main(args: list[str] | None = None) -> int:
     code = 0
     try:
         node = RecorderNode()
+        check_discoverable()
+        mark_ready(node.get_fully_qualified_name())
         ex = make_executor(node.values['executor'])
         ex.add_node(node)
         while rclpy.ok() and not stop and not node.finished:

@@ -88,7 +88,9 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             raise RuntimeError(f'drive did not come up: {proc.last_error()}')
         period = 1.0 / command_rate
         step = 0
-        for k in range(n):
+        k = 0
+        disturbed = 0
+        while k < n:
             # fresh commands until the drive has left the safe state
             sent: list[float] = []
             n0 = len(states)
@@ -114,6 +116,16 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                     break
             if recovered_at is None:
                 trials.append({'trial': k, 'ok': False, 'why': 'never left the safe state'})
+                k += 1
+                continue
+            # this process is the command source: on a loaded machine it can itself be late
+            # by more than the deadline, and then the drive rightly vents during the
+            # on-phase; such a trial says nothing about the drive and is repeated
+            late = max((b - a for a, b in zip(sent, sent[1:])), default=0.0)
+            if late > 0.5 * stale_timeout and disturbed < 3 * n:
+                disturbed += 1
+                log(f'trial {k}: the command source was {late * 1e3:.0f} ms late; repeated')
+                probe.spin_for(0.05)
                 continue
             recovery_cmds = sum(1 for t in sent if t <= recovered_at)
             t_last = sent[-1]
@@ -122,6 +134,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             got = probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]), 2.0)
             if not got:
                 trials.append({'trial': k, 'ok': False, 'why': 'no safe state after the stop'})
+                k += 1
                 continue
             first = next(s for _, s in states[n1:] if s.safe_state)
             t_safe = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
@@ -138,6 +151,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                            'latency': lat, 'bound': bound, 'detected_by': reason,
                            'age_at_detection': age, 'recovery_commands': recovery_cmds,
                            'safe_current': first.current})
+            k += 1
             probe.spin_for(0.05)
     finally:
         probe.close()
@@ -147,7 +161,8 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     lats = [t['latency'] for t in trials if 'latency' in t]
     out: dict[str, Any] = {'trials': len(trials), 'passed': sum(t['ok'] for t in trials),
                            'stale_timeout': stale_timeout, 'drive_period': 1.0 / rate,
-                           'bound': stale_timeout + 1.0 / rate, 'per_trial': trials}
+                           'bound': stale_timeout + 1.0 / rate, 'per_trial': trials,
+                           'repeated_late_source': disturbed}
     if lats:
         out.update(latency_min=min(lats), latency_median=statistics.median(lats),
                    latency_max=max(lats),

@@ -48,6 +48,7 @@ from fd_common import intra, sched
 from fd_common.lockstep import encode_matching
 from fd_common.params import common_specs
 from fd_common.schema import FdError, ParameterError, ParamSpec
+from fd_common.startup import mark_ready
 
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 """Corner order and namespaces used everywhere."""
@@ -757,6 +758,18 @@ def spin(executor, *nodes: Node, context=None) -> None:
         executor.spin_until_future_complete(stop, timeout_sec=0.5)
 
 
+def check_discoverable() -> None:
+    """Raise :class:`FdError` when this process's DDS participant holds no discovery port
+    that peers on this machine reach (:mod:`fd_common.ddsports`): a node that nobody can
+    discover would otherwise wait silently. Fast DDS only (other RMWs use other ports)."""
+    if not os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp').startswith('rmw_fastrtps'):
+        return
+    from fd_common.ddsports import check_own_participant
+    why = check_own_participant()
+    if why:
+        raise FdError(why)
+
+
 def close_nodes(nodes: Sequence[Node]) -> None:
     """``close()`` (flush, finalise) then destroy every node, last created first; a failing
     close is reported in one line and does not stop the others."""
@@ -790,6 +803,8 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
                 raise security_failure(e) from None
             raise FdError(f'cannot start: {one_line(e)}') from None
         node = factory()
+        check_discoverable()
+        mark_ready(node.get_fully_qualified_name())
         kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
         executor = make_executor(kind)
         executor.add_node(node)

@@ -1,0 +1,31 @@
+"""The start-up handshake between a node process and its bring-up (no rclpy).
+
+A bring-up that sets ``FD_READY_DIR`` learns that a node is up (its entities created, its
+DDS ports checked) from an empty file the node writes there (:func:`mark_ready`). Start-up
+takes one second on a quiet machine and many on a loaded one: the bring-up waits for the
+files as long as the starting processes make progress (use CPU), and counts a realtime run's
+duration from the moment every node is up.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+#: environment variable naming the folder in which a started node marks itself up
+READY_DIR_ENV = 'FD_READY_DIR'
+
+
+def ready_file(ready_dir: str | os.PathLike, name: str) -> str:
+    """The file that marks node (or process) ``name`` up in ``ready_dir``."""
+    return os.path.join(ready_dir, name.strip('/').replace('/', '_') + '.ready')
+
+
+def mark_ready(name: str) -> None:
+    """Mark ``name`` up: an empty file in ``$FD_READY_DIR`` when that is set."""
+    d = os.environ.get(READY_DIR_ENV)
+    if d:
+        try:
+            open(ready_file(d, name), 'w').close()
+        except OSError as e:  # pragma: no cover - the bring-up then waits and says so
+            print(f'warning: {name}: cannot mark the node up in {d}: {e}', file=sys.stderr)

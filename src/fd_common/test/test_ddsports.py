@@ -1,0 +1,129 @@
+"""DDS port arithmetic, the discoverability check and the private domain range."""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+from fd_common.ddsports import (
+    EPHEMERAL_PORTS,
+    MAX_INITIAL_PEERS,
+    PRIVATE_DOMAINS,
+    check_discovery_ports,
+    discovery_port,
+    domain_ports,
+    in_ephemeral_range,
+    parse_proc_net_udp,
+    participant_id,
+    process_udp_ports,
+)
+
+
+def test_port_formula_of_the_rtps_specification():
+    assert discovery_port(0, 0) == 7410          # the well-known values of domain 0
+    assert discovery_port(0, 1) == 7412
+    assert domain_ports(1) == (7650, 7899)
+    for d in (0, 7, 101):
+        for k in (0, 1, 31):
+            assert participant_id(d, discovery_port(d, k)) == k
+        assert participant_id(d, discovery_port(d, 0) + 1) is None   # a user port
+        assert participant_id(d, discovery_port(d, 0) - 2) is None
+
+
+def test_private_domains_stay_below_the_ephemeral_range():
+    assert max(PRIVATE_DOMAINS) == 101
+    assert not any(in_ephemeral_range(d) for d in PRIVATE_DOMAINS)
+    # the domains the old range 100-230 drew: most of them collide
+    assert in_ephemeral_range(102) and in_ephemeral_range(214)
+    assert not in_ephemeral_range(215)
+    assert discovery_port(101, MAX_INITIAL_PEERS) < EPHEMERAL_PORTS[0]
+
+
+def test_check_names_what_is_wrong():
+    assert check_discovery_ports(5, [discovery_port(5, 0), discovery_port(5, 0) + 1]) is None
+    assert check_discovery_ports(5, [discovery_port(5, 31)]) is None
+    why = check_discovery_ports(5, [40000, 41000])
+    assert why and 'bound no discovery port of domain 5' in why
+    why = check_discovery_ports(5, [discovery_port(5, 40)])
+    assert why and 'id 40' in why and 'below 32' in why
+    why = check_discovery_ports(150, [])
+    assert why and 'ephemeral' in why and 'from 1 to 101' in why
+
+
+def test_proc_net_udp_parsing_and_own_sockets():
+    text = ('  sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  '
+            'timeout inode ref pointer drops\n'
+            '  12: 0100007F:1CF2 00000000:0000 07 00000000:00000000 00:00000000 00000000     0'
+            '        0 4242 2 0000000000000000 0\n')
+    assert parse_proc_net_udp(text) == {4242: 0x1CF2}
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind(('127.0.0.1', 0))
+        assert s.getsockname()[1] in process_udp_ports()
+    finally:
+        s.close()
+
+
+def test_allocated_domains_are_private_and_skip_the_exported_one(monkeypatch, tmp_path):
+    from fd_bringup import procs
+    monkeypatch.setenv('FD_LOCK_DIR', str(tmp_path))
+    monkeypatch.setenv('ROS_DOMAIN_ID', '42')
+    got = []
+    try:
+        while True:
+            try:
+                got.append(procs.allocate_domain())
+            except procs.LaunchError:
+                break
+        assert got and max(got) <= 101 and min(got) >= 1
+        assert 42 not in got
+        assert len(set(got)) == len(got) == len(PRIVATE_DOMAINS) - 1
+    finally:
+        for d in got:
+            procs.release_domain(d)
+    with pytest.raises(procs.LaunchError, match='not within'):
+        procs.allocate_domain(150, 300)
+
+
+def _own_participant_check(domain: int, others: frozenset[int] = frozenset()) -> str | None:
+    """Create a participant in ``domain`` in a private Context and run the check on this
+    process's sockets in that domain's block, less the ports ``others`` (sockets of this
+    process that stand for another process's)."""
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        node = rclpy.create_node('fd_port_check', context=ctx)
+        lo, hi = domain_ports(domain)
+        ports = [p for p in process_udp_ports() if lo <= p <= hi and p not in others]
+        node.destroy_node()
+        return check_discovery_ports(domain, ports)
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_a_real_participant_passes_and_one_whose_ports_are_taken_is_named(tmp_path,
+                                                                         monkeypatch):
+    from fd_bringup import procs
+    monkeypatch.setenv('FD_LOCK_DIR', str(tmp_path))   # a domain no other test holds here
+    d = procs.allocate_domain(60, 101)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(d))
+    try:
+        assert _own_participant_check(d) is None
+        # other sockets hold the discovery ports of every id that localhost discovery reaches
+        held = []
+        try:
+            for k in range(MAX_INITIAL_PEERS + 1):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                s.bind(('127.0.0.1', discovery_port(d, k)))
+                held.append(s)
+        except OSError:
+            pytest.skip('another process holds a port of the test domain')
+        try:
+            why = _own_participant_check(d, frozenset(s.getsockname()[1] for s in held))
+        finally:
+            for s in held:
+                s.close()
+        assert why is not None and 'may not discover it' in why, why
+    finally:
+        procs.release_domain(d)

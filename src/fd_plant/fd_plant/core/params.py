@@ -50,7 +50,8 @@ from fd_common.schema import (
 __all__ = [
     'PlantError', 'OneDofParams', 'QuarterCarParams', 'FullCarParams', 'PRESETS',
     'MODEL_NAMES', 'CORNER_NAMES', 'flat_specs', 'params_from_flat', 'flatten_nested',
-    'group_of',
+    'group_of', 'RESIDUAL_DAMPING_FRACTION', 'QUARTER_ZETA_PASSIVE', 'QUARTER_ZETA_RESIDUAL',
+    'FULL_C_PASSIVE', 'FULL_C_RESIDUAL',
 ]
 
 CORNER_NAMES = ('fl', 'fr', 'rl', 'rr')
@@ -60,6 +61,30 @@ MODEL_NAMES = ('one_dof', 'quarter_car', 'full_car')
 """Model names accepted by :func:`fd_plant.core.make_plant`."""
 
 _INTEGRATORS = ('exact', 'rk4')
+
+RESIDUAL_DAMPING_FRACTION = 0.4
+"""Residual viscous damping kept at a friction corner, as a fraction of the passive damper
+(one reading for every model). The thesis keeps the viscous term beside the friction forces
+(eq 3.3: ``M q'' + P^T C P q' + P^T K P q + Fd = ...``; §8.2.1 blames the validation mismatch
+on "the poor modelling of the residual viscous damping"), and the only value it gives is
+§4.4's: the controlled 1-DOF system keeps zeta = 0.1 "to represent the residual viscous
+damping" against the passive 0.25, i.e. 0.4 of the passive damping. Applied to the quarter
+car that is zeta = 0.1 (c_v = 281 N*s/m); to the full car 0.4 * 400 = 160 N*s/m per friction
+corner. Alternatives (parameters ``quarter_car.zeta``, ``full_car.c_corner``): 0 (pure
+friction; the full car's wheel hop is then damped by the tyre's c0 alone, zeta about 0.006)
+or the full passive damper (eq 3.3 with the Appendix D C)."""
+
+QUARTER_ZETA_PASSIVE = 0.25
+"""Appendix D quarter-car damping ratio (passive benchmark)."""
+
+QUARTER_ZETA_RESIDUAL = RESIDUAL_DAMPING_FRACTION * QUARTER_ZETA_PASSIVE
+"""Quarter-car damping ratio at the friction corner, 0.1 (§4.4)."""
+
+FULL_C_PASSIVE = 400.0
+"""Appendix D passive damper per corner of the 7-DOF model [N*s/m]."""
+
+FULL_C_RESIDUAL = RESIDUAL_DAMPING_FRACTION * FULL_C_PASSIVE
+"""Residual viscous damping at a friction corner of the 7-DOF model, 160 N*s/m."""
 
 
 class PlantError(FdError):
@@ -128,9 +153,13 @@ class QuarterCarParams:
     m2: float = pfield(20.0, 'unsprung (wheel) mass M2', unit='kg', lo=0.0)
     ks: float = pfield(12000.0, 'suspension spring rate ks', unit='N/m', lo=0.0)
     kt: float = pfield(148000.0, 'tyre stiffness kt', unit='N/m', lo=0.0)
-    zeta: float = pfield(0.25, 'viscous damping ratio, c_v = 2 zeta sqrt(ks/M1) M1 (App. D '
-                         '0.25 passive; §4.4 uses 0.1 as residual damping in controlled runs, '
-                         'ch. 5 does not say)', unit='1', lo=0.0, hi=10.0)
+    zeta: float = pfield(QUARTER_ZETA_PASSIVE, 'viscous damping ratio, c_v = 2 zeta '
+                         'sqrt(ks/M1) M1: App. D 0.25 for the passive car; with the friction '
+                         'damper the residual viscous damping is 0.4 of the passive value '
+                         '(§4.4: zeta 0.1 "to represent the residual viscous damping"; eq 3.3 '
+                         'and §8.2.1 keep a viscous term beside the friction force), i.e. 0.1, '
+                         'the value the controlled scenarios set; 0 (pure friction) and 0.25 '
+                         'are the alternatives', unit='1', lo=0.0, hi=10.0)
     c0: float = pfield(0.0, 'tyre damping (neglected in the thesis quarter car)',
                        unit='N*s/m', lo=0.0)
     corner: int = pfield(3, 'index of the corner (0 fl, 1 fr, 2 rl, 3 rr) the quarter car '
@@ -170,8 +199,11 @@ class FullCarParams:
     k2: float = pfield(19000.0, 'rear spring rate (each corner)', unit='N/m', lo=0.0)
     k0: float = pfield(148000.0, 'tyre stiffness (each wheel)', unit='N/m', lo=0.0)
     c_corner: tuple[float, ...] = pfield(
-        (400.0, 400.0, 400.0, 400.0), 'passive viscous damping per corner fl, fr, rl, rr '
-        '(App. D c = 400; residual value at friction corners not given: 0 or 400)',
+        (FULL_C_PASSIVE,) * 4, 'viscous damping per corner fl, fr, rl, rr: App. D c = 400 '
+        'for a passive damper; at a friction corner the residual viscous damping, 0.4 of the '
+        'passive value as in the quarter car (§4.4 zeta 0.1 against 0.25; eq 3.3 and §8.2.1 '
+        'keep a viscous term beside Fd), i.e. 160, the value the controlled scenarios set; '
+        '0 (pure friction, wheel hop damped by c0 alone) and 400 are the alternatives',
         unit='N*s/m', lo=0.0, length=4)
     c0: float = pfield(20.0, 'tyre damping (each wheel)', unit='N*s/m', lo=0.0)
     a: float = pfield(1.025, 'CG to front suspension line, lever arm in P (App. D: "from the '
@@ -211,14 +243,16 @@ _ORION_WHEELBASE = 2.5  # m, external figure for a Ford Orion (model-notes §2.5
 PRESETS: dict[str, Any] = {
     # 1-DOF study of thesis §4.4 (passive and controlled damping ratio).
     'study_4_4': _preset(OneDofParams()),
-    'study_4_4_controlled': _preset(OneDofParams(zeta=0.1)),
+    'study_4_4_controlled': _preset(OneDofParams(zeta=QUARTER_ZETA_RESIDUAL)),
     # Pilot rig of thesis §5.4.
     'pilot_rig': _preset(OneDofParams(m=33.0, k=2400.0, zeta=0.2)),
     # Quarter car, Appendix D (passive and residual damping of §4.4).
     'quarter_appendix_d': _preset(QuarterCarParams()),
-    'quarter_appendix_d_controlled': _preset(QuarterCarParams(zeta=0.1)),
+    'quarter_appendix_d_controlled': _preset(QuarterCarParams(zeta=QUARTER_ZETA_RESIDUAL)),
     # 7-DOF, literal reading of a and b (model-notes §2.5 reading L).
     'orion_literal': _preset(FullCarParams()),
+    # ... with the residual viscous damping at four friction corners (RESIDUAL_DAMPING_FRACTION).
+    'orion_literal_controlled': _preset(FullCarParams(c_corner=(FULL_C_RESIDUAL,) * 4)),
     # 7-DOF, alternative reading A: a to the front axle, wheelbase 2.5 m.
     'orion_wheelbase': _preset(FullCarParams(b=_ORION_WHEELBASE - 1.025,
                                              wheelbase_for_delay=_ORION_WHEELBASE)),

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from fd_common.schema import FdError
-from fd_road.core import RoadError, RoadModel, RoadParams, load_profile
+from fd_road.core import THESIS_CH7_ROAD, RoadError, RoadModel, RoadParams, load_profile
 
 # ----------------------------------------------------------------------------- limits
 
@@ -46,8 +46,8 @@ def test_random_lines_above_rig_limit():
                               enforce_limits=False))
     assert m2.lines is not None and m2.lines.frequency.max() > 10.0
     assert len(m2.warnings) == 1
-    # the default pseudo-random road ends exactly at the 25 Hz limit: nothing dropped
-    m3 = RoadModel(RoadParams(mode='pseudo_random'))
+    # chapter 7's pseudo-random road ends exactly at the 25 Hz limit: nothing dropped
+    m3 = RoadModel(RoadParams(mode='pseudo_random', **THESIS_CH7_ROAD))
     assert m3.warnings == [] and m3.lines is not None and m3.lines.frequency.size == 100
 
 

@@ -123,12 +123,20 @@ def test_road_sine_rear_is_front_delayed_by_wheelbase_over_speed(rear):
                                    atol=1e-15)
 
 
-def test_bump_shape_peak_and_duration():
+@pytest.mark.parametrize('reading', ['literal', 'geometric'])
+def test_bump_shape_peak_and_duration(reading):
+    """§5.3: "half a sinusoid having a frequency of 11.11 Hz (... the car forward velocity
+    divided by the bump span)": literal 1 / (2 * 11.11 Hz) = 0.045 s; geometric: the half-sine
+    spans the 0.5 m, 0.09 s."""
     v = 20.0 / 3.6
-    p = RoadParams(mode='bump', speed=v, bump_start=0.5)
+    p = RoadParams(mode='bump', speed=v, bump_start=0.5, bump_reading=reading)
     m = RoadModel(p)
-    tb = 0.5 / v
-    assert math.isclose(tb, 0.09)
+    f_thesis = v / 0.5
+    assert math.isclose(f_thesis, 11.11, rel_tol=1e-3)
+    tb = 0.5 / f_thesis if reading == 'literal' else 1.0 / f_thesis
+    assert math.isclose(tb, 0.045 if reading == 'literal' else 0.09)
+    assert math.isclose(p.bump_duration, tb, rel_tol=1e-12)
+    assert math.isclose(m.bump_duration, tb, rel_tol=1e-12)
     t = np.linspace(0.0, 1.0, 1_000_001)
     z, zd = m.sample_many(t)
     assert np.all(z[:, :3] == 0.0)  # rear-right only

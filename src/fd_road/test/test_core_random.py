@@ -21,6 +21,7 @@ from fd_road.core import (
 from scipy import signal
 
 V = SPEED_50KMH
+GENERIC_C = 3.89e-6   # a level for the n = 2 / 2.5 checks that stays inside the rig's +-125 mm
 
 
 def _rms(x: np.ndarray) -> float:
@@ -37,7 +38,8 @@ def test_default_pseudo_random_rms_is_188_mm_at_50_kmh():
 
 @pytest.mark.parametrize('n', [2.0, 2.5])
 def test_pseudo_random_rms_matches_psd_sum(n):
-    p = RoadParams(mode='pseudo_random', speed=V, roughness_n=n, harmonics=60)
+    p = RoadParams(mode='pseudo_random', speed=V, roughness_n=n, harmonics=60,
+                   roughness_c=GENERIC_C)
     m = RoadModel(p)
     t = np.arange(0.0, 4.0, 1.0 / 200.0)
     z, _ = m.sample_many(t)
@@ -60,7 +62,8 @@ def test_pseudo_random_rms_closed_form_for_n2():
 
 @pytest.mark.parametrize('n', [2.0, 2.5])
 def test_pseudo_random_welch_psd_level_and_slope(n):
-    p = RoadParams(mode='pseudo_random', speed=V, roughness_n=n)
+    p = RoadParams(mode='pseudo_random', speed=V, roughness_n=n, roughness_c=GENERIC_C,
+                   harmonics=100)
     m = RoadModel(p)
     fs = 100.0
     t = np.arange(0.0, 40.0, 1.0 / fs)

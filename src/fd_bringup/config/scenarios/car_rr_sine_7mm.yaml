@@ -17,7 +17,9 @@ road:
 plant:
   ros__parameters:
     model: full_car
-    full_car: {c_corner: [400.0, 400.0, 400.0, 0.0]}   # friction damper replaces the RR shock
+    # the friction damper replaces the RR shock; 160 N s/m = its residual viscous damping
+    # (0.4 x 400, the ratio of §4.4)
+    full_car: {c_corner: [400.0, 400.0, 400.0, 160.0]}
 drive:
   ros__parameters: {friction_enabled: false}
 /rr/drive:

@@ -12,11 +12,16 @@ fdsim:
       drive: {friction_enabled: false}
       controller: {law: passive}
 road:
-  ros__parameters: {mode: pseudo_random, speed: 13.8889, wheelbase: 4.229}
+  # chapter 7's own road level (Table 7.1 input RMS 0.71 cm, not chapter 5's 1.88 cm): C and
+  # the 100 lines (to 25 Hz) calibrated to the thesis's passive Table 7.1 row (fd_road params)
+  ros__parameters: {mode: pseudo_random, speed: 13.8889, wheelbase: 4.229,
+                    roughness_c: 4.8788e-6, roughness_n: 1.3, harmonics: 100}
 plant:
   ros__parameters:
     model: full_car
-    full_car: {c_corner: [0.0, 0.0, 0.0, 0.0], wheelbase_for_delay: 4.229}
+    # residual viscous damping at the friction corners: 0.4 x the passive 400 N s/m, the
+    # ratio of §4.4 (zeta 0.1 against 0.25), one reading for both car models
+    full_car: {c_corner: [160.0, 160.0, 160.0, 160.0], wheelbase_for_delay: 4.229}
 drive:
   ros__parameters: {mu: 0.4}
 controller:

@@ -14,6 +14,8 @@ road:
 plant:
   ros__parameters:
     model: full_car
-    full_car: {c_corner: [0.0, 0.0, 0.0, 0.0]}
+    # residual viscous damping at the friction corners: 0.4 x the passive 400 N s/m, the
+    # ratio of §4.4 (zeta 0.1 against 0.25), one reading for both car models
+    full_car: {c_corner: [160.0, 160.0, 160.0, 160.0]}
 controller:
   ros__parameters: {law: multivariable, b_mv: 2.5}

@@ -15,11 +15,15 @@ fdsim:
     z1z2:
       controller: {z1: 0.2, z2: 0.2}
 road:
-  ros__parameters: {mode: pseudo_random, speed: 13.8889}
+  # chapter 5's road (Tables 5.1-5.2, input RMS 1.88 cm): the fd_road defaults, C, n = 1.3 and
+  # 21 lines (to 5.25 Hz) calibrated to the thesis's passive quarter-car row
+  ros__parameters: {mode: pseudo_random, speed: 13.8889, roughness_c: 4.0666e-5,
+                    roughness_n: 1.3, harmonics: 21}
 plant:
   ros__parameters:
     model: quarter_car
-    quarter_car: {zeta: 0.1, corner: 3}   # residual viscous damping when controlled (§4.4)
+    # residual viscous damping at the friction corner: 0.4 x the passive 0.25 (§4.4)
+    quarter_car: {zeta: 0.1, corner: 3}
 controller:
   ros__parameters: {law: switched_state_feedback, b: 2.5, z1: 0.0, z2: 0.0, ks: 12000.0,
                     m1: 165.0, corners: [0.0, 0.0, 0.0, 1.0]}

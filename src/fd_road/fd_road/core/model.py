@@ -21,14 +21,16 @@ road_sine
 pseudo_random
     ``z(t) = sum_i a_i sin(2 pi i df t + phi_i)``, ``a_i = sqrt(2 S(f_i) df)``,
     ``S(f) = C V^(n-1) f^-n``, ``phi_i ~ U[-pi, pi]`` (th. 5.12, N18-N20); front wheels z(t),
-    rear z(t - T), left = right.
+    rear z(t - T), left = right. C, n and N are calibrated to the thesis's passive results
+    (see :class:`~fd_road.core.params.RoadParams`).
 iso8608
     Spatial sum of harmonics with the ISO 8608 class PSD, sampled at ``s = V t``; rear at
     ``s - wheelbase``. Left/right: identical, independent, or the exponential coherence model
     (see :func:`right_track_phases`).
 bump
-    Half-sine ``h sin(pi tau / Tb)``, ``0 <= tau <= Tb``, ``Tb = L_b / V`` (N21), on the
-    listed corners; with ``bump_follow`` the rear wheel behind a listed front corner meets it
+    Half-sine ``h sin(pi tau / Tb)``, ``0 <= tau <= Tb``, on the listed corners;
+    ``Tb = L_b / (2 V)`` under ``bump_reading`` literal (§5.3: half a sinusoid of frequency
+    V / L_b), ``Tb = L_b / V`` under geometric (N21); with ``bump_follow`` the rear wheel behind a listed front corner meets it
     T later.
 csv
     Linear interpolation of a CSV profile (see :mod:`.profile`).
@@ -484,7 +486,7 @@ class RoadModel:
     def _build_bump(self) -> None:
         p = self.params
         corners = parse_corners(p.bump_corners)
-        tb = p.bump_length / p.speed
+        tb = p.bump_duration
         h = float(p.bump_height)
         T = p.wheelbase / p.speed
         hits = [(j, float(p.bump_start)) for j in corners]
@@ -639,10 +641,11 @@ def describe(params: RoadParams) -> str:
                 + (f', lines above {p.limit_frequency:g} Hz dropped'
                    if p.enforce_limits and p.iso_n_max * p.speed > p.limit_frequency else ''))
     if m == 'bump':
-        tb = p.bump_length / p.speed if p.speed > 0 else math.inf
+        tb = p.bump_duration
         fol = f', rear follows after {T}' if p.bump_follow else ''
         return (f'bump: {p.bump_height * 1e3:.4g} mm x {p.bump_length:g} m half-sine at '
-                f'{spd}, Tb={tb:.4g} s, start {p.bump_start:g} s on {p.bump_corners}{fol}')
+                f'{spd}, Tb={tb:.4g} s ({p.bump_reading}), start {p.bump_start:g} s on '
+                f'{p.bump_corners}{fol}')
     if m == 'csv':
         extra = f', {spd}' if p.csv_kind == 'distance' else ''
         return f'csv {p.csv_kind}-based profile {p.csv_path!r}{extra}'

@@ -30,6 +30,21 @@ SPEED_50KMH = 50.0 / 3.6
 SPEED_20KMH = 20.0 / 3.6
 """The thesis bump speed, 20 km/h [m/s]."""
 
+BUMP_READINGS: tuple[str, ...] = ('literal', 'geometric')
+
+# Pseudo-random roads of the thesis (th. 5.12), calibrated to its passive results (see
+# RoadParams). Same exponent and line spacing for both chapters; level and band differ.
+PSEUDO_RANDOM_EXPONENT = 1.3
+"""Exponent n of S(f) = C V^(n-1) f^-n fitted to the thesis's passive responses [-]."""
+
+THESIS_CH5_ROAD: dict[str, float | int] = {
+    'roughness_c': 4.0666e-5, 'roughness_n': PSEUDO_RANDOM_EXPONENT, 'harmonics': 21}
+"""Chapter 5 (Tables 5.1-5.2): 21 lines x 0.25 Hz (0.25-5.25 Hz), RMS 1.88 cm at 50 km/h."""
+
+THESIS_CH7_ROAD: dict[str, float | int] = {
+    'roughness_c': 4.8788e-6, 'roughness_n': PSEUDO_RANDOM_EXPONENT, 'harmonics': 100}
+"""Chapter 7 (Table 7.1): 100 lines x 0.25 Hz (0.25-25 Hz), RMS 0.71 cm at 50 km/h."""
+
 # Corner sign vectors of the four-poster patterns, order FL, FR, RL, RR.
 PATTERN_SIGNS: dict[str, tuple[float, float, float, float]] = {
     'bounce': (1.0, 1.0, 1.0, 1.0),
@@ -96,16 +111,29 @@ def parse_corners(text: str) -> tuple[int, ...]:
 class RoadParams:
     """Parameters of the road / four-poster emulator.
 
-    Default roughness of the pseudo-random road (th. 5.12, model-notes N18-N20)
-    ---------------------------------------------------------------------------
-    The thesis does not give C, N or the upper frequency. The defaults are chosen so that the
-    road RMS at 50 km/h is 1.88 cm (the project's target figure): with n = 2,
-    ``a_i = sqrt(2 C V df) / f_i`` and the mean square is
-    ``sum_i a_i**2 / 2 = (C V / df) * sum_{i=1..N} i**-2``. With N = 100 lines (so the top
-    line is at the 25 Hz rig limit), df = 0.25 Hz and V = 13.889 m/s the sum is 1.63498 and
-    ``C = 0.0188**2 * df / (V * 1.63498) = 3.891e-6 m``; the default 3.89e-6 m gives 18.80 mm.
-    As a spatial PSD ``G(Omega) = C Omega**-2`` this is ISO 8608 class C
-    (Gd(0.1 cycles/m) = C / 0.1**2 = 389e-6 m^3; class C spans 128e-6 to 512e-6 m^3).
+    Pseudo-random road (th. 5.12, model-notes N18-N20): calibrated, not read
+    ------------------------------------------------------------------------
+    The OCR lost the amplitude law of th. 5.12 and figures 5.11-5.12; only df = 0.25 Hz, the
+    random phases and "amplitude a decreasing function of the frequency" are legible. The
+    spectrum S(f) = C V^(n-1) f^-n (lines f_i = i df, i = 1..N) was therefore **calibrated to
+    the thesis's own passive results** (model-notes §10): the passive systems are linear and
+    fully specified, so the RMS response to the road is exactly
+    ``sqrt(sum_i |H(f_i)|^2 a_i^2 / 2)`` with H the frequency response of the model's
+    matrices. For each chapter, n and N were fitted on a grid (n in steps of 0.05, N = 4..400)
+    to the two passive RMS ratios, and C then set by the stated input RMS:
+
+    * chapter 5, quarter car (Tables 5.1-5.2; input 1.88 cm; passive body acceleration
+      1.59 m/s^2, working space 1.67 cm): n = 1.35 with N = 23 fits best (0.5 %);
+    * chapter 7, 7-DOF car with the rear delayed by 4.229 m / V (Table 7.1; input 0.71 cm;
+      CG acceleration 0.78 m/s^2, CG displacement 0.96 cm): n = 1.2-1.25 with N = 66-76 (2.3 %).
+
+    One shape for both chapters does not fit (best common n, N: 10 % and 22 % off), but one
+    exponent does: **n = 1.3**, with chapter 5's band 21 lines (to 5.25 Hz, analytic misfit
+    1.5 %) and chapter 7's 100 lines (to the 25 Hz rig limit, misfit 3.5 %). The defaults
+    are chapter 5's (:data:`THESIS_CH5_ROAD`: C = 4.0666e-5, RMS 18.80 mm at 50 km/h); the
+    full-car scenarios set :data:`THESIS_CH7_ROAD` (C = 4.8788e-6, RMS 7.10 mm). Peaks
+    depend on the seed and were not fitted. The calibration is reproduced by
+    ``fd_bringup/test/test_thesis_inputs.py`` on the batch engine.
     """
 
     mode: str = pfield('zero', 'Road input: zero (rig at rest), four_poster (sinusoid per '
@@ -156,16 +184,23 @@ class RoadParams:
                                       'front(t - T)) or zero (rear held at 0 until t = T)',
                                       choices=('steady', 'zero'))
     # --- pseudo-random multiharmonic road (th. 3.16, 5.12; model-notes N18-N20) ---------------
-    roughness_c: float = pfield(3.89e-6, 'Roughness coefficient C of S(f) = C V^(n-1) f^-n '
-                                '(default gives 1.88 cm RMS at 50 km/h with n = 2, N = 100; '
-                                'not thesis data)', unit='m^(3-n)', lo=0.0, hi=1.0)
-    roughness_n: float = pfield(2.0, 'Exponent n of the road PSD (not thesis data; 2 is '
-                                'usual)', unit='-', lo=0.5, hi=5.0)
+    roughness_c: float = pfield(THESIS_CH5_ROAD['roughness_c'], 'Roughness coefficient C '
+                                'of S(f) = C V^(n-1) f^-n. Calibrated, not thesis data (the '
+                                'OCR lost th. 5.12\'s amplitudes): 4.0666e-5 gives the '
+                                'chapter 5 input RMS 1.88 cm at 50 km/h with n = 1.3, N = 21 '
+                                '(Tables 5.1-5.2); chapter 7\'s 0.71 cm (Table 7.1) is '
+                                '4.8788e-6 with N = 100', unit='m^(3-n)', lo=0.0, hi=1.0)
+    roughness_n: float = pfield(PSEUDO_RANDOM_EXPONENT, 'Exponent n of the road PSD; 1.3 is '
+                                'calibrated to the thesis\'s passive RMS responses (quarter '
+                                'car Tables 5.1-5.2 and 7-DOF car Table 7.1, model-notes §10), '
+                                'not read from the thesis', unit='-', lo=0.5, hi=5.0)
     harmonic_df: float = pfield(0.25, 'Spacing of the pseudo-random harmonics f_i = i df '
                                 '(th. 5.12); the signal period is 1 / df', unit='Hz',
                                 lo=1e-3, hi=10.0)
-    harmonics: int = pfield(100, 'Number N of pseudo-random harmonics (top line N df; 100 '
-                            'puts it at the 25 Hz rig limit; not thesis data)', unit='-',
+    harmonics: int = pfield(THESIS_CH5_ROAD['harmonics'], 'Number N of pseudo-random '
+                            'harmonics, top line N df. Calibrated to the passive results: 21 '
+                            '(to 5.25 Hz) for chapter 5\'s quarter car, 100 (to the 25 Hz '
+                            'rig limit) for chapter 7\'s car; not thesis data', unit='-',
                             lo=1, hi=100000)
     seed: int = pfield(0, 'Seed of the random phases U[-pi, pi] (numpy PCG64)', unit='-',
                        lo=0, hi=2**62)
@@ -190,8 +225,16 @@ class RoadParams:
     # --- bump (th. 5.3, 7.4; model-notes N21) ---------------------------------------------------
     bump_height: float = pfield(0.05, 'Half-sine bump height h (thesis 5 cm)', unit='m',
                                 lo=0.0, hi=1.0)
-    bump_length: float = pfield(0.5, 'Bump length L_b; duration Tb = L_b / V (thesis 0.5 m; '
-                                '0.09 s at 20 km/h)', unit='m', lo=1e-4, hi=100.0)
+    bump_length: float = pfield(0.5, 'Bump length L_b (thesis 0.5 m); its duration follows '
+                                'bump_reading', unit='m', lo=1e-4, hi=100.0)
+    bump_reading: str = pfield('literal', 'Duration of the half-sine bump. literal: "half a '
+                               'sinusoid having a frequency of 11.11 Hz" (§5.3, frequency = '
+                               'V / L_b), Tb = L_b / (2 V) = 0.045 s at 20 km/h; geometric: '
+                               'the half-sine spans the bump length, Tb = L_b / V = 0.09 s. '
+                               'literal is the default because the passive bump peaks match '
+                               'it (quarter car 13.84/-17.53 against Table 5.3\'s '
+                               '13.77/-17.39 m/s^2; geometric gives 10.4/-9.7)',
+                               choices=BUMP_READINGS)
     bump_start: float = pfield(1.0, 'Time at which the listed corners meet the bump', unit='s',
                                lo=0.0, hi=1e6)
     bump_corners: str = pfield('rr', 'Corners that meet the bump at bump_start, e.g. "rr" '
@@ -264,6 +307,14 @@ class RoadParams:
                 return float(max(self.sweep_steps)) if self.sweep_steps else None
             return float(max(self.sweep_f0, self.sweep_f1))
         return None
+
+    @property
+    def bump_duration(self) -> float:
+        """Duration Tb of the half-sine bump [s] under ``bump_reading`` (inf at V = 0)."""
+        if not self.speed > 0.0:
+            return math.inf
+        tb = self.bump_length / self.speed
+        return 0.5 * tb if self.bump_reading == 'literal' else tb
 
     @property
     def rear_delay(self) -> float:

@@ -1,0 +1,158 @@
+"""The shipped thesis scenarios against the thesis's own passive results (model-notes §10).
+
+The passive systems are linear and fully specified by Appendix D, so their responses measure
+the road inputs whose equations the OCR lost: the pseudo-random road (th. 5.12) and the bump
+(§5.3) were calibrated to them, and these tests hold the calibration on the batch engine (the
+same bits as the graph). The targets below are the thesis's printed numbers, not numbers from
+a run of this code. The residual viscous damping of the controlled runs is checked on the
+scenarios' plant matrices.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from fd_plant.core.models import linear_model
+from fd_plant.core.params import (
+    FULL_C_PASSIVE,
+    FULL_C_RESIDUAL,
+    QUARTER_ZETA_PASSIVE,
+    QUARTER_ZETA_RESIDUAL,
+    RESIDUAL_DAMPING_FRACTION,
+)
+
+from fd_bringup import batch
+
+RL, RR = 2, 3
+PERIOD = 4.0          # s, one period 1/df of the pseudo-random road
+RANDOM_RUN = 2 * PERIOD   # the studies' run: one period of run-in, statistics over the next
+
+
+def _rms(x):
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x)))
+
+
+def _run(name, variant='passive', overrides=None, duration=RANDOM_RUN):
+    return batch.simulate(batch.load(name, variant, overrides, duration=duration))
+
+
+def _last_period(run):
+    return np.asarray(run['t']) >= RANDOM_RUN - PERIOD - 1e-9
+
+
+# ------------------------------------------------------------------ pseudo-random roads
+def test_passive_quarter_car_on_the_chapter_5_road():
+    """Tables 5.1-5.2: input RMS 1.88 cm; passive body acceleration 1.59 m/s^2 and working
+    space 1.67 cm RMS (within 5 %)."""
+    run = _run('quarter_car_random_50')
+    m = _last_period(run)
+    assert _rms(run['road'][m, RR]) == pytest.approx(0.0188, rel=0.005)
+    assert _rms(run['cg_acc'][m]) == pytest.approx(1.59, rel=0.05)
+    assert _rms(run['working_space'][m, RR]) == pytest.approx(0.0167, rel=0.05)
+
+
+def test_passive_full_car_on_the_chapter_7_road():
+    """Table 7.1: input RMS 0.71 cm (front wheels; the rear take it 4.229 m / V later);
+    passive CG acceleration 0.78 m/s^2 and CG displacement 0.96 cm RMS (within 10 %)."""
+    run = _run('full_car_random_50')
+    m = _last_period(run)
+    road = np.asarray(run['road'])[m]
+    assert _rms(road[:, 0]) == pytest.approx(0.0071, rel=0.005)
+    assert np.array_equal(road[:, 0], road[:, 1])                    # left = right
+    assert _rms(run['cg_acc'][m]) == pytest.approx(0.78, rel=0.10)
+    assert _rms(run['cg_disp'][m]) == pytest.approx(0.0096, rel=0.10)
+
+
+def test_the_two_chapters_have_their_own_road_levels():
+    qc = batch.load('quarter_car_random_50').nodes['/road']
+    fc = batch.load('full_car_random_50').nodes['/road']
+    assert qc['roughness_n'] == fc['roughness_n']              # one spectral exponent
+    assert qc['harmonic_df'] == fc['harmonic_df'] == 0.25       # th. 5.12, legible
+    assert qc['roughness_c'] != fc['roughness_c']
+
+
+# --------------------------------------------------------------------------- bump
+def _peaks(x):
+    return float(np.max(x)), float(np.min(x))
+
+
+def test_passive_quarter_car_bump_peaks():
+    """Table 5.3, passive: body acceleration peaks 13.77 / -17.39 m/s^2 (within 10 %)."""
+    run = _run('quarter_car_bump_20', duration=3.0)
+    hi, lo = _peaks(run['cg_acc'])
+    assert hi == pytest.approx(13.77, rel=0.10)
+    assert lo == pytest.approx(-17.39, rel=0.10)
+
+
+def test_the_bump_peaks_decide_for_the_literal_reading():
+    """The geometric reading (0.09 s) misses Table 5.3's passive peaks by far more."""
+    lit = _peaks(_run('quarter_car_bump_20', duration=3.0)['cg_acc'])
+    geo = _peaks(_run('quarter_car_bump_20', overrides={'road': {'bump_reading': 'geometric'}},
+                      duration=3.0)['cg_acc'])
+    target = (13.77, -17.39)
+
+    def err(p):
+        return max(abs(a / b - 1.0) for a, b in zip(p, target))
+    assert err(lit) < 0.10 < 0.2 < err(geo)
+
+
+def test_passive_full_car_bump_peaks():
+    """Table 7.2, passive, bump under the rear-right wheel: rear-left 10.87 / -15.18 m/s^2
+    (within 10 %); the rear-right corner, which takes the bump, is within 15 %."""
+    a = np.asarray(_run('full_car_bump_rr_20', duration=3.0)['corner_acc'])
+    rl_hi, rl_lo = _peaks(a[:, RL])
+    assert rl_hi == pytest.approx(10.87, rel=0.10)
+    assert rl_lo == pytest.approx(-15.18, rel=0.10)
+    rr_hi, rr_lo = _peaks(a[:, RR])
+    assert rr_hi == pytest.approx(14.36, rel=0.15)
+    assert rr_lo == pytest.approx(-15.61, rel=0.15)
+
+
+@pytest.mark.xfail(strict=True, reason='rear-right peaks 12.3 / -14.0 m/s^2 against 14.36 / '
+                   '-15.61: 14 % and 10 % low (the geometric reading is further off); they '
+                   'depend on the rear-axle model (J_beta_ax 5.343 kg m^2 as printed, rigid '
+                   'axle, literal a/b), not on the input')
+def test_passive_full_car_bump_rear_right_within_10_percent():
+    a = np.asarray(_run('full_car_bump_rr_20', duration=3.0)['corner_acc'])
+    rr_hi, rr_lo = _peaks(a[:, RR])
+    assert rr_hi == pytest.approx(14.36, rel=0.10)
+    assert rr_lo == pytest.approx(-15.61, rel=0.10)
+
+
+# ------------------------------------------------------- residual viscous damping
+def _wheel_zetas(plant_values):
+    lm = linear_model(batch.plant_model_params(plant_values))
+    lam = np.linalg.eigvals(lm.a)
+    lam = lam[lam.imag > 0.0]
+    return sorted(-v.real / abs(v) for v in lam if abs(v) > 2 * math.pi * 10.0)
+
+
+@pytest.mark.parametrize('name', ['quarter_car_random_50', 'quarter_car_bump_20'])
+def test_quarter_car_scenarios_residual_damping(name):
+    ctrl = batch.load(name).nodes['/plant']
+    pas = batch.load(name, 'passive').nodes['/plant']
+    assert ctrl['quarter_car.zeta'] == pytest.approx(QUARTER_ZETA_RESIDUAL)
+    assert pas['quarter_car.zeta'] == pytest.approx(QUARTER_ZETA_PASSIVE)
+    (zc,), (zp,) = _wheel_zetas(ctrl), _wheel_zetas(pas)
+    assert zc / zp == pytest.approx(RESIDUAL_DAMPING_FRACTION, rel=0.02)
+
+
+@pytest.mark.parametrize('name', ['full_car_random_50', 'full_car_bump_rr_20',
+                                  'full_car_road_sine_2cm', 'full_car_roll_sine_2cm',
+                                  'car_rr_sine_7mm'])
+def test_full_car_scenarios_residual_damping(name):
+    """Every friction corner keeps 0.4 of the passive damper (the quarter car's fraction),
+    every corner without a pad the passive 400 N*s/m."""
+    scn = batch.load(name)
+    c = scn.nodes['/plant']['full_car.c_corner']
+    for j, fqn in enumerate(batch.DRIVE_FQNS):
+        pad = scn.nodes[fqn]['friction_enabled']
+        assert c[j] == pytest.approx(FULL_C_RESIDUAL if pad else FULL_C_PASSIVE), (name, j)
+    pas = batch.load(name, 'passive').nodes['/plant']
+    assert tuple(pas['full_car.c_corner']) == (FULL_C_PASSIVE,) * 4
+    if all(scn.nodes[f]['friction_enabled'] for f in batch.DRIVE_FQNS):
+        c0 = dict(scn.nodes['/plant'], **{'full_car.c_corner': [0.0] * 4})
+        for zc, zp, z0 in zip(_wheel_zetas(scn.nodes['/plant']), _wheel_zetas(pas),
+                              _wheel_zetas(c0)):
+            assert (zc - z0) / (zp - z0) == pytest.approx(RESIDUAL_DAMPING_FRACTION, rel=0.02)

@@ -14,6 +14,7 @@ the thesis does).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -54,6 +55,9 @@ class Ctx:
     quick: bool
     progress: bool
     text: TextIO
+    #: ``{section: {param: value}}`` added to every job's overrides (``--set``); a job's
+    #: own value of the same parameter wins
+    overrides: Mapping[str, Mapping[str, Any]] | None = None
 
 
 # ============================================================================ helpers
@@ -137,8 +141,35 @@ def _f(v: float, nd: int = 3) -> str:
     return 'n/a' if v is None or not math.isfinite(v) else f'{v:.{nd}f}'
 
 
+def _merged(base: Mapping[str, Mapping[str, Any]] | None,
+            own: Mapping[str, Mapping[str, Any]] | None) -> dict[str, dict[str, Any]] | None:
+    if not base:
+        return None if own is None else {k: dict(v) for k, v in own.items()}
+    out = {k: dict(v) for k, v in base.items()}
+    for k, v in (own or {}).items():
+        out.setdefault(k, {}).update(v)
+    return out
+
+
 def _jobs(ctx: Ctx, jobs: Sequence[Job], label: str) -> list[Any]:
+    if ctx.overrides:
+        jobs = [dataclasses.replace(j, overrides=_merged(ctx.overrides, j.overrides))
+                for j in jobs]
     return run_jobs(jobs, ctx.jobs, progress=ctx.progress, label=label)
+
+
+def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``['drive.friction_memory=velocity_sign', ...]`` -> ``{'drive': {...}}`` (values
+    parsed as YAML scalars / lists)."""
+    import yaml
+    out: dict[str, dict[str, Any]] = {}
+    for item in items:
+        key, sep, val = item.partition('=')
+        sec, dot, name = key.strip().partition('.')
+        if not sep or not dot or not name:
+            raise batch.BatchError(f'--set {item!r}: expected SECTION.PARAM=VALUE')
+        out.setdefault(sec, {})[name] = yaml.safe_load(val)
+    return out
 
 
 # ============================================================================ reductions
@@ -684,14 +715,21 @@ STUDIES: dict[str, tuple[Callable[[Ctx], dict[str, Any]], str]] = {
 
 def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
               quick: bool = False, progress: bool = True,
-              text: TextIO | None = None) -> dict[str, Any]:
-    """Run one study; returns its JSON object (tables written to ``text``)."""
+              text: TextIO | None = None,
+              overrides: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
+    """Run one study; returns its JSON object (tables written to ``text``).
+
+    ``overrides`` (``{section: {param: value}}``) are added to every batch job of the
+    studies that run scenarios (quarter car, transmissibility, full car, pilot rig), e.g.
+    ``{'drive': {'friction_memory': 'velocity_sign'}}`` to run one under the other
+    frictional-memory reading; the keys of the result do not change.
+    """
     if name not in STUDIES:
         raise batch.BatchError(f'unknown study {name!r} (studies: {", ".join(STUDIES)})')
     out_dir = out or os.path.join('runs', f'study-{name}')
     os.makedirs(out_dir, exist_ok=True)
     ctx = Ctx(out=out_dir, jobs=jobs, quick=quick, progress=progress,
-              text=sys.stdout if text is None else text)
+              text=sys.stdout if text is None else text, overrides=overrides)
     result = STUDIES[name][0](ctx)
     from fd_bringup.analysis.report import _jsonable
     clean = _jsonable(result)
@@ -713,6 +751,9 @@ def main(argv: list[str]) -> int:
                     help='worker processes (default: all CPUs)')
     ap.add_argument('--quick', action='store_true', help='short variant (for tests)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    ap.add_argument('--set', action='append', default=[], metavar='SECTION.PARAM=VALUE',
+                    help='parameter override for every run of the study (repeatable), e.g. '
+                         'drive.friction_memory=velocity_sign or controller.signal_chain=thesis')
     a = ap.parse_args(argv)
     if a.list or not a.name:
         for k, (_, d) in STUDIES.items():
@@ -720,7 +761,7 @@ def main(argv: list[str]) -> int:
         return 0 if a.list else 2
     text = sys.stderr if a.json else sys.stdout
     res = run_study(a.name, out=a.out, jobs=a.jobs, quick=a.quick,
-                    progress=not a.no_progress, text=text)
+                    progress=not a.no_progress, text=text, overrides=parse_set(a.set))
     out_dir = a.out or os.path.join('runs', f'study-{a.name}')
     print(f'study {a.name}: results in {out_dir}', file=sys.stderr)
     if a.json:

@@ -111,3 +111,31 @@ def test_cli_json_and_list(tmp_path, capsys):
 def test_unknown_study_is_an_error():
     with pytest.raises(Exception, match='unknown study'):
         studies.run_study('nope', quick=True)
+
+
+def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
+    """--set adds an override to every run (a job's own value of the same parameter wins);
+    the JSON keys stay those of the study."""
+    assert studies.parse_set(['drive.friction_memory=velocity_sign',
+                              'plant.full_car.c_corner=[1, 2, 3, 4]']) == {
+        'drive': {'friction_memory': 'velocity_sign'},
+        'plant': {'full_car.c_corner': [1, 2, 3, 4]}}
+    with pytest.raises(Exception, match='SECTION.PARAM=VALUE'):
+        studies.parse_set(['friction_memory=velocity_sign'])
+    seen = []
+    real = studies.run_jobs
+
+    def spy(jobs, *a, **kw):
+        seen.extend(jobs)
+        return real(jobs, *a, **kw)
+    monkeypatch.setattr(studies, 'run_jobs', spy)
+    text = io.StringIO()
+    res = studies.run_study('pilot-rig', out=str(tmp_path / 'p'), jobs=1, quick=True,
+                            progress=False, text=text,
+                            overrides={'drive': {'friction_memory': 'velocity_sign',
+                                                 'leakage': True}})
+    assert set(res) == {'freq_hz', 'passive', 'balance_logic', 'b_sweep'}
+    assert seen and all(j.overrides['drive']['friction_memory'] == 'velocity_sign'
+                        for j in seen)
+    # the pilot rig's own drive setting wins over the study-wide one
+    assert all(j.overrides['drive']['leakage'] is False for j in seen)

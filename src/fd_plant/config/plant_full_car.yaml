@@ -14,7 +14,8 @@ plant:
       k1: 22000.0                       # [N/m]
       k2: 19000.0                       # [N/m]
       k0: 148000.0                      # [N/m]
-      c_corner: [400.0, 400.0, 400.0, 400.0]  # [N*s/m]
+      # [N*s/m] passive 400; a friction corner keeps 160 (0.4 x 400: orion_literal_controlled)
+      c_corner: [400.0, 400.0, 400.0, 400.0]
       c0: 20.0                          # [N*s/m]
       a: 1.025                          # [m]
       b: 3.204                          # [m]

@@ -1,4 +1,5 @@
-# Quarter car, Appendix D values (zeta 0.25 passive; 0.1 for the controlled runs of §4.4).
+# Quarter car, Appendix D values (zeta 0.25 passive; 0.1 = 0.4 x 0.25 at a friction corner,
+# the residual viscous damping of §4.4).
 # Parameters are <group>.<field>; units in the comments (SI).
 plant:
   ros__parameters:

@@ -8,14 +8,25 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>fd_msgs</exec_depend>
   <exec_depend>fd_common</exec_depend>
   <exec_depend>fd_road</exec_depend>
   <exec_depend>fd_plant</exec_depend>
   <exec_depend>fd_drive</exec_depend>
   <exec_depend>fd_controller</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- optional: the compiled kernels; without it the same code runs as plain Python -->
+  <exec_depend>python3-numba</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

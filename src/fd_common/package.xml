@@ -8,11 +8,12 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>fd_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
+  <!-- optional: the compiled kernels; without it the same code runs as plain Python -->
+  <exec_depend>python3-numba</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -11,7 +11,9 @@
   <exec_depend>fd_msgs</exec_depend>
   <exec_depend>fd_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
+  <!-- optional: the compiled kernels; without it the same code runs as plain Python -->
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

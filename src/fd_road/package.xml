@@ -10,8 +10,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>fd_msgs</exec_depend>
   <exec_depend>fd_common</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

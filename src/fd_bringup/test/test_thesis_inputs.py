@@ -156,3 +156,15 @@ def test_full_car_scenarios_residual_damping(name):
         for zc, zp, z0 in zip(_wheel_zetas(scn.nodes['/plant']), _wheel_zetas(pas),
                               _wheel_zetas(c0)):
             assert (zc - z0) / (zp - z0) == pytest.approx(RESIDUAL_DAMPING_FRACTION, rel=0.02)
+
+
+# --------------------------------------------------------------------------- supply
+@pytest.mark.parametrize('supply', ['per_node', 'shared'])
+def test_supply_holds_the_cracking_pressure_in_a_controlled_run(supply):
+    """§4.2.2's relief valve always open, also with one pump for four valves (§7.2)."""
+    scn = batch.load('full_car_random_50', duration=0.6)
+    pc = scn.nodes['/rr/drive']['cracking_pressure']
+    run = batch.simulate(scn, supply=supply)
+    ps = np.asarray(run['supply_pressure'])
+    assert np.all(np.abs(ps - pc) <= 1e5)
+    assert np.any(np.asarray(run['normal_force']) > 0.0)

@@ -17,9 +17,10 @@ own pump (per-corner supply): the relief flow closes the flow balance
 ``Qp = Q1 + max(Ps - Pc, 0)/krv`` with ``Q1 = g(z)*sqrt(Ps - PT)``, solved in closed form. When
 the valve draws less than the pump it is ``Pc + krv*(Qp - Q1)``; when the valve alone takes
 more than ``Qp`` at ``Pc`` the relief shuts and Ps falls to ``PT + (Qp/g)^2`` (with the
-Appendix D values this happens mid-stroke: Ps(z=0) ≈ 18.6 bar). With ``ideal_supply`` it is
-the cracking pressure. Pass ``ps`` (for example a measured or shared-supply pressure) to
-override it; the inverse then uses the closed form N41 (no leakage) or a table.
+Appendix D values this happens mid-stroke: Ps(z=0) ≈ 18.6 bar). With ``ideal_supply`` (the
+default, the thesis's assumption of §4.2.2) it is the cracking pressure. Pass ``ps`` (for
+example a measured or shared-supply pressure) to override it; the inverse then uses the
+closed form N41 (no leakage) or a table.
 
 Everything accepts numpy arrays (any shape) and returns arrays of that shape; scalars in give
 Python floats out.

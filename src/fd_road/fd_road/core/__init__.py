@@ -38,7 +38,8 @@ from .spectra import (
 )
 
 __all__ = [
-    'BUMP_READINGS', 'PSEUDO_RANDOM_EXPONENT', 'THESIS_CH5_ROAD', 'THESIS_CH7_ROAD', 'CORNERS', 'ISO8608_GD0', 'ISO8608_N0', 'ISO_CLASSES', 'MODES', 'PATTERNS', 'PATTERN_SIGNS',
+    'BUMP_READINGS', 'PSEUDO_RANDOM_EXPONENT', 'THESIS_CH5_ROAD', 'THESIS_CH7_ROAD',
+    'CORNERS', 'ISO8608_GD0', 'ISO8608_N0', 'ISO_CLASSES', 'MODES', 'PATTERNS', 'PATTERN_SIGNS',
     'SPEED_20KMH', 'SPEED_50KMH', 'WHEELBASE_LITERAL', 'HarmonicLines', 'Profile', 'RoadError',
     'RoadModel', 'RoadParams', 'describe', 'iso8608_lines', 'iso8608_psd', 'iso8608_rms',
     'iso8608_spatial_psd', 'load_profile', 'parse_corners', 'pattern_signs',

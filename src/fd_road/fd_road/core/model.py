@@ -30,8 +30,8 @@ iso8608
 bump
     Half-sine ``h sin(pi tau / Tb)``, ``0 <= tau <= Tb``, on the listed corners;
     ``Tb = L_b / (2 V)`` under ``bump_reading`` literal (§5.3: half a sinusoid of frequency
-    V / L_b), ``Tb = L_b / V`` under geometric (N21); with ``bump_follow`` the rear wheel behind a listed front corner meets it
-    T later.
+    V / L_b), ``Tb = L_b / V`` under geometric (N21); with ``bump_follow`` the rear wheel
+    behind a listed front corner meets it T later.
 csv
     Linear interpolation of a CSV profile (see :mod:`.profile`).
 

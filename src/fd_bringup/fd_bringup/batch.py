@@ -63,8 +63,9 @@ substeps, pad history, coulomb/stribeck law) and :class:`~fd_plant.core.Plant`
 batch run stays bit-identical to the graph. Runs the compiled loop does not cover take the
 Python loop, which steps the core objects one exchange step at a time exactly as the nodes
 do (same bits): runtime fault events (``faults``), ``supply='shared'``, the plant's ``rk4``
-integrator, and pads with velocity memory (``friction_memory`` velocity_sign / both) or the
-seven_parameter law; ``simulate(..., fast=False)`` forces it.
+integrator and unilateral tyre (``tyre_model``), and pads with velocity memory
+(``friction_memory`` velocity_sign / both) or the seven_parameter law;
+``simulate(..., fast=False)`` forces it.
 
 Speed (:func:`bench_batch`, one core of the 2-core development machine, 500 Hz exchange,
 100 Hz controller, 20 drive substeps per step): 162-172x real time for the full car with four
@@ -411,12 +412,12 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         return ControllerExtras(**kw)
 
     compiled = (fast is not False and shared is None and not events
-                and plant.params.integrator != 'rk4'
+                and plant.params.integrator != 'rk4' and not plant.unilateral
                 and all(drives[j] is not None and drives[j].pad.compiled for j in active))
     if fast and not compiled:
         raise BatchError('fast: this run needs the Python step loop (runtime fault events, '
-                         "supply='shared', the rk4 integrator, or a seven_parameter / "
-                         'velocity_sign pad)')
+                         "supply='shared', the rk4 integrator, the unilateral tyre, or a "
+                         'seven_parameter / velocity_sign pad)')
     if compiled:
         # ---- compiled loop: one call of batch_kernel.run_steps per controller period ----
         f_pl, cd_pl, v_pl, tmp_pl, sub_pl = plant.kernel_buffers(dt_plant)
@@ -646,6 +647,11 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         'friction_enabled': fric, 'ks': ks, 'engine': 'batch',
         'loop': 'compiled' if compiled else 'python',
         'mu': [p.mu for p in dparams],
+        # static tyre loads [N] (None: no tyre) for the lift-off count of the metrics
+        'static_tyre_load': [float(w) if math.isfinite(w) else None
+                             for w in plant.static_tyre_load],
+        'tyre_model': str(getattr(plant.params, 'tyre_model', 'linear')),
+        'liftoff_steps': plant.liftoff_steps.tolist(),
     }
     return run
 

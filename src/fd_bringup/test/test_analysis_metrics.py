@@ -210,3 +210,19 @@ def test_comfort_metrics_partial_and_quarter_car():
     assert set(mt.comfort_metrics(t, {})) == {'duration', 'fs'}
     with pytest.raises(AnalysisError, match='working_space'):
         mt.comfort_metrics(t, {'working_space': np.zeros((t.size, 3))})
+
+
+def test_liftoff_count_and_fraction_of_a_sinusoidal_tyre_force():
+    """Ft = A sin(2 pi f t) with A = 2 W: the dynamic force exceeds the static load W for
+    (pi - 2 asin(W/A))/(2 pi) = 1/3 of the time, once per cycle."""
+    fs, f, w = 1000.0, 2.0, 1500.0
+    t = np.arange(0, 5.0, 1 / fs)
+    ft = np.zeros((t.size, 4))
+    ft[:, 3] = 2 * w * np.sin(2 * np.pi * f * t)
+    ft[:, 2] = 0.5 * w * np.sin(2 * np.pi * f * t)        # never lifts
+    m = mt.comfort_metrics(t, {'tyre_force': ft}, static_tyre_load=[None, None, w, w])
+    assert m['liftoff_fraction_rr'] == pytest.approx(1 / 3, abs=2e-3)
+    assert m['liftoff_count_rr'] == 5 * f
+    assert m['liftoff_fraction_rl'] == 0.0 and m['liftoff_count_rl'] == 0.0
+    assert 'liftoff_count_fl' not in m
+    assert 'liftoff_count_rr' not in mt.comfort_metrics(t, {'tyre_force': ft})

@@ -8,7 +8,7 @@ FL, FR, RL, RR; a quarter-car signal may be given as shape (N,) or (N, 1).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 from scipy import integrate
@@ -385,7 +385,9 @@ def _columns(x: np.ndarray, key: str) -> list[tuple[str, np.ndarray]]:
 
 def comfort_metrics(t: np.ndarray, signals: Mapping[str, np.ndarray], *,
                     t_start: float | None = None, t_end: float | None = None,
-                    weighting: str = 'Wk', settle: float = 0.0) -> dict[str, float]:
+                    weighting: str = 'Wk', settle: float = 0.0,
+                    static_tyre_load: Sequence[float | None] | float | None = None
+                    ) -> dict[str, float]:
     """Flat dictionary of SI comfort, handling and energy metrics of one run.
 
     Parameters
@@ -404,6 +406,12 @@ def comfort_metrics(t: np.ndarray, signals: Mapping[str, np.ndarray], *,
         ISO 2631-1 weighting of cg_acc ('Wk' vertical seated).
     settle : float
         Extra time dropped after t_start for the weighted measures only [s].
+    static_tyre_load : float or sequence of 4 (float or None), optional
+        Static compressive load of each tyre [N] (the batch run's
+        ``meta['static_tyre_load']``; None where there is no tyre). With ``tyre_force`` it
+        gives the lift-off counts: the linear tyre of the thesis (model-notes §1) never
+        leaves the road, so a dynamic tyre force above the static load is a tensile contact
+        force, i.e. the wheel would have lifted.
 
     Returns
     -------
@@ -417,6 +425,9 @@ def comfort_metrics(t: np.ndarray, signals: Mapping[str, np.ndarray], *,
         ``max_ws_<c>``, ``min_ws_<c>`` [m]; ``rms_tyre_force_<c>`` [N] (RMS of the dynamic
         part, i.e. about the mean), ``max_tyre_force_<c>``, ``min_tyre_force_<c>`` [N];
         ``rms_pitch``, ``max_pitch``, ``min_pitch``, same for ``roll`` [rad];
+        with ``static_tyre_load``: ``liftoff_fraction_<c>`` [-] (share of the window with
+        the dynamic tyre force above the static load) and ``liftoff_count_<c>`` [-] (number of
+        lift-offs: entries into that state, one already lifted at the window start counts);
         ``hydraulic_energy`` [J] (all corners), ``hydraulic_energy_<c>`` [J],
         ``mean_hydraulic_power`` [W] (all corners).
     """
@@ -464,6 +475,23 @@ def comfort_metrics(t: np.ndarray, signals: Mapping[str, np.ndarray], *,
             x = x[m]
             out['rms_tyre_force' + sfx] = float(rms(x, remove_mean=True))
             out['max_tyre_force' + sfx], out['min_tyre_force' + sfx] = peaks(x)
+        if static_tyre_load is not None:
+            cols = _columns(sig['tyre_force'], 'tyre_force')
+            loads = ([static_tyre_load] * len(cols) if np.isscalar(static_tyre_load)
+                     else list(static_tyre_load))
+            if len(cols) == 1 and len(loads) == 4:     # quarter car given as (N,)
+                finite = [w for w in loads if w is not None and math.isfinite(w)]
+                loads = finite[:1] or [None]
+            if len(loads) != len(cols):
+                raise AnalysisError(f'static_tyre_load: expected {len(cols)} values, got '
+                                    f'{len(loads)}')
+            for (sfx, x), w in zip(cols, loads):
+                if w is None or not math.isfinite(w):
+                    continue
+                lifted = x[m] > w
+                out['liftoff_fraction' + sfx] = float(np.mean(lifted)) if lifted.size else 0.0
+                out['liftoff_count' + sfx] = float(np.count_nonzero(
+                    lifted[1:] & ~lifted[:-1]) + (1 if lifted.size and lifted[0] else 0))
 
     for key in ('pitch', 'roll'):
         if key in sig:

@@ -196,8 +196,10 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
             metrics_by_run[name] = {}
             continue
         try:
-            metrics_by_run[name] = mt.comfort_metrics(run['t'], run, t_start=t_start,
-                                                      t_end=t_end)
+            meta = run.get('meta') if isinstance(run.get('meta'), dict) else {}
+            metrics_by_run[name] = mt.comfort_metrics(
+                run['t'], run, t_start=t_start, t_end=t_end,
+                static_tyre_load=meta.get('static_tyre_load'))
         except AnalysisError as e:
             notes.append(f'run {name!r}: {e}')
             metrics_by_run[name] = {}

@@ -32,6 +32,7 @@ from fd_plant.core.params import (
     flatten_nested,
     group_of,
     params_from_flat,
+    static_tyre_loads,
 )
 from fd_plant.core.plant import Plant, PlantOutputs, discretise, make_plant
 from fd_plant.core.sensor import SensorParams, WorkingSpaceSensor
@@ -41,5 +42,5 @@ __all__ = [
     'output_names', 'p_matrix', 'state_space', 'CORNER_NAMES', 'MODEL_NAMES', 'PRESETS',
     'FullCarParams', 'OneDofParams', 'PlantError', 'QuarterCarParams', 'as_dict',
     'flat_specs', 'flatten_nested', 'group_of', 'params_from_flat', 'Plant', 'PlantOutputs',
-    'discretise', 'make_plant', 'SensorParams', 'WorkingSpaceSensor',
+    'discretise', 'make_plant', 'SensorParams', 'WorkingSpaceSensor', 'static_tyre_loads',
 ]

@@ -51,7 +51,7 @@ __all__ = [
     'PlantError', 'OneDofParams', 'QuarterCarParams', 'FullCarParams', 'PRESETS',
     'MODEL_NAMES', 'CORNER_NAMES', 'flat_specs', 'params_from_flat', 'flatten_nested',
     'group_of', 'RESIDUAL_DAMPING_FRACTION', 'QUARTER_ZETA_PASSIVE', 'QUARTER_ZETA_RESIDUAL',
-    'FULL_C_PASSIVE', 'FULL_C_RESIDUAL',
+    'FULL_C_PASSIVE', 'FULL_C_RESIDUAL', 'TYRE_MODELS', 'GRAVITY', 'static_tyre_loads',
 ]
 
 CORNER_NAMES = ('fl', 'fr', 'rl', 'rr')
@@ -61,6 +61,9 @@ MODEL_NAMES = ('one_dof', 'quarter_car', 'full_car')
 """Model names accepted by :func:`fd_plant.core.make_plant`."""
 
 _INTEGRATORS = ('exact', 'rk4')
+TYRE_MODELS = ('linear', 'unilateral')
+GRAVITY = 9.81
+"""Acceleration of gravity [m/s^2] (static tyre loads of the unilateral tyre)."""
 
 RESIDUAL_DAMPING_FRACTION = 0.4
 """Residual viscous damping kept at a friction corner, as a fraction of the passive damper
@@ -87,6 +90,26 @@ FULL_C_RESIDUAL = RESIDUAL_DAMPING_FRACTION * FULL_C_PASSIVE
 """Residual viscous damping at a friction corner of the 7-DOF model, 160 N*s/m."""
 
 
+def static_tyre_loads(params: Any) -> tuple[float, float, float, float]:
+    """Static compressive load of each tyre fl, fr, rl, rr [N] (inf where there is no tyre).
+
+    Quarter car: ``(m1 + m2)*g`` at its corner. 7-DOF car: the body weight split by the lever
+    arms (moments about the CG: front axle ``m*g*b/(a+b)``, rear ``m*g*a/(a+b)``), halved
+    per side, plus the front wheel mass or half the rear axle mass. The 1-DOF rig has none.
+    """
+    inf = math.inf
+    if isinstance(params, QuarterCarParams):
+        out = [inf] * 4
+        out[params.corner] = (params.m1 + params.m2) * GRAVITY
+        return tuple(out)
+    if isinstance(params, FullCarParams):
+        ab = params.a + params.b
+        front = 0.5 * params.m * GRAVITY * params.b / ab + params.m1 * GRAVITY
+        rear = 0.5 * params.m * GRAVITY * params.a / ab + 0.5 * params.m2 * GRAVITY
+        return (front, front, rear, rear)
+    return (inf,) * 4
+
+
 class PlantError(FdError):
     """An error of the plant package (bad model name, bad step size, bad state shape...)."""
 
@@ -99,12 +122,21 @@ def _positive(obj: Any, *names: str) -> None:
 
 
 def _common_check(obj: Any) -> None:
+    tyre = getattr(obj, 'tyre_model', 'linear')
+    if tyre not in TYRE_MODELS:
+        raise ParameterError(f'tyre_model: {tyre!r} is not one of linear, unilateral')
     if obj.integrator not in _INTEGRATORS:
         raise ParameterError(f'integrator: {obj.integrator!r} is not one of exact, rk4')
     if obj.substeps < 1:
         raise ParameterError(f'substeps: {obj.substeps!r} must be >= 1')
 
 
+_TYRE_DOC = ('tyre contact: linear = the thesis\'s bilateral tyre spring (the model is '
+             'linear, model-notes §1: the tyre never leaves the road; a dynamic tyre force '
+             'above the static load is then a tensile contact force, counted as lift-off in '
+             'the metrics); unilateral = the contact force max(0, static load - dynamic tyre '
+             'force) (a lifted wheel is in free flight; the road seen by the tyre follows the '
+             'wheel while it is lifted; runs in the Python step loop of the batch engine)')
 _SUBSTEPS_DOC = ('integration sub-steps per exchange period; with integrator=exact the result '
                  'is the same for any value (kept for API symmetry with other plants)')
 _INTEGRATOR_DOC = ('exact: zero/first-order-hold matrix-exponential discretisation; '
@@ -164,6 +196,7 @@ class QuarterCarParams:
                        unit='N*s/m', lo=0.0)
     corner: int = pfield(3, 'index of the corner (0 fl, 1 fr, 2 rl, 3 rr) the quarter car '
                          'occupies in the 4-arrays; other corners read 0', lo=0, hi=3)
+    tyre_model: str = pfield('linear', _TYRE_DOC, choices=TYRE_MODELS)
     substeps: int = pfield(1, _SUBSTEPS_DOC, lo=1, hi=1000)
     integrator: str = pfield('exact', _INTEGRATOR_DOC, choices=_INTEGRATORS)
 
@@ -218,6 +251,7 @@ class FullCarParams:
     wheelbase_for_delay: float = pfield(4.229, 'front-to-rear distance used for the road '
                                         'delay T = L/V (not used by the plant itself)',
                                         unit='m', lo=0.0)
+    tyre_model: str = pfield('linear', _TYRE_DOC, choices=TYRE_MODELS)
     substeps: int = pfield(1, _SUBSTEPS_DOC, lo=1, hi=1000)
     integrator: str = pfield('exact', _INTEGRATOR_DOC, choices=_INTEGRATORS)
 

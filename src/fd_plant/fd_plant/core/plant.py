@@ -24,6 +24,18 @@ piecewise linear at the exchange instants the result is exact for any dt. Output
 (accelerations included) are evaluated at the end of the period with the held inputs:
 road ``z0 + z0_dot dt``, rate ``z0_dot`` and force ``fd``.
 
+Unilateral tyre
+---------------
+``tyre_model: unilateral`` keeps the linear system and replaces the road seen by a tyre that
+would pull on the road: if at the start of a period the dynamic tyre force
+``kt (z_u - z0) + c0 (z_u_dot - z0_dot)`` exceeds the tyre's static load W
+(:func:`~fd_plant.core.params.static_tyre_loads`), the period is run with the road
+``z_u - W/kt`` and the rate ``z_u_dot``, for which the contact force (static load minus
+dynamic force) is exactly zero: the wheel flies, its tyre unloaded, until the road catches
+up. The switch is decided once per period (explicit, like the held damper force).
+:attr:`Plant.liftoff_steps` counts the periods each tyre spent lifted. The compiled batch
+loop does not cover it (the batch engine steps this object instead).
+
 See :mod:`fd_plant.core.models` for the state, input and force sign conventions.
 """
 
@@ -43,6 +55,7 @@ from fd_plant.core.params import (
     PlantError,
     QuarterCarParams,
     group_of,
+    static_tyre_loads,
 )
 
 __all__ = ['Plant', 'PlantOutputs', 'make_plant', 'discretise']
@@ -174,6 +187,18 @@ class Plant:
         self._dt = -1.0
         self._f = np.zeros((nx + 4, nx + N_INPUTS))
         self._mass_diag = np.diag(self.model.mass).copy()
+        # unilateral tyre: static loads, unsprung maps and tyre constants per corner
+        self.unilateral = getattr(params, 'tyre_model', 'linear') == 'unilateral'
+        self.static_tyre_load = np.array(static_tyre_loads(params), dtype=float)
+        n = self.n_q
+        self._u_q = self.model.c[sl['unsprung_disp'], :n].copy()
+        tf = self.model.c[sl['tyre_force'], :n]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            rows = np.abs(self._u_q).sum(axis=1)
+            self._kt = np.where(rows > 0.0, np.abs(tf).sum(axis=1) / rows, 0.0)
+        self._c0 = float(getattr(params, 'c0', 0.0))
+        #: exchange periods each tyre spent lifted (tyre_model unilateral)
+        self.liftoff_steps = np.zeros(4, dtype=np.int64)
         self.time = 0.0
         # load the compiled kernels now (numba compiles or loads them on the first call),
         # not at a node's first step; no effect on the state
@@ -205,6 +230,7 @@ class Plant:
         if z0 is not None:
             v[nx:nx + 4] = z0
         self.time = float(time)
+        self.liftoff_steps[:] = 0
 
     @property
     def state(self) -> np.ndarray:
@@ -258,12 +284,31 @@ class Plant:
         v[nx:nx + 4] = z0
         v[nx + 4:nx + 8] = z0_dot
         v[nx + 8:] = fd
+        if self.unilateral:
+            self._lift_off()
         if self._rk4:
             for _ in range(self._substeps):
                 self._rk4_step(dt / self._substeps)
         else:
             kernel.advance(self._f, v, self._tmp, self._substeps)
         self.time += dt
+
+    def _lift_off(self) -> None:
+        """Unilateral tyre: replace the road input of lifted tyres (module docstring)."""
+        v = self._v
+        n, nx = self.n_q, self.n_x
+        zu = self._u_q @ v[:n]
+        zud = self._u_q @ v[n:nx]
+        for j in range(4):
+            kt = self._kt[j]
+            w = self.static_tyre_load[j]
+            if kt <= 0.0 or not np.isfinite(w):
+                continue
+            dyn = kt * (zu[j] - v[nx + j]) + self._c0 * (zud[j] - v[nx + 4 + j])
+            if dyn > w:
+                v[nx + j] = zu[j] - w / kt
+                v[nx + 4 + j] = zud[j]
+                self.liftoff_steps[j] += 1
 
     def kernel_buffers(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                    np.ndarray, int]:
@@ -278,6 +323,9 @@ class Plant:
         """
         if self._rk4:
             raise PlantError('kernel_buffers: the rk4 integrator has no transition matrix')
+        if self.unilateral:
+            raise PlantError('kernel_buffers: the unilateral tyre switches its road input in '
+                             'step(), which the compiled step does not do')
         if dt != self._dt:
             self._prepare(dt)
         return self._f, self._cd, self._v, self._tmp, self._substeps

@@ -71,7 +71,7 @@ def test_bad_scenario_and_bad_yaml_are_one_line_errors(tmp_path):
 def test_run_records_a_bag_that_regresses_and_reports(tmp_path):
     """The user's path: fdsim run (lockstep, recorded) → fdsim regress → fdsim report."""
     out = _run('run', '--scenario', 'quarter_car_bump_20', '--duration', '1.0', '--out',
-               str(tmp_path / 'r'), timeout=300)
+               str(tmp_path / 'r'), '--private-domain', timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     bag = tmp_path / 'r' / 'bag'
     assert (bag / 'metadata.yaml').exists() and (bag / 'run_metadata.json').exists()
@@ -116,3 +116,75 @@ def test_bench_summary_of_a_window_that_was_not_measured():
     assert fig['realtime_cpu_cores'] == pytest.approx(0.3)
     assert fig['realtime_min_rate_ratio'] is None
     assert '/plant' in fig['realtime_unmeasured'] and '/road' in fig['realtime_unmeasured']
+
+
+@pytest.mark.graph
+def test_emitted_ros2_run_script_runs_the_same_graph(tmp_path, domain):
+    """`fdsim run --emit DIR`: the rcl parameter files and a `ros2 run` script (here the
+    same executables from the ament prefix path: no ros2 CLI) that runs the lockstep graph
+    to its end and records it."""
+    from fd_bringup.bagio import load_run_arrays
+    from fd_bringup.procs import ros_env
+    out = _run('run', '--scenario', 'quarter_car_bump_20', '--duration', '0.5', '--emit',
+               str(tmp_path / 'e'))
+    assert out.returncode == 0, out.stderr[-2000:]
+    script = tmp_path / 'e' / 'run_graph.sh'
+    files = sorted(p.name for p in (tmp_path / 'e' / 'params').glob('*.yaml'))
+    assert 'rr_drive.yaml' in files and 'lockstep_master.yaml' in files and \
+        'recorder.yaml' in files
+    env = ros_env(domain)
+    env.pop('ROS2_CLI', None)
+    run = subprocess.run(['bash', str(script)], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env={**env, 'PATH': env['PATH']})
+    assert run.returncode == 0, (run.stdout[-1500:], run.stderr[-1500:])
+    arrays = load_run_arrays(tmp_path / 'e' / 'bag')
+    assert arrays['t'][0] == 0.0 and arrays['t'][-1] >= 0.5 - 1e-9
+
+
+_ATTACH = """
+import sys, time, rclpy
+from rclpy.node import Node
+from fd_msgs.msg import WorkingSpace
+rclpy.init()
+node = Node('fd_attach_check')
+got = []
+node.create_subscription(WorkingSpace, '/plant/working_space', got.append, 10)
+names = set()
+want = {'/road', '/plant', '/controller', '/fl/drive', '/fr/drive', '/rl/drive', '/rr/drive'}
+while not got or not want <= names:      # bounded by the test's timeout
+    rclpy.spin_once(node, timeout_sec=0.1)
+    names = {ns.rstrip('/') + '/' + n for n, ns in node.get_node_names_and_namespaces()}
+print(' '.join(sorted(names)))
+print('step', got[0].step, flush=True)
+node.destroy_node()
+rclpy.try_shutdown()
+"""
+
+
+@pytest.mark.graph
+def test_a_realtime_run_is_visible_in_the_exported_domain(tmp_path):
+    """`fdsim run` runs in the exported ROS_DOMAIN_ID: a separate process in that domain
+    (as `ros2 node list` / `ros2 topic echo` would be) sees the nodes and a message."""
+    import signal
+    import sys
+
+    from fd_bringup import procs
+    d = procs.allocate_domain()
+    procs.release_domain(d)          # the run claims it for itself
+    env = procs.ros_env(d)
+    run = subprocess.Popen([FDSIM, 'run', '--mode', 'realtime', '--duration', '600',
+                            '--no-record', '--out', str(tmp_path / 'rt')], cwd=REPO, env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    try:
+        probe = subprocess.run([sys.executable, '-c', _ATTACH], env=env, capture_output=True,
+                               text=True, timeout=300)
+        assert probe.returncode == 0, probe.stderr[-1500:]
+        names, step = probe.stdout.strip().splitlines()[-2:]
+        assert {'/road', '/plant', '/controller', '/fl/drive', '/rr/drive'} <= set(
+            names.split()), names
+        assert step.startswith('step ')
+    finally:
+        os.killpg(run.pid, signal.SIGINT)
+        _, err = run.communicate(timeout=120)
+    assert f'ROS_DOMAIN_ID={d}' in err

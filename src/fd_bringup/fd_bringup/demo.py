@@ -13,7 +13,13 @@ from pathlib import Path
 
 from fd_bringup import procs
 from fd_bringup.cli import parser
-from fd_bringup.run_cmd import DEFAULT_SCENARIO, run_one
+from fd_bringup.run_cmd import (
+    DEFAULT_SCENARIO,
+    add_domain_options,
+    domain_from_args,
+    run_one,
+    tty_progress,
+)
 from fd_bringup.scenario import load_scenario
 
 
@@ -23,12 +29,15 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--duration', type=float, default=None, help='simulated time per run [s]')
     ap.add_argument('--process-model', choices=('per-node', 'composed'), default='per-node')
     ap.add_argument('--out', default=None, help='demo directory (default runs/demo-<time>)')
+    add_domain_options(ap)
     args = ap.parse_args(argv)
 
     from fd_bringup.analysis.report import comparison_table, write_report
     from fd_bringup.bagio import load_run_arrays
 
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('demo-%Y%m%d-%H%M%S')
+    domain = domain_from_args(args, 'fdsim demo')
+    show = tty_progress()
     runs = {}
     labels = {'default': 'semi_active', 'passive': 'passive'}
     for variant in ('passive', 'default'):
@@ -36,7 +45,9 @@ def main(argv: list[str]) -> int:
         print(f'fdsim demo: {scn.name} ({labels[variant]}): {scn.description}; '
               f'{scn.duration:g} s simulated, lockstep, {args.process_model}', file=sys.stderr)
         res = run_one(scn, mode='lockstep', process_model=args.process_model,
-                      out_dir=out / labels[variant])
+                      out_dir=out / labels[variant], domain=domain, progress=show)
+        if show is not None:
+            sys.stderr.write('\n')
         print(f'fdsim demo:   {res.wall_time:.1f} s wall ({res.rtf:.2f}x real time), '
               f'bag {res.bag}', file=sys.stderr)
         runs[labels[variant]] = load_run_arrays(res.bag)

@@ -27,7 +27,7 @@ from typing import Any
 import yaml
 from fd_common.lockstep import decimation
 from fd_common.schema import FdError
-from fd_common.startup import READY_DIR_ENV, ready_file
+from fd_common.startup import READY_DIR_ENV, read_progress, ready_file
 
 from fd_bringup import procs
 from fd_bringup.scenario import NODES, Scenario, nest
@@ -152,12 +152,16 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
               on_started: Callable[[dict[str, procs.NodeProcess]], None] | None = None,
               ready_extra: str = '',
               extra_ros_args: dict[str, list[str]] | None = None,
-              startup_timeout: float = 60.0) -> RunResult:
+              startup_timeout: float = 60.0,
+              progress: Callable[[float, float, float], None] | None = None) -> RunResult:
     """Run one scenario through the ROS graph; see the module docstring.
 
     Start-up is waited for as long as it makes progress (:class:`StartupWatch`): every
     node marks itself up (:mod:`fd_common.startup`), and a realtime run's ``duration`` and
     the ``wall_timeout`` count from the moment they all are.
+
+    ``progress(sim_time, duration, wall)`` is called about once a second while the run goes
+    (lockstep: the master's simulated time; realtime: the time since every node was up).
 
     ``ready_extra`` adds ``topic:publishers:subscribers`` conditions to the lockstep start
     (observers in other processes that must see the run from t_0): ``s`` subscribers on top
@@ -216,6 +220,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
         finisher = 'composed' if process_model == 'composed' else '/lockstep_master'
         startup = StartupWatch(running, ready_dir, startup_timeout)
         t_start = None      # every node up: a realtime run's duration counts from here
+        t_progress = 0.0
         while True:
             time.sleep(0.05)
             for name, p in running.items():
@@ -235,6 +240,11 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                     continue
                 if mode == 'realtime' and now - t_start >= scn.duration:
                     break
+                if progress is not None and now - t_progress >= 1.0:
+                    t_progress = now
+                    done = (read_progress(ready_dir) or (0.0, scn.duration))[0] \
+                        if mode == 'lockstep' else now - t_start
+                    progress(done, scn.duration, now - t_start)
                 if now - t_start > wall_timeout:
                     raise GraphError(f'run did not finish within {wall_timeout:.0f} s wall '
                                      'time after start-up (a node hung?)')

@@ -42,6 +42,7 @@ from fd_common.node import (
     stream_qos,
 )
 from fd_common.schema import ParameterError, ParamSpec
+from fd_common.startup import write_progress
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
@@ -205,6 +206,7 @@ class LockstepMaster(FdNode):
         if self.done or self.finished:
             return
         now = time.monotonic()
+        write_progress(self.step * self.exchange_dt_ns * 1e-9, self.values['duration'])
         plant, ack, since = self._progress
         if (self.plant_step, self.ack) != (plant, ack):
             self._progress = (self.plant_step, self.ack, now)

@@ -82,6 +82,22 @@ def allocate_domain(lo: int = PRIVATE_DOMAINS.start, hi: int = PRIVATE_DOMAINS.s
     raise LaunchError(f'no free ROS_DOMAIN_ID in {lo}..{hi}')
 
 
+def claim_domain(d: int) -> None:
+    """Hold domain ``d`` (a user's, e.g. the exported one) for the life of this process, so
+    that no private allocation and no second ``fdsim run`` uses it at the same time."""
+    if d in _held_locks:
+        return
+    lockdir = Path(os.environ.get('FD_LOCK_DIR', '/tmp'))
+    fd = os.open(lockdir / f'fd-ros-domain-{d}.lock', os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise LaunchError(f'ROS_DOMAIN_ID {d} is in use by another fdsim run or test on this '
+                          'machine: wait for it, pass --domain N, or --private-domain') from None
+    _held_locks[d] = fd
+
+
 def release_domain(d: int) -> None:
     fd = _held_locks.pop(d, None)
     if fd is not None:

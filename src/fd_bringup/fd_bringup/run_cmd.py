@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -48,7 +49,9 @@ def recorder_params(out_dir: Path, meta: dict[str, Any], storage: str = 'mcap') 
 
 
 def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, record: bool = True,
-            storage: str = 'mcap', log=print) -> RunResult:
+            storage: str = 'mcap', log=print, domain: int | None = None,
+            progress=None) -> RunResult:
+    """Run ``scn`` (recorded unless ``record`` is false) in ``domain`` (None: a private one)."""
     meta = run_metadata(scn, mode, process_model)
     rec = recorder_params(out_dir, meta, storage) if record else None
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -57,10 +60,62 @@ def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, reco
         # the scenario schedules faults: inject them and write the fault report
         from fd_bringup.faults import run_with_faults
         res, _report = run_with_faults(scn, mode=mode, process_model=process_model,
-                                       out_dir=out_dir, record=rec, log=log)
+                                       out_dir=out_dir, record=rec, log=log, domain=domain)
         return res
     return run_graph(scn, mode=mode, process_model=process_model, out_dir=out_dir, record=rec,
-                     log=log)
+                     log=log, domain=domain, progress=progress)
+
+
+def user_domain(requested: int | None) -> int:
+    """The domain a user's run goes to: ``requested``, else the exported ``ROS_DOMAIN_ID``
+    (what ``fdsim env`` sets, so that the user's ROS tools see the run), else 0."""
+    if requested is None:
+        text = os.environ.get('ROS_DOMAIN_ID', '') or '0'
+        try:
+            requested = int(text)
+        except ValueError:
+            raise procs.LaunchError(f'ROS_DOMAIN_ID={text!r} is not a whole number') from None
+    if not 0 <= requested <= 232:
+        raise procs.LaunchError(f'domain {requested} is not a ROS domain (0-232)')
+    return requested
+
+
+def add_domain_options(ap) -> None:
+    """``--domain N`` / ``--private-domain`` of the commands that run a graph."""
+    dom = ap.add_mutually_exclusive_group()
+    dom.add_argument('--domain', type=int, default=None, metavar='N',
+                     help='ROS_DOMAIN_ID of the run (default: the exported one, which '
+                     '`eval "$(ros2_ws/fdsim env)"` sets, so ROS tools in such a shell see '
+                     'the run)')
+    dom.add_argument('--private-domain', action='store_true',
+                     help='run in a free private domain (1-101) that no other tool joins')
+
+
+def domain_from_args(args, who: str) -> int | None:
+    """The domain :func:`add_domain_options` asked for, held for this process (None: a
+    private one per run); says on stderr where the run is and how to attach to it."""
+    if args.private_domain:
+        print(f'{who}: in a private ROS domain', file=sys.stderr)
+        return None
+    domain = user_domain(args.domain)
+    procs.claim_domain(domain)
+    print(f'{who}: ROS_DOMAIN_ID={domain}; attach from another shell with: '
+          f'export ROS_DOMAIN_ID={domain}; eval "$(ros2_ws/fdsim env)"; ros2 topic list',
+          file=sys.stderr)
+    return domain
+
+
+def tty_progress(stream=sys.stderr):
+    """A one-line progress display (simulated time, real-time factor) on a terminal; None
+    (no display) when ``stream`` is not one."""
+    if not stream.isatty():
+        return None
+
+    def show(done: float, duration: float, wall: float) -> None:
+        rtf = done / wall if wall > 0 else 0.0
+        stream.write(f'\r  sim {done:7.2f} / {duration:g} s  ({rtf:5.2f}x real time)  ')
+        stream.flush()
+    return show
 
 
 def main(argv: list[str]) -> int:
@@ -78,6 +133,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--seed', type=int, default=None)
     ap.add_argument('--no-record', action='store_true', help='do not start the recorder')
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    add_domain_options(ap)
+    ap.add_argument('--emit', metavar='DIR', default=None,
+                    help='write the resolved parameter file of every node and a script of '
+                    '`ros2 run` lines that starts the same graph to DIR, then exit')
     args = ap.parse_args(argv)
     if args.list:
         for name, desc, variants in list_scenarios():
@@ -85,12 +144,27 @@ def main(argv: list[str]) -> int:
         return 0
     scn = load_scenario(args.scenario, variant=args.variant, params_file=args.params,
                         seed=args.seed, duration=args.duration, mode=args.mode)
+    if args.emit:
+        from fd_bringup.emit import emit_graph
+        script = emit_graph(scn, Path(args.emit), mode=args.mode,
+                            record=None if args.no_record else {})
+        print(f'fdsim run: wrote the parameter files and {script} (run it with bash)')
+        return 0
     stamp = time.strftime('%Y%m%d-%H%M%S')
     out = Path(args.out) if args.out else procs.REPO / 'runs' / f'{scn.name}-{scn.variant}-{stamp}'
+    domain = domain_from_args(args, 'fdsim run')
     print(f'fdsim run: {scn.name} ({scn.variant}), {scn.duration:g} s, {args.mode}, '
           f'{args.process_model} -> {out}', file=sys.stderr)
-    res = run_one(scn, mode=args.mode, process_model=args.process_model, out_dir=out,
-                  record=not args.no_record, storage=args.storage)
+    show = tty_progress()
+    try:
+        res = run_one(scn, mode=args.mode, process_model=args.process_model, out_dir=out,
+                      record=not args.no_record, storage=args.storage, domain=domain,
+                      progress=show)
+    finally:
+        if show is not None:
+            sys.stderr.write('\n')
+        if domain is not None:
+            procs.release_domain(domain)
     print(f'fdsim run: done in {res.wall_time:.1f} s wall ({res.rtf:.2f}x real time); '
           f'run directory {out}')
     return 0

@@ -29,3 +29,31 @@ def mark_ready(name: str) -> None:
             open(ready_file(d, name), 'w').close()
         except OSError as e:  # pragma: no cover - the bring-up then waits and says so
             print(f'warning: {name}: cannot mark the node up in {d}: {e}', file=sys.stderr)
+
+
+PROGRESS_FILE = 'progress'
+
+
+def write_progress(sim_time: float, duration: float) -> None:
+    """Tell the bring-up how far a run is (the lockstep master, once a second): simulated
+    seconds done and to do, in ``$FD_READY_DIR/progress``."""
+    d = os.environ.get(READY_DIR_ENV)
+    if not d:
+        return
+    tmp = os.path.join(d, PROGRESS_FILE + '.tmp')
+    try:
+        with open(tmp, 'w') as f:
+            f.write(f'{sim_time:.6f} {duration:.6f}\n')
+        os.replace(tmp, os.path.join(d, PROGRESS_FILE))
+    except OSError:  # pragma: no cover - progress is a courtesy
+        pass
+
+
+def read_progress(ready_dir: str | os.PathLike) -> tuple[float, float] | None:
+    """``(sim_time, duration)`` last written by :func:`write_progress`, else None."""
+    try:
+        with open(os.path.join(ready_dir, PROGRESS_FILE)) as f:
+            a, b = f.read().split()
+        return float(a), float(b)
+    except (OSError, ValueError):
+        return None

@@ -16,8 +16,9 @@ float64[4] friction_force    # corner friction forces applied over the last step
 float64[4] road              # road displacement used over the last step [m]
 float64 cg_disp              # body displacement at the centre of gravity (heave) [m]
 float64 cg_acc               # body acceleration at the centre of gravity [m/s^2]
-float64 pitch                # body pitch, positive nose-up [rad]
-float64 roll                 # body roll, positive left side up [rad]
+float64 pitch                # body pitch, positive nose-up [rad] (the thesis's sign: REP 103's
+                             # right-hand angle about y-left is -pitch)
+float64 roll                 # body roll, positive left side up [rad] (REP 103: about x-forward)
 float64 pitch_acc            # [rad/s^2]
 float64 roll_acc             # [rad/s^2]
 bool[4] friction_stale       # true where that corner's friction input timed out and is taken as 0

@@ -17,4 +17,5 @@ controller:
     dead_band_logic: and
     dither_amplitude: 0.0               # [A]    off
     current_saturation: 0.0             # [A]    0 = drive rated current
+    signal_chain: project              # thesis: ideal velocity (§4.2.3) + linear map (§8.2.2)
     use_inverse_map: true

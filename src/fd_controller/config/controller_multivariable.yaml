@@ -14,4 +14,5 @@ controller:
     rate: 100.0                         # [Hz]
     velocity_filter: none
     filter_cutoff: 20.0                 # [Hz]
+    signal_chain: project              # thesis: ideal velocity (§4.2.3) + linear map (§8.2.2)
     use_inverse_map: true

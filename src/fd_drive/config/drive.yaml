@@ -77,9 +77,15 @@ drive:
     mu: 0.4
     # Frictional memory tauL (th. 4.3, §5.6) [s]
     tau_l: 0.04
-    # Where tauL acts: normal_force (reading (a), Fn(t-tauL)*sgn(v(t)), strictly dissipative),
-    # velocity_sign (reading (b), Fn(t)*sgn(v(t-tauL))) or both (Fn(t-tauL)*sgn(v(t-tauL)))
+    # Where tauL acts: normal_force (reading (a), eq 4.3 as OCR'd, Fn(t-tauL)*sgn(v(t)),
+    # strictly dissipative; the default: it reproduces more of the thesis's stated findings),
+    # velocity_sign (reading (b), the lag of the friction force behind the velocity of §2.8.2,
+    # §5.6, §6.4: Fn(t) with the velocity memory sign_memory) or both (Fn(t-tauL) and it)
     friction_memory: normal_force
+    # Velocity memory of velocity_sign / both: lag (tauL*dw/dt = mu*sgn(v) - w, Fd = -Fn*w; §5.6
+    # "behaves approximately as a first order lag"; dissipative on every sinusoid) or delay
+    # (transport delay sgn(v(t-tauL)); feeds energy into modes near 1/(2 tauL) = 12.5 Hz)
+    sign_memory: lag
     # Friction law: coulomb (N23), stribeck (th. 2.44 scaled by Fn) or seven_parameter (N24-N26
     # scaled by Fn; tauL acts on the Stribeck term only)
     friction_model: coulomb

@@ -22,6 +22,7 @@ plant:
       track_front: 1.462                # [m]
       track_rear: 1.462                 # [m]
       wheelbase_for_delay: 4.229        # [m]
+      tyre_model: linear                # thesis: bilateral tyre; unilateral = lift-off
       substeps: 1
       integrator: exact
     sensor:

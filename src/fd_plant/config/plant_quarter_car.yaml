@@ -12,6 +12,7 @@ plant:
       zeta: 0.25                        # [1]
       c0: 0.0                           # [N*s/m]
       corner: 3
+      tyre_model: linear                # thesis: bilateral tyre; unilateral = lift-off
       substeps: 1
       integrator: exact
     sensor:

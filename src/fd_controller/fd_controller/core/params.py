@@ -175,7 +175,10 @@ class ControllerParams:
         'velocity as an ideal algebraic signal (§4.2.3: "the velocity signal is modelled as '
         'a pure algebraic block", taken from the plant state) and a linear demand -> '
         'current map across the rated drive, i* = -i_sat + 2*i_sat*Fn*/fn_max (zero demand '
-        '= vent, fn_max = full drive; no inverse model of the drive, §8.2.2)',
+        '= vent, fn_max = full drive; no inverse model of the drive, §8.2.2). Default project '
+        '(the improvements; the car tests also differentiated at 100 Hz, §4.2.3); the thesis '
+        'chain reproduces one more of the thesis\'s stated findings (pilot rig off resonance) '
+        'but weakens the effect at resonance (src/fd_bringup/STUDIES.md)',
         choices=('project', 'thesis'))
     use_inverse_map: bool = pfield(
         True, 'true: inverse static pressure map of the drive; false: thesis-like linear map '

@@ -215,10 +215,11 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                 p = procs.NodeProcess(fqn, spec['pkg'], spec['exe'], ros_args, env=env,
                                       log_dir=logdir)
                 running[fqn] = p.start()
+        # the processes started here mark themselves up (what on_started adds is its own)
+        startup = StartupWatch(dict(running), ready_dir, startup_timeout)
         if on_started is not None:
             on_started(running)
         finisher = 'composed' if process_model == 'composed' else '/lockstep_master'
-        startup = StartupWatch(running, ready_dir, startup_timeout)
         t_start = None      # every node up: a realtime run's duration counts from here
         t_progress = 0.0
         while True:
@@ -279,9 +280,12 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
 
 
 class StartupWatch:
-    """Waits for every started process to mark itself up, bounded by progress: it fails only
-    when the processes still starting have used no CPU for ``timeout`` seconds (a hung
-    start-up), however long a loaded machine takes to import and build the nodes."""
+    """Waits for every started process to mark itself up, bounded by progress: it fails when
+    the processes still starting have used no CPU for ``timeout`` seconds (a hung start-up),
+    however long a loaded machine takes to import and build the nodes, and in any case after
+    ``STARTUP_LIMIT_FACTOR * timeout`` (a process that runs but never marks itself up)."""
+
+    STARTUP_LIMIT_FACTOR = 10.0
 
     def __init__(self, running: dict[str, procs.NodeProcess], ready_dir: Path,
                  timeout: float) -> None:
@@ -289,7 +293,7 @@ class StartupWatch:
         self.ready_dir = ready_dir
         self.timeout = timeout
         self._cpu = -1.0
-        self._since = time.monotonic()
+        self._t0 = self._since = time.monotonic()
 
     def pending(self) -> list[str]:
         return [n for n in self.running
@@ -306,6 +310,11 @@ class StartupWatch:
         elif now - self._since > self.timeout:
             raise GraphError(f'start-up made no progress for {self.timeout:g} s (no CPU used): '
                              f'not up: {", ".join(pending)}')
+        limit = self.STARTUP_LIMIT_FACTOR * self.timeout
+        if now - self._t0 > limit:
+            raise GraphError(f'not up after {limit:g} s although running: '
+                             f'{", ".join(pending)} (a node that never marks itself up: '
+                             'fd_common.startup.mark_ready)')
         return False
 
 

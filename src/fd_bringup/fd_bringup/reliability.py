@@ -53,8 +53,10 @@ CORNERS = ('fl', 'fr', 'rl', 'rr')
 def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
                          stale_timeout: float = 0.05, command_rate: float = 100.0,
                          on_time: float = 0.2, log: Callable[[str], None] = print,
-                         qos_watchdog: bool = True) -> dict[str, Any]:
+                         qos_watchdog: bool = True, warmup: bool = True) -> dict[str, Any]:
     """``n`` stale-command trials against one realtime drive process (see module doc); with
+    ``warmup`` a first trial right after the drive's start-up (its first publications and
+    compiled calls) is run and reported apart (``warmup``), not counted; with
     ``qos_watchdog`` (the nodes' default) the drive watches its commands with the QoS
     deadline and liveliness as well as by their age (the commands are always published with
     that QoS: it connects either way)."""
@@ -88,7 +90,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             raise RuntimeError(f'drive did not come up: {proc.last_error()}')
         period = 1.0 / command_rate
         step = 0
-        k = 0
+        k = -1 if warmup else 0
         disturbed = 0
         while k < n:
             # fresh commands until the drive has left the safe state
@@ -102,9 +104,12 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                 if now >= next_pub:
                     step += 5
                     msg = ValveCommand(step=step, current=0.3)
-                    msg.header.stamp = probe.node.get_clock().now().to_msg()
+                    stamp = probe.node.get_clock().now()
+                    msg.header.stamp = stamp.to_msg()
                     pub.publish(msg)
-                    sent.append(time.time())
+                    # the command's own stamp (what the drive's age check reads), not the
+                    # time after publish() returned, which a loaded machine can delay
+                    sent.append(stamp.nanoseconds * 1e-9)
                     next_pub += period
                 probe.executor.spin_once(timeout_sec=max(0.0, min(0.002, next_pub - now)))
                 if recovered_at is None:
@@ -125,6 +130,9 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             if late > 0.5 * stale_timeout and disturbed < 3 * n:
                 disturbed += 1
                 log(f'trial {k}: the command source was {late * 1e3:.0f} ms late; repeated')
+                n1 = len(states)    # back to the safe state first: the trial starts from it
+                probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]),
+                                 2.0 + stale_timeout)
                 probe.spin_for(0.05)
                 continue
             recovery_cmds = sum(1 for t in sent if t <= recovered_at)
@@ -158,11 +166,13 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
         proc.stop(timeout=5.0)
         if own:
             procs.release_domain(domain)
+    warm = [t for t in trials if t['trial'] < 0]
+    trials = [t for t in trials if t['trial'] >= 0]
     lats = [t['latency'] for t in trials if 'latency' in t]
     out: dict[str, Any] = {'trials': len(trials), 'passed': sum(t['ok'] for t in trials),
                            'stale_timeout': stale_timeout, 'drive_period': 1.0 / rate,
                            'bound': stale_timeout + 1.0 / rate, 'per_trial': trials,
-                           'repeated_late_source': disturbed}
+                           'repeated_late_source': disturbed, 'warmup': warm}
     if lats:
         out.update(latency_min=min(lats), latency_median=statistics.median(lats),
                    latency_max=max(lats),

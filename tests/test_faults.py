@@ -82,6 +82,7 @@ def test_qos_watchdog_decides_which_publishers_a_drive_accepts(launch, probe):
 def _fault_scenario(tmp_path: Path) -> Path:
     """The shipped random-road scenario plus a fault schedule in its fdsim section."""
     data = yaml.safe_load((scenario_dir() / 'full_car_random_50.yaml').read_text())
+    data['fdsim']['parameters'] = str(scenario_dir() / data['fdsim']['parameters'])
     # the first faults come 3 s after the start: on a loaded machine the nodes are still
     # starting up (imports, compiled kernels) at 1 s, and a start-up staleness would be taken
     # for the fault's detection

@@ -48,7 +48,8 @@ BAD_FILES = [
     ('unknown node', 'wheel:\n  ros__parameters: {x: 1}\n', 'matches no node'),
     ('unknown parameter', 'plant:\n  ros__parameters: {modle: full_car}\n',
      'modle: unknown parameter'),
-    ('nan', 'drive:\n  ros__parameters: {mu: .nan}\n', 'not a finite number'),
+    ('nan', '/**/drive:\n  ros__parameters: {mu: .nan}\n', 'not a finite number'),
+    ('bare kind key', 'drive:\n  ros__parameters: {mu: 0.3}\n', 'every drive is /**/drive'),
     ('inf in array', 'plant:\n  ros__parameters: {fault: {ws_bias: [0, .inf, 0, 0]}}\n',
      'not a finite number'),
     ('wrong type', 'controller:\n  ros__parameters: {law: 3}\n', 'expected a string'),
@@ -171,7 +172,7 @@ def test_safety_parameters_read_only_at_runtime_settable_at_start(domain):
 
 def test_yaml_can_still_set_start_up_values(tmp_path: Path):
     pf = tmp_path / 'ok.yaml'
-    pf.write_text(yaml.safe_dump({'drive': {'ros__parameters': {'rated_current': 2.0,
+    pf.write_text(yaml.safe_dump({'/**/drive': {'ros__parameters': {'rated_current': 2.0,
                                                                 'stale_timeout': 0.1}}}))
     scn = load_scenario('full_car_random_50', params_file=str(pf))
     assert scn.nodes['/fl/drive']['rated_current'] == 2.0

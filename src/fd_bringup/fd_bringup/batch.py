@@ -132,12 +132,19 @@ _apply_sensor_faults = apply_sensor_faults
 
 
 # ------------------------------------------------------------------------------ scenarios
+#: node kind -> the rcl key of its every instance (the overrides' shorthand)
+KIND_KEYS = {'road': '/road', 'plant': '/plant', 'controller': '/controller',
+             'drive': '/**/drive', 'recorder': '/recorder'}
+
+
 def _sections(overrides: Mapping[str, Mapping[str, Any]] | None) -> dict[str, Any]:
+    """Override sections as an rcl parameter file: a node kind (``drive``: every drive) is
+    turned into its rcl key (``/**/drive``); other keys are rcl keys already."""
     out: dict[str, Any] = {}
     for key, params in (overrides or {}).items():
         if not isinstance(params, Mapping):
             raise BatchError(f'overrides: section {key!r} is not a mapping')
-        out[str(key)] = {'ros__parameters': nest(flatten(dict(params)))}
+        out[KIND_KEYS.get(str(key), str(key))] = {'ros__parameters': nest(flatten(dict(params)))}
     return out
 
 
@@ -153,8 +160,9 @@ def load(name: str, variant: str | None = None,
     variant : str, optional
         Scenario variant.
     overrides : mapping, optional
-        ``{section: {param: value}}``; a section is a node name (``plant``; ``drive`` means
-        all four drives), a fully qualified name (``/rr/drive``) or ``/**``. Values may be
+        ``{section: {param: value}}``; a section is a node kind (``road``, ``plant``,
+        ``controller``; ``drive`` means all four drives) or an rcl parameter-file key
+        (``/rr/drive``, ``/**/drive``, ``/**``). Values may be
         nested (``{'quarter_car': {'zeta': 0.25}}``) or dotted (``'quarter_car.zeta'``).
         Drive parameters are mirrored into the controller's inverse map as
         :func:`~fd_bringup.scenario.load_scenario` does.

@@ -456,6 +456,7 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
 def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
               ) -> dict[str, Any]:
     """Every bad value of every node's schema through a parameters YAML → ScenarioError."""
+    from fd_bringup.batch import KIND_KEYS
     from fd_bringup.scenario import NODES, ScenarioError, load_scenario, node_specs
     work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_yaml_'))
     work.mkdir(parents=True, exist_ok=True)
@@ -472,7 +473,8 @@ def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
             for cat, bad in fuzz_cases(spec, read_only=spec.read_only, service=False):
                 cases += 1
                 by_cat[cat] = by_cat.get(cat, 0) + 1
-                pf.write_text(yaml.safe_dump({kind: {'ros__parameters': {spec.name: bad}}}))
+                pf.write_text(yaml.safe_dump({KIND_KEYS[kind]: {'ros__parameters': {
+                    spec.name: bad}}}))
                 try:
                     load_scenario(scenario, params_file=str(pf))
                 except ScenarioError as e:

@@ -1,36 +1,48 @@
-"""Scenarios: one parameters YAML per thesis test, validated before anything starts (no rclpy).
+"""Scenarios: one per thesis test, validated before anything starts (no rclpy).
 
-A scenario file is a ROS 2 parameters file with one extra top-level section, ``fdsim``::
+A scenario is two files. ``NAME.params.yaml`` is an rcl parameter file holding the node
+sections, keyed as rcl reads them, so that it works as it is with
+``--ros-args --params-file``::
+
+    /road:
+      ros__parameters: {mode: pseudo_random, speed: 13.889}
+    /plant:
+      ros__parameters: {model: full_car}
+    /**/drive:                # every drive; /rr/drive addresses one corner
+      ros__parameters: {mu: 0.4}
+    /controller:
+      ros__parameters: {law: multivariable}
+
+``NAME.yaml`` holds what is not a node parameter, in its ``fdsim`` section::
 
     fdsim:
+      parameters: NAME.params.yaml   # relative to this file
       description: full car, random road at 50 km/h, multivariable balance logic
       duration: 10.0          # simulated time [s]
       seed: 1
       exchange_rate: 500.0    # plant / drive / road exchange rate [Hz]
       controller_rate: 100.0  # [Hz]
-      variants:               # named overrides, same layout as the node sections
+      variants:               # named overrides, keyed like the node sections
         passive:
-          controller: {law: passive}
-          drive: {friction_enabled: false}
-          plant: {c_corner: [400.0, 400.0, 400.0, 400.0]}
-    road:
-      ros__parameters: {mode: pseudo_random, speed: 13.889}
-    plant:
-      ros__parameters: {model: full_car}
-    drive:                    # every drive; '/rr/drive' addresses one corner
-      ros__parameters: {mu: 0.4}
-    controller:
-      ros__parameters: {law: multivariable}
+          /controller: {law: passive}
+          /**/drive: {friction_enabled: false}
 
-Keys may be a node name (``road``; ``drive`` means every drive), a fully qualified name
-(``/rr/drive``) or ``/**`` (every node). Values are checked against each node's schema, so a
-typo or an out-of-range value is an error naming the scenario, the node and the parameter.
+A node section's key matches node names as rcl's does: a fully qualified name (``/plant``,
+``/rr/drive``; a name without the leading slash is in the root namespace), ``*`` for one
+name token and ``/**`` for any number of them (``/**`` alone: every node). The more
+specific section wins. A key that matches no node of the graph is an error (``drive`` is
+the node ``/drive``: every drive is ``/**/drive``). Values are checked against each node's
+schema, so a typo or an out-of-range value is an error naming the scenario, the node and
+the parameter. A ``--params`` file is an rcl parameter file with the same keys; a scenario
+file may also hold node sections itself, beside its ``fdsim`` section.
 """
 
 from __future__ import annotations
 
 import importlib
+import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +58,8 @@ from fd_common.schema import (
 )
 
 CORNER_NS = ('fl', 'fr', 'rl', 'rr')
+#: the rcl parameter file beside a scenario file
+PARAMS_SUFFIX = '.params.yaml'
 
 #: node instance (fully qualified name) -> (kind, package, executable)
 NODES: dict[str, tuple[str, str, str]] = {
@@ -89,6 +103,8 @@ def list_scenarios() -> list[tuple[str, str, list[str]]]:
     """(name, description, variants) of every shipped scenario."""
     out = []
     for p in sorted(scenario_dir().glob('*.yaml')):
+        if p.name.endswith(PARAMS_SUFFIX):
+            continue
         try:
             data = _read_yaml(p)
         except ScenarioError as e:
@@ -137,23 +153,38 @@ def _node_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]
 
 
 
+@lru_cache(maxsize=256)
+def _key_regex(key: str) -> re.Pattern[str]:
+    """rcl's reading of a parameter-file node key: ``/**`` any number of name tokens, ``*``
+    one token, a key without a leading slash in the root namespace."""
+    k = key if key.startswith('/') else '/' + key
+    out = ''
+    for part in k.split('/')[1:]:
+        if part == '**':
+            out += r'(/[^/]+)*'
+        else:
+            out += '/' + ''.join(r'[^/]+' if ch == '*' else re.escape(ch) for ch in part)
+    return re.compile(out + '$')
+
+
 def _matches(key: str, fqn: str) -> bool:
-    kind_name = fqn.rsplit('/', 1)[-1]
-    if key in ('/**', '**'):
-        return True
-    if key.startswith('/**/'):
-        return kind_name == key[4:]
-    if key.startswith('/'):
-        return key == fqn
-    return key == kind_name
+    return bool(_key_regex(key).match(fqn))
 
 
 def _specificity(key: str) -> int:
+    """Order of the sections applied to one node: ``/**``, then other wildcards, then the
+    exact name, each overriding the ones before."""
     if key in ('/**', '**'):
         return 0
-    if key.startswith('/**/') or not key.startswith('/'):
-        return 1
-    return 2
+    return 1 if '*' in key else 2
+
+
+def _no_match_hint(key: str) -> str:
+    name = key.rsplit('/', 1)[-1]
+    every = [f for f in NODES if f.rsplit('/', 1)[-1] == name]
+    if len(every) > 1 and '*' not in key:
+        return f' (rcl reads {key!r} as the node /{key.lstrip("/")}; every {name} is /**/{name})'
+    return ''
 
 
 @dataclass
@@ -249,7 +280,11 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
     if not isinstance(meta, dict):
         raise ScenarioError(f'{path}: fdsim section is not a mapping')
     where = path.stem
-    layers = [_node_sections(data, where)]
+    layers = []
+    if meta.get('parameters'):
+        pfile = path.parent / str(meta['parameters'])
+        layers.append(_node_sections(_read_yaml(pfile), f'{where} ({pfile.name})'))
+    layers.append(_node_sections(data, where))
     variants = meta.get('variants') or {}
     if variant and variant != 'default':
         if variant not in variants:
@@ -276,7 +311,7 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         for key in layer:
             if not any(_matches(key, fqn) for fqn in NODES):
                 raise ScenarioError(f'{where}: section {key!r} matches no node '
-                                    f'(nodes: {", ".join(NODES)})')
+                                    f'(nodes: {", ".join(NODES)}){_no_match_hint(key)}')
     nodes: dict[str, dict[str, Any]] = {}
     drive_values: dict[str, Any] = {}
     for fqn, (kind, _pkg, _exe) in NODES.items():

@@ -2,7 +2,7 @@
 # Defaults = thesis Appendix D (model-notes §8). SI units; pressures are gauge [Pa].
 # The names are the DriveParams fields. kz is derived: kz = underlap / rated_current
 # (1e-4 m per 1 A). Per-corner files may override single values, e.g. mu.
-drive:
+/**/drive:
   ros__parameters:
     # Pump delivery Qp (App. D). In a shared supply it is the flow of the one pump [m^3/s]
     pump_flow: 9.0e-5

@@ -1,6 +1,7 @@
 # The main job: 7-DOF car on the thesis pseudo-random road at 50 km/h (rear wheels delayed by
 # wheelbase/V), multivariable balance logic at all four corners (thesis §7.4, Table 7.1).
 fdsim:
+  parameters: full_car_random_50.params.yaml   # the node sections: an rcl parameter file
   description: full car, pseudo-random road 50 km/h, multivariable balance logic (Table 7.1)
   duration: 8.0
   seed: 1
@@ -8,24 +9,6 @@ fdsim:
   controller_rate: 100.0
   variants:
     passive:   # the thesis's passive benchmark: c = 400 N s/m at all corners, no friction pads
-      plant: {full_car: {c_corner: [400.0, 400.0, 400.0, 400.0]}}
-      drive: {friction_enabled: false}
-      controller: {law: passive}
-road:
-  # chapter 7's own road level (Table 7.1 input RMS 0.71 cm, not chapter 5's 1.88 cm): C and
-  # the 100 lines (to 25 Hz) calibrated to the thesis's passive Table 7.1 row (fd_road params)
-  ros__parameters: {mode: pseudo_random, speed: 13.8889, wheelbase: 4.229,
-                    roughness_c: 4.8788e-6, roughness_n: 1.3, harmonics: 100}
-plant:
-  ros__parameters:
-    model: full_car
-    # residual viscous damping at the friction corners: 0.4 x the passive 400 N s/m, the
-    # ratio of §4.4 (zeta 0.1 against 0.25), one reading for both car models
-    full_car: {c_corner: [160.0, 160.0, 160.0, 160.0], wheelbase_for_delay: 4.229}
-drive:
-  ros__parameters: {mu: 0.4}
-controller:
-  ros__parameters:
-    law: multivariable
-    b_mv: 2.5           # 1/mu: the balance-logic reading of th. 7.5 (model-notes §6.3)
-    k_corner: [22000.0, 22000.0, 19000.0, 19000.0]
+      /plant: {full_car: {c_corner: [400.0, 400.0, 400.0, 400.0]}}
+      /**/drive: {friction_enabled: false}
+      /controller: {law: passive}

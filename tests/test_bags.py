@@ -132,7 +132,8 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
         want = sorted((deserialize_message(d, cls) for _, d in items), key=repr)
         have = sorted((deserialize_message(r.data, cls) for r in got[topic]), key=repr)
         assert have == want, topic
-    assert len(bagio.resolve(bag).parts) >= 2              # rotated segments
+    # rotated into segments while it ran (0.3 s), merged into one file when it stopped
+    assert bagio.resolve(bag).kind == 'bag' and len(list(bag.glob('*.mcap'))) == 1
     doc = bagio.read_run_metadata(bag)
     assert doc['seed'] == 5 and doc['git_rev'] and doc['mode'] == 'lockstep'
     assert doc['nodes']['/recorder']['params']['segment_duration'] == 0.3
@@ -141,7 +142,7 @@ def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path
 
     # the same bag through an independent MCAP reader
     decoded: dict[str, list] = {}
-    for f in sorted(bag.glob('seg_*.mcap')):
+    for f in sorted(bag.glob('*.mcap')):
         with open(f, 'rb') as fh:
             for _s, ch, msg, dec in make_reader(
                     fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():

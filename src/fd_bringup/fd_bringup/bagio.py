@@ -6,7 +6,7 @@ Layout of a recorded run (``fd_bringup.recorder`` writes it through
 :class:`SegmentedWriter`)::
 
     RUN_BAG/                      a rosbag2 bag (ros2 bag info / play RUN_BAG)
-      metadata.yaml               rosbag2 metadata (version 8) listing every closed segment file
+      metadata.yaml               rosbag2 metadata (version 9) listing every closed segment file
       run_metadata.json           scenario, seed, git revision, parameters of every node
       seg_00000.mcap              hard links to the segment files (copies if links fail)
       seg_00001.mcap
@@ -14,6 +14,17 @@ Layout of a recorded run (``fd_bringup.recorder`` writes it through
         metadata.yaml               its own metadata (with the run metadata in custom_data)
         seg_00000.mcap
       seg_00001/ ...
+
+When the writer is closed with ``merge`` (what the recorder does at the end of a run), the
+segments are merged into one file and the bag becomes a plain one-file rosbag2 bag::
+
+    RUN_BAG/
+      metadata.yaml               rosbag2 metadata (version 9)
+      run_metadata.json
+      RUN_BAG_0.mcap              every message, one file for Foxglove, ros2 bag, mcap tools
+
+The merge writes the new file beside the segments and replaces the top-level metadata.yaml
+atomically before it removes them, so a crash during the merge still leaves the segments.
 
 A segment is closed (MCAP summary written, metadata.yaml written, top-level metadata.yaml
 rewritten atomically) every ``segment_duration`` seconds of wall time, so a SIGKILL loses at
@@ -53,7 +64,7 @@ METADATA_TOPIC = '/fd/run_metadata'
 METADATA_TYPE = 'std_msgs/msg/String'
 RUN_METADATA_FILE = 'run_metadata.json'
 SEGMENT_PREFIX = 'seg_'
-BAG_VERSION = 8          # rosbag2 metadata version read by ROS 2 Jazzy
+BAG_VERSION = 9          # rosbag2 metadata version of ROS 2 Jazzy (QoS in its v9 form)
 CUSTOM_KEY = 'fd.run_metadata'
 
 _SEG_RE = re.compile(r'^seg_(\d{5,})$')
@@ -266,6 +277,7 @@ class SegmentedWriter:
         self.seg_t0 = 0.0
         self._writer: Any = None
         self.closed = False
+        self.merged: Path | None = None
         self.root.mkdir(parents=True)
         self._open_segment()
 
@@ -351,13 +363,62 @@ class SegmentedWriter:
         self._open_segment()
         return True
 
-    def close(self) -> None:
-        """Close the open segment and write the final top-level metadata (idempotent)."""
+    def close(self, merge: bool = False) -> None:
+        """Close the open segment and write the final top-level metadata (idempotent); with
+        ``merge``, then merge the segments into one file (:meth:`merge_segments`)."""
         if self.closed:
             return
         self.closed = True
         if self._writer is not None:
             self._close_segment(keep_empty=not self.segments)
+        if merge:
+            self.merge_segments()
+
+    def merge_segments(self) -> Path:
+        """Rewrite the closed segments as one file ``<bag>_0<suffix>`` of a plain rosbag2 bag
+        (messages in time order per segment, segments in order; the topics' types, stored
+        definitions and offered QoS kept); returns its path. The top-level metadata.yaml
+        is replaced atomically before the segments are removed."""
+        from rosbags.rosbag2 import Reader, Writer
+        tmp = self.root / '.merging'
+        shutil.rmtree(tmp, ignore_errors=True)
+        w = Writer(tmp, version=BAG_VERSION, storage_plugin=self._plugin)
+        for k, v in self.custom_data.items():
+            w.set_custom_data(k, v)
+        w.open()
+        try:
+            conns: dict[str, Any] = {}
+            for t in self.topics:
+                conns[t.name] = w.add_connection(t.name, t.msgtype, typestore=typestore(),
+                                                 offered_qos_profiles=t.qos)
+            for seg in sorted(d for d in self.root.iterdir() if _SEG_RE.match(d.name)
+                              and _is_bag_dir(d)):
+                r = Reader(seg)
+                r.open()
+                try:
+                    for c, ts_ns, data in r.messages():
+                        w.write(conns[c.topic], ts_ns, data)
+                finally:
+                    r.close()
+        finally:
+            w.close()
+        name = f'{self.root.name}_0{self.suffix}'
+        os.replace(tmp / f'.merging{self.suffix}', self.root / name)
+        info = _yaml_load((tmp / 'metadata.yaml').read_text())
+        bi = info['rosbag2_bagfile_information']
+        bi['relative_file_paths'] = [name]
+        for f in bi.get('files', []):
+            f['path'] = name
+        _atomic_write(self.root / 'metadata.yaml', _yaml_dump(info))
+        shutil.rmtree(tmp, ignore_errors=True)
+        for d in list(self.root.iterdir()):
+            if _SEG_RE.match(d.name.split('.')[0]):
+                if d.is_dir():
+                    shutil.rmtree(d, ignore_errors=True)
+                else:
+                    d.unlink(missing_ok=True)
+        self.merged = self.root / name
+        return self.merged
 
 
 def merge_infos(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -400,11 +461,12 @@ def write_bag(path: str | os.PathLike, messages: Iterable[tuple[str, str, int, A
               storage: str = 'mcap', segment_duration: float = 0.0,
               metadata: dict[str, Any] | None = None,
               offered_qos: dict[str, Sequence[Any]] | None = None,
-              clock: Callable[[], float] = time.monotonic) -> Path:
+              clock: Callable[[], float] = time.monotonic, merge: bool = False) -> Path:
     """Write ``(topic, msgtype, timestamp_ns, message)`` records as an fd run bag.
 
     ``message`` is a rosbags message object (serialised here) or raw CDR bytes. With
-    ``metadata`` the run metadata is stored as the recorder stores it. For tests and tools.
+    ``metadata`` the run metadata is stored as the recorder stores it; with ``merge`` the
+    segments are merged into one file at the end, as the recorder does. For tests and tools.
     """
     custom = {CUSTOM_KEY: json.dumps(metadata, sort_keys=True)} if metadata is not None else {}
     w = SegmentedWriter(path, storage=storage, segment_duration=segment_duration,
@@ -431,7 +493,7 @@ def write_bag(path: str | os.PathLike, messages: Iterable[tuple[str, str, int, A
             w.write(handles[topic], stamp, data)
             w.maybe_rotate()
     finally:
-        w.close()
+        w.close(merge=merge)
     return Path(path)
 
 
@@ -530,6 +592,36 @@ def _open_reader(part: Path):
     return r
 
 
+def bag_typestore(connections: Sequence[Any]):
+    """A typestore of the message definitions a bag part stores for its connections (what
+    the recorder wrote, whatever the .msg files say today), as rosbags' ``AnyReader`` builds
+    it; types without a stored definition come from :func:`typestore`."""
+    key = tuple(sorted({(c.msgtype, getattr(c.msgdef, 'format', None).name
+                         if getattr(c, 'msgdef', None) is not None else 'NONE',
+                         getattr(c.msgdef, 'data', '') if getattr(c, 'msgdef', None) is not None
+                         else '') for c in connections}))
+    return _typestore_of(key)
+
+
+@lru_cache(maxsize=32)
+def _typestore_of(key: tuple[tuple[str, str, str], ...]):
+    from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+    types: dict[str, Any] = {}
+    for msgtype, fmt, data in key:
+        if fmt == 'MSG' and data:
+            types.update(get_types_from_msg(data, msgtype))
+        elif fmt == 'IDL' and data:
+            sep = '=' * 80 + '\n'
+            for part in (data.split(sep)[1:] if data.startswith(f'{sep}IDL: ') else [data]):
+                types.update(get_types_from_idl(part.split('\n', 1)[1] if
+                                                part.startswith('IDL: ') else part))
+    ts = get_typestore(Stores.EMPTY)
+    base = typestore()
+    ts.register({k: v for k, v in base.fielddefs.items() if k not in types})
+    ts.register(types)
+    return ts
+
+
 def _one_line(e: BaseException) -> str:
     text = str(e).strip().splitlines()
     return f'{type(e).__name__}: {text[0] if text else ""}'.rstrip(': ')
@@ -543,6 +635,7 @@ class Record:
     msgtype: str
     timestamp: int            # bag (log) time [ns]
     data: bytes
+    typestore: Any = field(default=None, repr=False, compare=False)   # the bag's definitions
 
 
 def topic_counts(path: str | os.PathLike) -> dict[str, tuple[str, int]]:
@@ -600,9 +693,14 @@ def iterate(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
             if not conns:
                 continue
             try:
+                ts = bag_typestore(r.connections)
+            except Exception as e:
+                raise BagError(f'{part}: unreadable message definitions ({_one_line(e)})') \
+                    from None
+            try:
                 for c, ts_ns, data in r.messages(connections=conns):
                     total += 1
-                    yield Record(c.topic, c.msgtype, ts_ns, bytes(data))
+                    yield Record(c.topic, c.msgtype, ts_ns, bytes(data), ts)
             except BagError:
                 raise
             except Exception as e:
@@ -614,8 +712,11 @@ def iterate(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
 
 
 def decode(rec: Record) -> Any:
-    """Deserialise one :class:`Record` (rosbags message object)."""
-    ts = ensure_type(rec.msgtype, rec.topic)
+    """Deserialise one :class:`Record` (rosbags message object) with the definition stored in
+    its bag (so a bag written before a message changed still reads as it was written); a
+    record without one uses today's definitions."""
+    ts = rec.typestore if rec.typestore is not None and rec.msgtype in rec.typestore.fielddefs \
+        else ensure_type(rec.msgtype, rec.topic)
     try:
         return ts.deserialize_cdr(rec.data, rec.msgtype)
     except Exception as e:

@@ -260,7 +260,8 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                                                            running else [])
         failures = []
         for n in names:
-            rc = running[n].stop(timeout=10.0)
+            # the recorder merges its segments into one file when it stops: give it time
+            rc = running[n].stop(timeout=60.0 if n == '/recorder' else 10.0)
             if rc not in (0, None, -2, -15, 130, 143) and n != finisher_name(process_model):
                 failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
         if own_domain:

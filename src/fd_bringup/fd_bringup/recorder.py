@@ -328,9 +328,10 @@ class RecorderNode(FdNode):
         if not self.meta_written:
             self._write_meta(self.get_clock().now().nanoseconds if self.header_time
                              else time.time_ns())
-        self.writer.close()
+        self.writer.close(merge=bool(self.values['merge_on_close']))
         s = self.stats()
-        line = (f'recorder: {s["messages"]} messages in {s["segments"]} segment(s) to '
+        into = f', merged into {self.writer.merged.name}' if self.writer.merged else ''
+        line = (f'recorder: {s["messages"]} messages in {s["segments"]} segment(s){into} to '
                 f'{s["path"]} (cpu {s["cpu_s"]:.2f} s over {s["wall_s"]:.1f} s wall)')
         try:
             self.get_logger().info(line)

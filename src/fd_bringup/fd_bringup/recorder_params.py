@@ -32,6 +32,9 @@ RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('segment_duration', 'float', 1.0, 'wall time after which the open segment is '
               'closed and a new one started; bounds what a SIGKILL can lose (0: one segment)',
               unit='s', lo=0.0, hi=86400.0, read_only=True),
+    ParamSpec('merge_on_close', 'bool', True, 'when the recorder stops, merge the segments '
+              'into one file (a plain one-file rosbag2 bag); false keeps the segments',
+              read_only=True),
     ParamSpec('log_time', 'str', 'auto', 'bag timestamp of a message: receive (wall clock at '
               'reception, as ros2 bag record), header (its header stamp: sim time in lockstep; '
               'node clock for types without a header) or auto (header in lockstep, receive in '

@@ -323,3 +323,53 @@ def test_writer_refuses_existing_path(tmp_path: Path) -> None:
     (tmp_path / 'b').mkdir()
     with pytest.raises(BagError, match='exists already'):
         bagio.SegmentedWriter(tmp_path / 'b')
+
+
+# ------------------------------------------------------------- one file, v9, stored types
+def test_merged_bag_is_one_v9_file_that_reads_like_the_segments(tmp_path: Path) -> None:
+    import yaml
+    from mcap.reader import make_reader
+    recs = ws_records(300)
+    seg = bagio.write_bag(tmp_path / 'seg', recs, segment_duration=0.5, clock=FakeClock(0.01),
+                          metadata={'seed': 3})
+    one = bagio.write_bag(tmp_path / 'one', recs, segment_duration=0.5, clock=FakeClock(0.01),
+                          metadata={'seed': 3}, merge=True)
+    files = sorted(p.name for p in one.iterdir())
+    assert files == ['metadata.yaml', 'one_0.mcap', bagio.RUN_METADATA_FILE]
+    info = yaml.safe_load((one / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['relative_file_paths'] == ['one_0.mcap']
+    assert info['message_count'] == 301
+    qos = [t['topic_metadata']['offered_qos_profiles'] for t in info['topics_with_message_count']]
+    assert all(isinstance(q, list) for q in qos)          # v9: a list, not a YAML string
+    a = [(r.topic, r.timestamp, r.data) for r in bagio.iterate(seg)]
+    b = [(r.topic, r.timestamp, r.data) for r in bagio.iterate(one)]
+    assert a == b
+    assert bagio.read_run_metadata(one)['seed'] == 3
+    with open(one / 'one_0.mcap', 'rb') as fh:       # one MCAP file any tool opens
+        assert sum(1 for _ in make_reader(fh).iter_messages()) == 301
+
+
+def test_a_bag_reads_with_the_definitions_it_stores(tmp_path: Path) -> None:
+    """A bag written before a message changed: decoded with the definition stored in the
+    bag, not today's .msg file."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    old = get_typestore(Stores.ROS2_JAZZY)
+    old.register(get_types_from_msg('std_msgs/Header header\nuint64 step\nfloat64[4] x\n'
+                                    'float64 legacy_gain\n', WS_T))
+    Old = old.types[WS_T]
+    w = Writer(tmp_path / 'old', version=9, storage_plugin=StoragePlugin.MCAP)
+    w.open()
+    conn = w.add_connection('/plant/working_space', WS_T, typestore=old)
+    Header = old.types['std_msgs/msg/Header']
+    Time = old.types['builtin_interfaces/msg/Time']
+    for k in range(5):
+        m = Old(header=Header(stamp=Time(sec=k, nanosec=0), frame_id='body'), step=k,
+                x=np.full(4, 0.01 * k), legacy_gain=2.5)
+        w.write(conn, k * 1_000_000_000, old.serialize_cdr(m, WS_T))
+    w.close()
+    got = [bagio.decode(r) for r in bagio.iterate(tmp_path / 'old')]
+    assert [m.step for m in got] == list(range(5))
+    assert all(m.legacy_gain == 2.5 for m in got)
+    assert np.allclose(got[3].x, 0.03)
+    assert not hasattr(TS.types[WS_T](header=None, step=0, x=None, valid=None), 'legacy_gain')

@@ -713,6 +713,32 @@ STUDIES: dict[str, tuple[Callable[[Ctx], dict[str, Any]], str]] = {
 }
 
 
+def _lazy(module: str, name: str) -> Callable[[Ctx], dict[str, Any]]:
+    """A study defined in another module (imported when it runs; those modules import this
+    one)."""
+    def run(ctx: Ctx) -> dict[str, Any]:
+        import importlib
+        return getattr(importlib.import_module(module), name)(ctx)
+    run.__name__ = name
+    return run
+
+
+STUDIES.update({
+    'thesis-four-poster': (_lazy('fd_bringup.studies_thesis', 'study_four_poster'),
+                           'Chapter 3, figs 3.4-3.16: passive four-poster tests of the 7-DOF '
+                           'car (single wheel 1-22 Hz, bounce, pitch, roll, 3/5/7 mm, c)'),
+    'thesis-sliding-mode': (_lazy('fd_bringup.studies_thesis', 'study_sliding_mode'),
+                            'Chapter 4, figs 4.11-4.30: sliding-mode control, 1-DOF and 2-DOF, '
+                            'force tracking, Lyapunov switching'),
+    'thesis-car-tests': (_lazy('fd_bringup.studies_thesis', 'study_car_tests'),
+                         'Chapter 6, figs 6.13-6.45: RR wheel 7 mm car tests, controllers, dry '
+                         'vs lubricated, sensitivities, white noise, offset bump'),
+    'thesis': (_lazy('fd_bringup.thesis_report', 'study_thesis'),
+               'every thesis study (chapters 3-7) and thesis-report.md: each table and figure '
+               'of chapters 3-7 with the thesis finding and whether it holds'),
+})
+
+
 def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
               quick: bool = False, progress: bool = True,
               text: TextIO | None = None,

@@ -1,0 +1,1058 @@
+"""``fdsim study thesis``: every thesis study, and ``thesis-report.md`` checking the findings.
+
+The report lists every table and figure of chapters 3-7 (:data:`CATALOGUE`): what the thesis
+says about it (a short quote with its section), the project's figure or table, and whether
+the finding holds, computed from the results by the entry's check. A finding that does not
+hold is reported as such with the modelling choice it depends on. The thesis's controlled
+numbers are withheld: only qualitative findings (orderings, better/worse than passive) are
+compared. The ambiguity table of ``src/fd_bringup/STUDIES.md`` closes the report.
+
+No rclpy here.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import re
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+#: The studies ``thesis`` runs, in order (sub-folder = study name).
+SUBSTUDIES = ('thesis-four-poster', 'thesis-sliding-mode', 'thesis-car-tests',
+              'thesis-quarter-car', 'thesis-transmissibility', 'pilot-rig', 'thesis-full-car',
+              'drive-response')
+
+HOLDS, FAILS, UNCHECKED, NONE = ('holds', 'does not hold', 'not checkable',
+                                 'no simulation counterpart')
+
+R = Mapping[str, Any]
+
+
+@dataclass
+class Finding:
+    """One catalogue entry: thesis items, the section and quote, the project's files, a
+    check returning (holds?, detail) or None when the finding cannot be checked."""
+
+    items: tuple[str, ...]
+    section: str
+    quote: str
+    files: tuple[str, ...] = ()
+    check: Callable[[R], tuple[bool, str]] | None = None
+    depends: str = ''
+    status: str = UNCHECKED
+    reason: str = ''
+    detail: str = field(default='', repr=False)
+
+
+def expand(spec: str) -> tuple[str, ...]:
+    """``'Figure 3.4-3.6'`` -> ('Figure 3.4', 'Figure 3.5', 'Figure 3.6'); ``'Table 5.1'``."""
+    kind, num = spec.split(' ', 1)
+    if '-' in num:
+        a, b = num.split('-')
+        ch, lo = a.split('.')
+        hi = b.split('.')[-1]
+        return tuple(f'{kind} {ch}.{i}' for i in range(int(lo), int(hi) + 1))
+    return (f'{kind} {num}',)
+
+
+def thesis_items(text: str, chapters: Sequence[int] = (3, 4, 5, 6, 7)) -> set[str]:
+    """Every table and figure of the given chapters the thesis text names: references
+    (``figure 6.22``, ``figures 6.31 to 6.38``, ``Figures 5.1, 5.2 and 5.3``) and captions."""
+    out: set[str] = set()
+    chs = '|'.join(str(c) for c in chapters)
+    pat = re.compile(r'\b(Tables?|Fig(?:ures?|s?\.))\s*((?:(?:' + chs + r')\s?\.\s?\d+'
+                     r'(?:\s*(?:,|and|to|-)\s*)?)+)', re.IGNORECASE)
+    for m in pat.finditer(text):
+        kind = 'Table' if m.group(1).lower().startswith('tab') else 'Figure'
+        body = m.group(2)
+        nums = [(int(a), int(b)) for a, b in re.findall(r'(\d)\s?\.\s?(\d+)', body)]
+        for n, (ch, k) in enumerate(nums):
+            out.add(f'{kind} {ch}.{k}')
+            if n + 1 < len(nums) and re.search(rf'{ch}\s?\.\s?{k}\s*to\s*', body):
+                ch2, k2 = nums[n + 1]
+                if ch2 == ch:
+                    out.update(f'{kind} {ch}.{i}' for i in range(k, k2 + 1))
+    return {i for i in out if int(i.split(' ')[1].split('.')[0]) in chapters}
+
+
+# ============================================================================ check helpers
+def _arr(x: Sequence[float]) -> np.ndarray:
+    return np.asarray(x, dtype=float)
+
+
+def _at(freqs: Sequence[float], y: Sequence[float], f: float) -> float:
+    i = int(np.argmin(np.abs(_arr(freqs) - f)))
+    return float(y[i])
+
+
+def _peaks_in(freqs: Sequence[float], y: Sequence[float], lo: float, hi: float) -> list[float]:
+    from fd_bringup.studies_thesis import local_maxima
+    return [f for f in local_maxima(freqs, y) if lo <= f <= hi]
+
+
+def _num(v: Any) -> float:
+    """JSON null (a NaN before serialisation) as NaN."""
+    return math.nan if v is None else float(v)
+
+
+def _fmt(v: float) -> str:
+    return 'n/a' if v is None or not math.isfinite(v) else f'{v:.3g}'
+
+
+def _fp(r: R) -> R:
+    return r['thesis-four-poster']
+
+
+def _ct(r: R) -> R:
+    return r['thesis-car-tests']
+
+
+def _sm(r: R) -> R:
+    return r['thesis-sliding-mode']
+
+
+def _frac_better(a: Sequence[float], b: Sequence[float]) -> float:
+    """Fraction of points where a < b."""
+    return float(np.mean(_arr(a) < _arr(b)))
+
+
+# --- chapter 3 ---------------------------------------------------------------------------------
+def _rear_hop_modes(r: R) -> list[float]:
+    """Undamped frequencies of the modes dominated by the rear axle (bounce or roll): the
+    wheel-hop modes the rear-right wheel takes part in."""
+    mm = _fp(r)['model_modes']
+    return [f for f, d in zip(mm['freq_hz'], mm['dominant']) if d.startswith('axle')]
+
+
+def c34_body(r: R) -> tuple[bool, str]:
+    s = _fp(r)['single_3mm']
+    f = s['freq_hz']
+    lo = [i for i, v in enumerate(f) if v <= 6.0]
+    fpk = f[int(np.argmax(_arr(s['rr_body_wheel'])[lo]))]
+    return 2.0 <= fpk <= 4.0, (f'chassis peak of the RR body/wheel ratio at {fpk:g} Hz '
+                               '(thesis: about 3 Hz, above the usual 1.5 Hz)')
+
+
+def c34_no85(r: R) -> tuple[bool, str]:
+    s = _fp(r)['single_3mm']
+    pk = _peaks_in(s['freq_hz'], s['rr_body_wheel'], 7.0, 10.0)
+    return not pk, f'local maxima of the RR body/wheel ratio in 7-10 Hz: {pk or "none"}'
+
+
+def c35_hop(r: R) -> tuple[bool, str]:
+    s = _fp(r)['single_3mm']
+    pk = _peaks_in(s['freq_hz'], s['rr_wheel_road'], 10.0, 22.0)
+    fw = _rear_hop_modes(r)
+    ok = bool(pk) and any(abs(pk[0] - f) <= 0.15 * f for f in fw)
+    return ok, (f'RR wheel/road acceleration peak at {pk or "none"} Hz; the model\'s rear-axle '
+                'modes (undamped, from M and K) ' + '/'.join(f'{f:.1f}' for f in fw)
+                + ' Hz; thesis measured 18 Hz')
+
+
+def _spread(curves: Sequence[Sequence[float]]) -> float:
+    c = np.vstack([_arr(x) for x in curves])
+    return float(np.max((c.max(0) - c.min(0)) / c.mean(0)))
+
+
+def c36_lin(r: R) -> tuple[bool, str]:
+    fp = _fp(r)
+    lin = fp['single_5mm']['freq_hz']
+    s3 = [_at(fp['single_3mm']['freq_hz'], fp['single_3mm']['rr_body_wheel'], f) for f in lin]
+    sp = _spread([s3, fp['single_5mm']['rr_body_wheel'], fp['single_7mm']['rr_body_wheel']])
+    return sp < 0.05, f'largest relative spread of the 3/5/7 mm ratios: {sp:.2%} (< 5 %)'
+
+
+def c37_sine(r: R) -> tuple[bool, str]:
+    s = _fp(r)['single_3mm']
+    hb = _at(s['freq_hz'], s['thd_body'], 3.3)
+    hw = _at(s['freq_hz'], s['thd_ws'], 3.3)
+    fr = s['freq_hz'][int(np.argmin(np.abs(_arr(s['freq_hz']) - 3.3)))]
+    return max(hb, hw) < 0.05, (f'harmonic content at {fr:g} Hz: body acc {hb:.2%}, working '
+                                f'space {hw:.2%} (< 5 %: "nearly sinusoidal")')
+
+
+def _two_res(key: str, corner: str, lo: float = 1.5, hi: float = 6.0):
+    def chk(r: R) -> tuple[bool, str]:
+        g = _fp(r)[key]
+        pk = _peaks_in(g['freq_hz'], g[f'{corner}_body_wheel'], lo, hi)
+        return len(pk) >= 2, (f'local maxima of the {corner.upper()} body/wheel ratio in '
+                              f'{lo:g}-{hi:g} Hz: {pk or "none"} (thesis: two)')
+    return chk
+
+
+def c39_lr(r: R) -> tuple[bool, str]:
+    g = _fp(r)['bounce']
+    d = float(np.max(np.abs(_arr(g['rr_body_wheel']) - _arr(g['rl_body_wheel']))
+                     / _arr(g['rr_body_wheel'])))
+    return d > 0.05, f'largest RR/RL difference {d:.2%} (the model car is symmetric)'
+
+
+def c311_lin(r: R) -> tuple[bool, str]:
+    fp = _fp(r)
+    ks = [k for k in fp if k.startswith('roll_')]
+    sp = _spread([fp[k]['rr_body_wheel'] for k in ks])
+    return sp < 0.05, f'largest relative spread of the three roll amplitudes: {sp:.2%}'
+
+
+def c312(r: R) -> tuple[bool, str]:
+    g = _fp(r)['roll_2.74mm']
+    f = g['freq_hz']
+    a = f[int(np.argmax(g['rr_ws_road']))]
+    b = f[int(np.argmax(g['roll']))]
+    return abs(a - b) <= 0.5, (f'peak of the RR working space {a:g} Hz, of the roll angle '
+                               f'{b:g} Hz')
+
+
+def c314(r: R) -> tuple[bool, str]:
+    ob = _ct(r)['offset_bump']
+    k = sorted(ob, key=float)[len(ob) // 2]
+    p = ob[k]['passive']
+    ratio = p['max_acc'] / -p['min_acc']
+    return 0.67 <= ratio <= 1.5, (f'passive RR overshoot/undershoot ratio {ratio:.2f} for the '
+                                  f'{float(k) * 1e3:g} ms bump ("symmetrical": 0.67-1.5)')
+
+
+def c315(r: R) -> tuple[bool, str]:
+    g = _fp(r)['c_400']
+    h = _at(g['freq_hz'], g['thd_body'], 2.5)
+    return h < 0.05, f'harmonic content of the RR body acceleration at 2.5 Hz, 7 mm: {h:.2%}'
+
+
+def c316(r: R) -> tuple[bool, str]:
+    fp = _fp(r)
+    pk = {c: max(fp[f'c_{c:g}']['rr_body_wheel']) for c in (350.0, 375.0, 400.0, 425.0)}
+    return True, ('peak RR body/wheel ratio against c: '
+                  + ', '.join(f'{c:g}: {v:.3f}' for c, v in pk.items())
+                  + ' (choosing 400 needs the measured curve)')
+
+
+# --- chapter 4 ---------------------------------------------------------------------------------
+def c413(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    p, c = s['free_1dof_passive'], s['free_1dof_smc']
+    ok = c['crossings'] <= 1 and p['crossings'] >= 2 and c['overshoot'] < p['overshoot']
+    return ok, (f'sign changes of x: passive {p["crossings"]}, SMC {c["crossings"]}; overshoot '
+                f'passive {p["overshoot"]:.1%}, SMC {c["overshoot"]:.1%}')
+
+
+def c416(r: R) -> tuple[bool, str]:
+    c = _sm(r)['free_1dof_smc']
+    return c['switch_rate'] > 10.0, (f'on/off reversals of the SMC demand: {c["switch_rate"]:.0f}'
+                                     '/s (chatter: > 10/s)')
+
+
+def c418(r: R) -> tuple[bool, str]:
+    c = _sm(r)['forced_1dof_smc']
+    return abs(c['ws_mean']) > 0.1 * c['ws_rms'] and abs(c['acc_mean']) < 0.1 * c['acc_rms'], (
+        f'mean x {c["ws_mean"] * 100:.2f} cm (rms {c["ws_rms"] * 100:.2f} cm); mean acceleration '
+        f'{c["acc_mean"]:.3f} m/s2 (rms {c["acc_rms"]:.3f})')
+
+
+def c419(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    p, c = s['forced_1dof_passive'], s['forced_1dof_smc']
+    return c['jerk_peak'] > p['jerk_peak'], (f'peak jerk passive {p["jerk_peak"]:.1f}, SMC '
+                                             f'{c["jerk_peak"]:.1f} m/s3')
+
+
+def c420(r: R) -> tuple[bool, str]:
+    c = _sm(r)['forced_1dof_smc']
+    return c['fn_two_state'] > 0.8, (f'time with Fn near 0 or near its maximum: '
+                                     f'{c["fn_two_state"]:.0%} (square wave: > 80 %)')
+
+
+def _floor_note(s: R) -> str:
+    a = s['ft_2dof_lyapunov']['on_fraction']
+    return (f' (with the default back-pressure floor the law is on {a:.0%} of the time; '
+            'values without the floor, drive.leakage false)')
+
+
+def c412(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    v = _num(s['ft_2dof_lyapunov_no_floor']['on_with_xv_neg'])
+    return v > 0.99, f'fraction of the "on" time with x*v < 0: {_fmt(v)}' + _floor_note(s)
+
+
+def c423(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    c = s['free_2dof_smc']
+    ok = c['crossings'] <= 1 and c['wheel_crossings'] >= 2
+    return ok, (f'2-DOF SMC: sign changes of x {c["crossings"]} (overdamped body: <= 1), of the '
+                f'dynamic tyre force {c["wheel_crossings"]} (underdamped wheel: >= 2)')
+
+
+def c422(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    a, b = s['free_1dof_smc']['switch_rate'], s['free_2dof_smc']['switch_rate']
+    return b > a, f'demand reversals per second: 1-DOF {a:.0f}, 2-DOF {b:.0f}'
+
+
+def c429(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    a, b = (_num(s[k]['fn_fs_corr']) for k in ('ft_2dof_force_tracking_no_floor',
+                                                'ft_2dof_lyapunov_no_floor'))
+    return (math.isfinite(b) and (not math.isfinite(a) or b > a)), (
+        f'correlation of Fn with ks|x| while on: surface (4.38) {_fmt(a)}, with the tracking '
+        f'condition (4.44) {_fmt(b)}' + _floor_note(s))
+
+
+def c430(r: R) -> tuple[bool, str]:
+    s = _sm(r)
+    p, c = s['ft_2dof_passive'], s['ft_2dof_lyapunov_no_floor']
+    return c['jerk_peak'] > 2.0 * p['jerk_peak'], (
+        f'peak jerk passive {p["jerk_peak"]:.1f}, force tracking (4.44) {c["jerk_peak"]:.1f} '
+        'm/s3' + _floor_note(s))
+
+
+def c48(r: R) -> tuple[bool, str]:
+    st = r['drive-response']['static']
+    cur = _arr(st['current_a'])
+    i0 = int(np.argmin(np.abs(cur)))
+    d = st['appendix_d_60bar']
+    pa, ps = d['pressure_pa'][i0], d['supply_pa'][i0]
+    return abs(pa - ps / 2) <= 0.01 * ps / 2, (f'PA(0) = {pa / 1e5:.2f} bar, half the supply '
+                                               f'{ps / 2e5:.2f} bar')
+
+
+# --- chapter 5 ---------------------------------------------------------------------------------
+def _tr(r: R) -> R:
+    return r['thesis-transmissibility']
+
+
+def c51(r: R) -> tuple[bool, str]:
+    t = _tr(r)
+    c = t['controllers']
+    fr = _frac_better(c['b=2.5,z1=0,z2=0']['acc'], c['passive']['acc'])
+    f = t['freq_hz']
+    ip = int(np.argmax(c['passive']['acc']))
+    m3, m5 = t['mu']['0.3']['acc'], t['mu']['0.5']['acc']
+    ok = fr > 0.5 and m5[ip] < m3[ip] and m3[-1] < m5[-1]
+    return ok, (f'controlled below passive at {fr:.0%} of the frequencies; at the passive peak '
+                f'({f[ip]:g} Hz) mu 0.5 {m5[ip]:.3f} vs 0.3 {m3[ip]:.3f}; at {f[-1]:g} Hz '
+                f'mu 0.3 {m3[-1]:.3f} vs 0.5 {m5[-1]:.3f}')
+
+
+def c52(r: R) -> tuple[bool, str]:
+    c = _tr(r)['controllers']
+    ip = int(np.argmax(c['passive']['ws']))
+    a, b = c['b=2.5,z1=0,z2=0']['ws'][ip], c['passive']['ws'][ip]
+    return a < b, f'working space ratio at the passive peak: controlled {a:.3f}, passive {b:.3f}'
+
+
+def c53(r: R) -> tuple[bool, str]:
+    c = _tr(r)['controllers']
+    ip = int(np.argmax(c['passive']['tyre_force']))
+    a, b = c['b=2.5,z1=0,z2=0']['tyre_force'][ip], c['passive']['tyre_force'][ip]
+    return a < b, f'tyre force ratio at the passive peak: controlled {a:.3f}, passive {b:.3f}'
+
+
+def c54(r: R) -> tuple[bool, str]:
+    c = _tr(r)['controllers']
+    ctrl = [k for k in c if k != 'passive']
+    acc = {k: float(np.mean(c[k]['acc'])) for k in ctrl}
+    ws = {k: float(np.mean(c[k]['ws'])) for k in ctrl}
+    ty = {k: float(np.mean(c[k]['tyre_force'])) for k in ctrl}
+    best, worst = min(acc, key=acc.get), max(acc, key=acc.get)
+    ok = (best == 'b=2.5,z1=0,z2=0.2' and worst == 'b=2.5,z1=0.2,z2=0'
+          and min(ws, key=ws.get) == 'b=2.5,z1=0.2,z2=0'
+          and min(ty, key=ty.get) == 'b=2.5,z1=0.2,z2=0')
+    return ok, ('mean acceleration ratio 1-5 Hz: ' + ', '.join(f'{k} {v:.3f}' for k, v in
+                                                                acc.items())
+                + f'; least working space {min(ws, key=ws.get)}, least tyre force '
+                  f'{min(ty, key=ty.get)}')
+
+
+def t51(r: R) -> tuple[bool, str]:
+    q = r['thesis-quarter-car']['pseudo_random']
+    ctrl = [k for k in q if k not in ('input', 'passive')]
+    n = sum(q[k]['rms_acc'] < q['passive']['rms_acc'] for k in ctrl)
+    return n == 2, f'controllers with a smaller RMS acceleration than passive: {n} of 4 (thesis 2)'
+
+
+def t52(r: R) -> tuple[bool, str]:
+    q = r['thesis-quarter-car']['pseudo_random']
+    ctrl = [k for k in q if k not in ('input', 'passive')]
+    n = sum(q[k]['rms_ws'] < q['passive']['rms_ws'] for k in ctrl)
+    return n == 3, f'controllers with a smaller RMS working space than passive: {n} of 4 (thesis 3)'
+
+
+def t53(r: R) -> tuple[bool, str]:
+    q = r['thesis-quarter-car']['bump']
+    ctrl = [k for k in q if k not in ('input', 'passive')]
+    ok = all(q[k]['max_acc'] < q['passive']['max_acc'] and q[k]['min_acc'] > q['passive']
+             ['min_acc'] for k in ctrl)
+    return ok, (f'passive peaks {q["passive"]["max_acc"]:.2f}/{q["passive"]["min_acc"]:.2f}; '
+                'controlled ' + ', '.join(f'{q[k]["max_acc"]:.2f}/{q[k]["min_acc"]:.2f}'
+                                          for k in ctrl) + ' m/s2')
+
+
+def c521(r: R) -> tuple[bool, str]:
+    p = r['pilot-rig']
+    ps, bl, f = p['passive'], p['balance_logic'], p['freq_hz']
+    ip = int(np.argmax(ps))
+    far = abs(bl[-1] / ps[-1] - 1.0)
+    return bl[ip] < ps[ip] and far < 0.15, (
+        f'at the passive peak ({f[ip]:g} Hz) balance logic {bl[ip]:.3f} vs passive {ps[ip]:.3f};'
+        f' at {f[-1]:g} Hz they differ by {far:.0%} ("the same": < 15 %)')
+
+
+def c523(r: R) -> tuple[bool, str]:
+    p = r['pilot-rig']
+    a, b = _at(p['freq_hz'], p['balance_logic'], 1.5), _at(p['freq_hz'], p['passive'], 1.5)
+    return a < b, f'1.5 Hz: balance logic {a:.3f}, passive {b:.3f}'
+
+
+def c524(r: R) -> tuple[bool, str]:
+    s = r['pilot-rig']['b_sweep']
+    y = _arr(s['ratio_at_1p5hz'])
+    ok = bool(np.all(np.diff(y) <= 0.02 * y[:-1]))
+    return ok, 'ratio at 1.5 Hz against b: ' + ', '.join(f'{b:g}: {v:.3f}' for b, v in
+                                                       zip(s['b'], y))
+
+
+# --- chapter 6 ---------------------------------------------------------------------------------
+def _cases(r: R) -> R:
+    return _ct(r)['cases']
+
+
+def c622(r: R) -> tuple[bool, str]:
+    c, f = _cases(r), _ct(r)['freq_hz']
+    p, x = _arr(c['passive']['body_wheel']), _arr(c['X']['body_wheel'])
+    better = x < p
+    frac = float(np.mean(better))
+    low = [fi for fi, b in zip(f, better) if not b]
+    fp, fx = f[int(np.argmax(p))], f[int(np.argmax(x))]
+    ok = frac > 0.5 and all(fi <= 2.0 for fi in low) and fx <= fp and x.max() < p.max()
+    return ok, (f'controlled better at {frac:.0%} of 1-5 Hz; passive better at {low or "none"} '
+                f'Hz (thesis: only up to 1.8 Hz); peak at {fx:g} Hz (passive {fp:g} Hz), '
+                f'{x.max():.3f} vs {p.max():.3f}')
+
+
+def c623(r: R) -> tuple[bool, str]:
+    c = _cases(r)
+    fr = _frac_better(c['passive']['ws_road'], c['X']['ws_road'])
+    return fr > 0.5, f'passive working space smaller at {fr:.0%} of the frequencies'
+
+
+def c624(r: R) -> tuple[bool, str]:
+    c = _cases(r)
+    sp = _spread([c['X_3mm']['body_wheel'], c['X_5mm']['body_wheel'], c['X']['body_wheel']])
+    return sp < 0.25, f'largest relative spread of the 3/5/7 mm ratios {sp:.0%} ("fairly similar"'\
+        ': < 25 %)'
+
+
+def _mean(c: R, k: str, q: str = 'body_wheel') -> float:
+    return float(np.mean(c[k][q]))
+
+
+def c625(r: R) -> tuple[bool, str]:
+    c = _cases(r)
+    a, b = _mean(c, 'b=2'), _mean(c, 'b=3.33')
+    return a < b, f'mean body/wheel ratio 1-5 Hz: b=2 {a:.3f}, b=3.33 {b:.3f}'
+
+
+def c626(r: R) -> tuple[bool, str]:
+    c = _cases(r)
+    m = {k: _mean(c, k) for k in ('X', 'XV', 'XVV')}
+    return m['X'] < m['XV'] < m['XVV'], 'mean body/wheel ratio: ' + ', '.join(
+        f'{k} {v:.3f}' for k, v in m.items())
+
+
+def c627(r: R) -> tuple[bool, str]:
+    c = _cases(r)
+    m = {k: _mean(c, k, 'wheel_road') for k in ('passive', 'X', 'XV', 'XVV')}
+    worse = all(_frac_better(c['passive']['wheel_road'], c[k]['wheel_road']) == 1.0
+                for k in ('X', 'XV', 'XVV'))
+    ok = worse and m['XVV'] == max(m[k] for k in ('X', 'XV', 'XVV')) and m['X'] <= m['XVV']
+    return ok, ('mean wheel/road acceleration ratio: ' + ', '.join(f'{k} {v:.3f}' for k, v in
+                                                                    m.items())
+                + f'; passive below every controller at every frequency: {worse}')
+
+
+def c628(r: R) -> tuple[bool, str]:
+    c, f = _cases(r), _ct(r)['freq_hz']
+    p, x, lb = (_arr(c[k]['body_wheel']) for k in ('passive', 'X', 'lubricated'))
+    ok_low = x[0] < lb[0] and x[0] > p[0] and lb[0] > p[0]
+    ok_mean = x.mean() < p.mean() and lb.mean() < p.mean()
+    return ok_low and ok_mean, (
+        f'{f[0]:g} Hz: passive {p[0]:.3f}, dry {x[0]:.3f}, lubricated {lb[0]:.3f}; mean 1-5 Hz: '
+        f'passive {p.mean():.3f}, dry {x.mean():.3f}, lubricated {lb.mean():.3f}')
+
+
+def c629(r: R) -> tuple[bool, str]:
+    c, f = _cases(r), _ct(r)['freq_hz']
+    out = []
+    ok = True
+    for fr in (2.2, 4.5):
+        a, b = _at(f, c['passive']['jerk_peak'], fr), _at(f, c['X']['jerk_peak'], fr)
+        ok &= b > a
+        out.append(f'{fr:g} Hz: passive {a:.1f}, controlled {b:.1f} m/s3')
+    return ok, 'peak jerk ' + '; '.join(out)
+
+
+def c631(r: R) -> tuple[bool, str]:
+    c, f = _cases(r), _ct(r)['freq_hz']
+    h = [_at(f, c['passive']['thd_body'], fr) for fr in (2.2, 4.5)]
+    return max(h) < 0.1, f'passive harmonic content at 2.2/4.5 Hz: {h[0]:.1%}/{h[1]:.1%}'
+
+
+def c635(r: R) -> tuple[bool, str]:
+    c, f = _cases(r), _ct(r)['freq_hz']
+    x = [_at(f, c['X']['thd_body'], fr) for fr in (2.2, 4.5)]
+    p = [_at(f, c['passive']['thd_body'], fr) for fr in (2.2, 4.5)]
+    return x[1] > x[0] and x[0] > p[0] and x[1] > p[1], (
+        f'controlled harmonic content at 2.2/4.5 Hz: {x[0]:.1%}/{x[1]:.1%} (passive '
+        f'{p[0]:.1%}/{p[1]:.1%})')
+
+
+def c639(r: R) -> tuple[bool, str]:
+    w = _ct(r)['white_noise']
+    a, b = w['X']['rms_acc'], w['passive']['rms_acc']
+    return a < b, f'RMS RR body acceleration: controlled {a:.3f}, passive {b:.3f} m/s2'
+
+
+def c640(r: R) -> tuple[bool, str]:
+    ob = _ct(r)['offset_bump']
+    out, ok = [], True
+    for k in sorted(ob, key=float):
+        p, x = ob[k]['passive'], ob[k]['X']
+        pk_p = max(p['max_acc'], -p['min_acc'])
+        pk_x = max(x['max_acc'], -x['min_acc'])
+        ok &= pk_x >= pk_p and abs(x['oscillations'] - p['oscillations']) <= 1
+        out.append(f'{float(k) * 1e3:g} ms: peak passive {pk_p:.2f}, controlled {pk_x:.2f} m/s2, '
+                   f'half-oscillations {p["oscillations"]}/{x["oscillations"]}')
+    return ok, '; '.join(out)
+
+
+def _sens(r: R) -> tuple[list[float], R]:
+    return _ct(r)['sensitivity_freq_hz'], _ct(r)['sensitivity']
+
+
+def c642(r: R) -> tuple[bool, str]:
+    f, s = _sens(r)
+    mus = [k for k in ('mu=0.1', 'mu=0.2', 'mu=0.3') if k in s]
+    c = np.vstack([_arr(s[k]['body_wheel']) for k in mus])
+    spread = (c.max(0) - c.min(0)) / c.mean(0)
+    hi = [i for i, fi in enumerate(f) if fi >= 3.0] or [len(f) - 1]
+    ok = spread[0] < spread[hi].max() and c[0].max() > c[-1].max()
+    return ok, (f'relative spread over mu: {spread[0]:.0%} at {f[0]:g} Hz, up to '
+                f'{spread[hi].max():.0%} above 3 Hz; peak mu 0.1 {c[0].max():.3f}, mu '
+                f'{mus[-1][3:]} {c[-1].max():.3f}')
+
+
+def _rel(s: R, k: str) -> np.ndarray:
+    return _arr(s[k]['body_wheel']) / _arr(s['nominal']['body_wheel']) - 1.0
+
+
+def c643(r: R) -> tuple[bool, str]:
+    f, s = _sens(r)
+    d = np.maximum(np.abs(_rel(s, 'tauL-50%')), np.abs(_rel(s, 'tauL+50%')))
+    hi = [i for i, fi in enumerate(f) if fi >= 2.0]
+    return float(d[hi].max()) < 0.10, (f'largest change from 2 Hz up {d[hi].max():.0%} (no '
+                                       f'remarkable effect: < 10 %); at {f[0]:g} Hz {d[0]:.0%}')
+
+
+def c644(r: R) -> tuple[bool, str]:
+    f, s = _sens(r)
+    d = _rel(s, 'volume x10')
+    hi = [i for i, fi in enumerate(f) if fi > 2.5]
+    lo = [i for i, fi in enumerate(f) if fi <= 2.5]
+    ok = d[hi].mean() > 0.10 and d[hi].mean() > np.abs(d[lo]).mean()
+    return ok, (f'volume x10: mean change above 2.5 Hz {d[hi].mean():+.0%}, below '
+                f'{d[lo].mean():+.0%}')
+
+
+def c645(r: R) -> tuple[bool, str]:
+    f, s = _sens(r)
+    hi = [i for i, fi in enumerate(f) if fi > 2.5]
+    a = float(np.abs(_rel(s, 'back-pressure +2 bar'))[hi].mean())
+    b = float(np.abs(_rel(s, 'volume x10'))[hi].mean())
+    return a < b, f'mean |change| above 2.5 Hz: back-pressure {a:.0%}, volume x10 {b:.0%}'
+
+
+def c613(r: R) -> tuple[bool, str]:
+    f, s = _sens(r)
+    parts = [f'{k}: {float(np.abs(_rel(s, k)).mean()):.0%}' for k in
+             ('underlap x0.5', 'underlap x2', 'kls=0.5', 'kls=2.5')]
+    return True, ('mean |change| of the car response: ' + ', '.join(parts)
+                  + ' (the fitted values 0.1 mm and 1.5 need the measured gain curves)')
+
+
+# --- chapter 7 ---------------------------------------------------------------------------------
+def _fc_sweeps(r: R) -> dict[str, dict[str, dict[str, list[float]]]]:
+    return r['_full_car_sweeps']
+
+
+def _fc(r: R, inp: str, q: str) -> tuple[list[float], np.ndarray, np.ndarray]:
+    s = _fc_sweeps(r)[inp]
+    return s['freq_hz'], _arr(s['passive'][q]), _arr(s['semi_active'][q])
+
+
+def c71(r: R) -> tuple[bool, str]:
+    f, p, s = _fc(r, 'road_following', 'cg_acc')
+    low = [i for i, fi in enumerate(f) if fi <= 2.6]
+    high = [i for i, fi in enumerate(f) if fi > 3.5]
+    ok = bool(np.all(s[low] < p[low]) and np.all(s[high] > p[high]))
+    return ok, ('semi-active/passive CG acceleration: ' + ', '.join(
+        f'{fi:g} Hz {a / b:.2f}' for fi, a, b in zip(f, s, p)))
+
+
+def _all_below(inp: str, q: str, what: str):
+    def chk(r: R) -> tuple[bool, str]:
+        f, p, s = _fc(r, inp, q)
+        return bool(np.all(s < p)), f'semi-active/passive {what}: ' + ', '.join(
+            f'{fi:g} Hz {a / b:.2f}' for fi, a, b in zip(f, s, p))
+    return chk
+
+
+def c74(r: R) -> tuple[bool, str]:
+    f, p, s = _fc(r, 'road_following', 'rr_tyre_force')
+    lo = [i for i, fi in enumerate(f) if fi <= 4.3]
+    hi = [i for i, fi in enumerate(f) if fi > 4.3]
+    ok = bool(np.all(s[lo] < p[lo]) and np.all(s[hi] >= p[hi]))
+    return ok, 'semi-active/passive RR tyre force: ' + ', '.join(
+        f'{fi:g} Hz {a / b:.2f}' for fi, a, b in zip(f, s, p))
+
+
+def _roll_split(q: str, what: str):
+    def chk(r: R) -> tuple[bool, str]:
+        f, p, s = _fc(r, 'roll', q)
+        lo = [i for i, fi in enumerate(f) if fi <= 1.4]
+        hi = [i for i, fi in enumerate(f) if fi >= 2.0]
+        ok = bool(np.all(s[lo] >= p[lo]) and np.all(s[hi] < p[hi]))
+        return ok, f'semi-active/passive {what}: ' + ', '.join(
+            f'{fi:g} Hz {a / b:.2f}' for fi, a, b in zip(f, s, p))
+    return chk
+
+
+def _roll_increase(q: str, what: str):
+    def chk(r: R) -> tuple[bool, str]:
+        f, p, s = _fc(r, 'roll', q)
+        return float(s.mean()) > float(p.mean()), (
+            f'mean {what} over the sweep: semi-active {s.mean():.4g}, passive {p.mean():.4g}')
+    return chk
+
+
+def t71(r: R) -> tuple[bool, str]:
+    d = r['thesis-full-car']['random']
+    p, s = d['passive'], d['semi_active']
+    ok = s['rms_cg_disp'] < p['rms_cg_disp'] and s['rms_cg_acc'] >= p['rms_cg_acc']
+    return ok, (f'RMS CG displacement semi-active {s["rms_cg_disp"] * 100:.2f} vs passive '
+                f'{p["rms_cg_disp"] * 100:.2f} cm; RMS CG acceleration {s["rms_cg_acc"]:.3f} vs '
+                f'{p["rms_cg_acc"]:.3f} m/s2')
+
+
+def t72(r: R) -> tuple[bool, str]:
+    d = r['thesis-full-car']['bump']
+    p, s = d['passive'], d['semi_active']
+    ok = (s['rr_max_acc'] < p['rr_max_acc'] and s['rr_max_acc'] > 0.8 * p['rr_max_acc']
+          and s['rr_min_acc'] < p['rr_min_acc'])
+    return ok, (f'RR overshoot semi-active {s["rr_max_acc"]:.2f} vs passive {p["rr_max_acc"]:.2f}'
+                f', undershoot {s["rr_min_acc"]:.2f} vs {p["rr_min_acc"]:.2f} m/s2')
+
+
+# ============================================================================ catalogue
+_DIAG = 'diagram, photo or hardware description'
+_BENCH = 'bench measurement of the hardware (no simulated counterpart in the thesis)'
+_TIME = 'time history; the project reports its summary numbers, not the trace'
+_MEMO = 'frictional memory reading (drive.sign_memory), residual damping, drive model'
+
+
+def catalogue() -> list[Finding]:
+    """Every table and figure of chapters 3-7 with the thesis's finding and its check."""
+    F = Finding
+    fp, ct, sm = 'thesis-four-poster/', 'thesis-car-tests/', 'thesis-sliding-mode/'
+    return [
+        # ------------------------------------------------------------------ chapter 3
+        F(expand('Figure 3.1-3.3') + ('Table 3.1',), '§3.3-3.6',
+          'model diagrams (2-DOF, 7-DOF), the car on the four-poster, Ford Orion parameters',
+          reason=_DIAG + '; the parameters are the plant defaults (Appendix D)'),
+        F(('Figure 3.4',), '§3.6.4', '"the first one is the chassis resonance at about 3 Hz; '
+          'this is fairly high: typically this resonance occurs at about 1.5 Hz"',
+          (fp + 'fig3_4-5_single_wheel.png',), c34_body, 'car geometry (literal a/b of App. D)'),
+        F(('Figure 3.4',), '§3.7.2', '"At 8.5 Hz a resonance is present ... such a resonance is '
+          'not predicted by the model"', (fp + 'fig3_4-5_single_wheel.png',), c34_no85,
+          '7-DOF model'),
+        F(('Figure 3.5',), '§3.6.4', '"the wheel-hop resonance occurs at 18 Hz ... if wheel '
+          'acceleration response is plotted (figure 3.5) it becomes clearer"',
+          (fp + 'fig3_4-5_single_wheel.png',), c35_hop, 'unsprung mass and tyre stiffness'),
+        F(('Figure 3.6',), '§3.6.4', '"the differences among the three graphs [3, 5, 7 mm] are '
+          'reasonably small; hence ... the hypothesis of linearity is realistic"',
+          (fp + 'fig3_6_linearity.png',), c36_lin, 'linear tyre (plant tyre_model)'),
+        F(('Figure 3.7', 'Figure 3.8'), '§3.6.4', '"relative body-wheel displacement and body '
+          'acceleration ... 3-mm ... 3.3 Hz. The traces are nearly sinusoidal"',
+          (fp + 'four_poster.csv',), c37_sine, 'linear model'),
+        F(('Figure 3.9',), '§3.6.4', '"Two resonances are evident ... (around 2.3 Hz) is the '
+          'bounce resonance while the second (around 3.8 Hz) is due to the pitch-bounce '
+          'coupled motion"', (fp + 'fig3_9-10_bounce_pitch.png',), _two_res('bounce', 'rr'),
+          'car geometry (literal a/b) and the single damping value'),
+        F(('Figure 3.9',), '§3.6.4', '"The right and left corner trends exhibit some '
+          'differences" (a replaced rear-left damper, CG off the symmetry plane)',
+          (fp + 'fig3_9-10_bounce_pitch.png',), c39_lr,
+          'the model car is left-right symmetric (one damper value, CG on the plane)'),
+        F(('Figure 3.10',), '§3.6.4', '"Two resonances again are present as before, the pitch '
+          'resonance at around 2.3 Hz, plus another one at around 3.8 Hz"',
+          (fp + 'fig3_9-10_bounce_pitch.png',), _two_res('pitch', 'rl'),
+          'car geometry (literal a/b) and inertias'),
+        F(('Figure 3.11',), '§3.6.4', '"the roll resonance at around 2.3 Hz and another spurious '
+          'cross-coupling resonance at about 6 Hz"', (fp + 'fig3_11-12_roll.png',),
+          _two_res('roll_2.74mm', 'rr', 1.5, 6.0), 'roll inertia and track; 6 Hz is the end of '
+          'the range'),
+        F(('Figure 3.11',), '§3.6.4', '"The closeness of the three responses confirms once again '
+          'the hypothesis of linearity"', (fp + 'fig3_11-12_roll.png',), c311_lin,
+          'linear model'),
+        F(('Figure 3.12',), '§3.6.4', '"As expected the resonance occurs at the same frequency '
+          'as that of figure 3.11"', (fp + 'fig3_11-12_roll.png',), c312, 'linear model'),
+        F(('Figure 3.13',), '§3.6.4', '"a 25-Hz filtered white noise ... applied to the rear '
+          'right wheel ... its RMS is [withheld]"', (ct + 'white_noise_25hz.csv',),
+          reason='the value is withheld and the input level lost: the project runs a 3 mm RMS '
+          'noise (thesis-car-tests white_noise)'),
+        F(('Figure 3.14',), '§3.6.4', '"the max overshoot and undershoot are symmetrical"',
+          (ct + 'car_tests.csv',), c314, 'offset-bump shape and height (team reading)'),
+        F(('Figure 3.15',), '§3.7.2', '"The experimental trend is almost sinusoidal; this '
+          'confirms the hypothesis ... approximately linear"', (fp + 'four_poster.csv',), c315,
+          'linear model'),
+        F(('Figure 3.16',), '§3.7.2', '"changing the viscous coefficient in the range 350 ... to '
+          '425 ... An acceptable value was found to be 400"',
+          (fp + 'fig3_16_c_sensitivity.png',), c316,
+          reason='a fit to the measured response, which the project does not have'),
+        # ------------------------------------------------------------------ chapter 4
+        F(expand('Figure 4.1-4.7'), '§4.1-4.3', 'block diagram, damper, valve and drive model '
+          'figures', reason=_DIAG + '; the models are fd_drive and fd_plant'),
+        F(('Figure 4.8',), '§4.3', '"Trend of the pressure gain as defined by equation (4.30)" '
+          '(the relief valve always open, Ps = Pc)', ('drive-response/fig4_8_static_gain.png',),
+          c48, 'supply reading (drive.ideal_supply)'),
+        F(('Figure 4.9', 'Figure 4.10'), '§4.3-4.4', 'drive and SMC block diagrams',
+          reason=_DIAG),
+        F(('Figure 4.11', 'Figure 4.13', 'Figure 4.14', 'Figure 4.15'), '§4.4',
+          '"starting from point C ... the original second order system has been transformed '
+          'into a first order system"; the decay "resembles an overdamped second order '
+          'transient"', (sm + 'fig4_13-28_free_response.png',), c413,
+          'relay surface coefficient c1 (not in the thesis), the residual damping when '
+          'controlled (zeta 0.1 against 0.25 passive) and the back-pressure floor'),
+        F(('Figure 4.16', 'Figure 4.17'), '§4.4', '"from C onwards sliding mode is promoted and '
+          'the acceleration begins to chatter (with a frequency of around 100-150 Hz)"',
+          (sm + 'sliding_mode.csv',), c416, 'controller rate and drive dynamics'),
+        F(('Figure 4.12',), '§4.6', 'switching condition (4.42), x dx/dt < 0, "which allows '
+          'spring force cancellation"', (sm + 'sliding_mode.csv',), c412,
+          'controller law lyapunov_force_tracking'),
+        F(('Figure 4.18',), '§4.4', '"the presence of a negative offset of 0.01 m ... due to '
+          'the mean value different from null of the control force ... The acceleration ... '
+          'does not present any offset"', (sm + 'sliding_mode.csv',), c418,
+          'relay surface and supply level'),
+        F(('Figure 4.19',), '§4.4', '"the curve is less smooth than the corresponding one in '
+          'the passive case because of the presence of spikes"', (sm + 'sliding_mode.csv',),
+          c419, 'drive dynamics'),
+        F(('Figure 4.20',), '§4.4', '"the control force has a square wave-like trend"',
+          (sm + 'sliding_mode.csv',), c420, 'drive dynamics'),
+        F(('Figure 4.21', 'Figure 4.23', 'Figure 4.24', 'Figure 4.25', 'Figure 4.26',
+           'Figure 4.28'), '§4.5',
+          '"Body acceleration is tending to zero with an overdamped trend, while wheel '
+          'acceleration is underdamped"', (sm + 'fig4_13-28_free_response.png',), c423,
+          '2-DOF initial condition read as a road step (both masses 0.2 m above the road)'),
+        F(('Figure 4.22', 'Figure 4.27'), '§4.5', '"the boundary layer is greater compared to '
+          'the 1 DOF system, hence the chattering amplitude is greater"',
+          (sm + 'sliding_mode.csv',), c422, '2-DOF initial condition as a road step'),
+        F(('Figure 4.29',), '§4.6', '"The resulting sliding motion now produces a more '
+          'attentive tracking of the spring force from the normal force"',
+          (sm + 'sliding_mode.csv',), c429, 'force-tracking reference (controller.ft_reference) '
+          'and the back-pressure floor'),
+        F(('Figure 4.30',), '§4.6', '"Chattering however is fairly large and ... results in a '
+          'jerky acceleration time trend"', (sm + 'sliding_mode.csv',), c430, 'drive dynamics'),
+        # ------------------------------------------------------------------ chapter 5
+        F(('Figure 5.1',), '§5.2', '"semi-active RMS acceleration is generally smaller than the '
+          'passive ... close to the resonance ... (mu=0.5) performs better; ... above the '
+          'resonance ... (mu=0.3) behaves better"',
+          ('thesis-transmissibility/fig5_1_acc.png',), c51, _MEMO),
+        F(('Figure 5.2',), '§5.2', '"The RMS semi-active working space ... is smaller than the '
+          'corresponding passive one in the vicinity of the resonance"',
+          ('thesis-transmissibility/fig5_2_ws.png',), c52, _MEMO),
+        F(('Figure 5.3',), '§5.2', '"The controlled RMS dynamic tyre force ... is reduced with '
+          'respect to the passive case only in the neighbourhood of the resonance"',
+          ('thesis-transmissibility/fig5_3_tyre_force.png',), c53, _MEMO),
+        F(('Figure 5.4', 'Figure 5.5', 'Figure 5.6'), '§5.2', '"b=2.5, z1=0, z2=0.2 achieves the '
+          'best results in terms of acceleration ... b=2.5, z1=0.2, z2=0 produces the least '
+          'acceleration reduction ... but it better performs with respect to working space and '
+          'tyre force"', ('thesis-transmissibility/fig5_4_acc.png',
+                          'thesis-transmissibility/fig5_5_ws.png',
+                          'thesis-transmissibility/fig5_6_tyre_force.png'), c54,
+          _MEMO + ', z scaling (controller.z_scaling)'),
+        F(expand('Figure 5.7-5.10'), '§5.2', '"Sharp transitions in the normal force are a first '
+          'indirect ... measure of the ride quality"', reason=_TIME),
+        F(('Figure 5.11', 'Figure 5.12'), '§5.3', 'the pseudo-random road model (spectrum, '
+          'phases)', reason='road input; calibrated to the passive results (STUDIES.md)'),
+        F(expand('Figure 5.13-5.16'), '§5.3', 'working space and acceleration time responses '
+          'to the pseudo-random input', reason=_TIME + ' (Tables 5.1-5.2)'),
+        F(('Table 5.1',), '§5.3', '"RMS acceleration is only slightly better in two cases out '
+          'of the four benchmark controllers"', ('thesis-quarter-car/quarter_car_tables.csv',),
+          t51, _MEMO + ', road calibration (§10)'),
+        F(('Table 5.2',), '§5.3', '"RMS working space response is instead always slightly '
+          'smaller than the corresponding passive one, all but in one case"',
+          ('thesis-quarter-car/quarter_car_tables.csv',), t52, _MEMO + ', road calibration'),
+        F(('Figure 5.17', 'Figure 5.18', 'Table 5.3'), '§5.3', '"The controlled system '
+          'acceleration overshoot and undershoot are much smaller"',
+          ('thesis-quarter-car/quarter_car_tables.csv',), t53, 'bump reading, ' + _MEMO),
+        F(('Figure 5.19', 'Figure 5.20'), '§5.4', 'the pilot rig', reason=_DIAG),
+        F(('Figure 5.21',), '§5.4', '"The algorithm is effective in the neighbourhood of the '
+          'resonance ... Far from the resonance frequency the behaviour is the same as in case '
+          'without control"', ('pilot-rig/fig5_21_pilot_rig.png',), c521,
+          'rig supply and back-pressure (team choice)'),
+        F(('Figure 5.22',), '§5.4', 'controlled transient: "the positive overshoot is different '
+          'from the negative one"', reason=_TIME),
+        F(('Figure 5.23',), '§5.4', '"The acceleration at that frequency [1.5 Hz] in the '
+          'semi-active case is much reduced"', ('pilot-rig/pilot_rig.csv',), c523,
+          'rig supply (team choice)'),
+        F(('Figure 5.24',), '§5.4', '"If b is increased the acceleration ratio at that '
+          'frequency decreases tending to an asymptotic value"',
+          ('pilot-rig/fig5_24_b_sweep.png',), c524, 'stiction not modelled (§5.4 lock-up)'),
+        F(expand('Figure 5.25-5.33'), '§5.5-5.6', 'damper design, bench rig and friction tests '
+          '(the 40 ms delay of fig 5.31-5.32)', reason=_BENCH + '; the 40 ms is drive.tau_l'),
+        # ------------------------------------------------------------------ chapter 6
+        F(expand('Figure 6.1-6.12'), '§6.1', 'drive hardware and valve bench tests',
+          reason=_BENCH),
+        F(('Figure 6.13', 'Figure 6.14'), '§6.2', '"the best agreement is obtained" with an '
+          'underlap of 0.1 mm; leakage coefficient "varied between 0.5 and 2.5 ... the best '
+          'fit is" 1.5', (ct + 'fig6_13-14_underlap_leakage.png',), c613,
+          reason='a fit to the measured pressure gain; the project shows the car-level '
+          'sensitivity'),
+        F(expand('Figure 6.15-6.17'), '§6.2', 'spool and pressure frequency responses: "The '
+          'measured response is close to second order"',
+          ('drive-response/fig6_13-17_bode.png',),
+          reason='compared with measurements the project does not have; Bode plots shown'),
+        F(expand('Figure 6.18-6.21'), '§6.2-6.3', 'air in the oil, installation in the car',
+          reason=_BENCH),
+        F(('Figure 6.22',), '§6.3.1', '"The controlled system is superior over most of frequency '
+          'range ... The passive system response is marginally better only up to 1.8 Hz ... '
+          '[the semi-active chassis resonance] frequency is lower ... and its amplitude is '
+          'smaller"', (ct + 'fig6_22-23_passive_vs_X.png',), c622,
+          'back-pressure floor of the drive (leakage law), residual damping, ' + _MEMO),
+        F(('Figure 6.23',), '§6.3.1', '"the passive response is generally better in particular '
+          'close to the resonance"', (ct + 'fig6_22-23_passive_vs_X.png',), c623,
+          'residual damping at the friction corner'),
+        F(('Figure 6.24',), '§6.3.1', '"the acceleration response with three different input '
+          'amplitudes. Within reasonable approximations they are fairly similar"',
+          (ct + 'fig6_24_amplitudes.png',), c624, 'drive pressure floor (back-pressure)'),
+        F(('Figure 6.25',), '§6.3.1', '"The performance with the \'lower\' gain [b=2] are overall '
+          'slightly better"', (ct + 'fig6_25_b.png',), c625, _MEMO),
+        F(('Figure 6.26',), '§6.3.1', '"The pure position feedback control logic achieves the '
+          'best results in terms of chassis acceleration ... (b=2.5, z1=0.1, z2=0.1) produces '
+          'the least chassis acceleration reduction"', (ct + 'fig6_26-27_laws.png',), c626,
+          'z scaling (controller.z_scaling), ' + _MEMO),
+        F(('Figure 6.27',), '§6.3.1', '"the passive system is always superior" in wheel '
+          'acceleration; XVV gives "the worst wheel acceleration"',
+          (ct + 'fig6_26-27_laws.png',), c627, 'tyre damping, ' + _MEMO),
+        F(('Figure 6.28',), '§6.3.1', '"At low frequencies dry friction system response is '
+          'better than the lubricated ... although both worse than the passive ... in any case '
+          'better than the passive response"', (ct + 'fig6_28_lubricated.png',), c628,
+          'lubricated read as mu 0.15 only (no viscous term)'),
+        F(('Figure 6.29', 'Figure 6.30'), '§6.3.2', '"The latter [semi-active] trend presents '
+          'slightly higher peak values" of jerk', (ct + 'car_tests.csv',), c629,
+          'drive dynamics'),
+        F(expand('Figure 6.31-6.34'), '§6.3.2', 'passive "At 2.2 Hz ... fairly linear (only a '
+          'negligible third harmonic ...). The same is true at 4.5 Hz"',
+          (ct + 'car_tests.csv',), c631, 'linear passive model'),
+        F(expand('Figure 6.35-6.38'), '§6.3.2', 'controlled: "The harmonic content is not very '
+          'large at 2.2 Hz, but is certainly larger at 4.5 Hz"', (ct + 'car_tests.csv',), c635,
+          _MEMO),
+        F(('Figure 6.39',), '§6.3.2', '"the semi-active random response, the RMS is ... smaller '
+          'than the passive one"', (ct + 'white_noise_25hz.csv',), c639,
+          'white-noise level (3 mm RMS, lost in the thesis), ' + _MEMO),
+        F(('Figure 6.40',), '§6.3.2', '"The number of oscillations is the same for both. Thus '
+          'the controlled system is slightly worse in response to a bump"',
+          (ct + 'car_tests.csv',), c640, 'offset-bump shape/height, valve bandwidth'),
+        F(('Figure 6.41',), '§6.4', '"Globally the simulation follows the overall trend of the '
+          'measured acceleration well"', reason='needs the measured trace'),
+        F(('Figure 6.42',), '§6.4', '"At low frequency the trend is virtually independent of the '
+          'friction coefficient but after the resonance the dependency gets stronger. A '
+          'smaller friction coefficient produces a larger resonance peak"',
+          (ct + 'fig6_42_mu.png',), c642, _MEMO),
+        F(('Figure 6.43',), '§6.4', '"A change of +-50% [of the frictional memory delay] does '
+          'not produce any remarkable effect, except at the lowest frequencies"',
+          (ct + 'fig6_43_tauL.png',), c643, 'frictional memory reading (drive.sign_memory)'),
+        F(('Figure 6.44',), '§6.4', '"A change of an order of magnitude in the volume produces a '
+          'noticeable effect ... starting from frequencies higher than 2.5 Hz ... a higher '
+          'acceleration"', (ct + 'fig6_44-45_volume_backpressure.png',), c644,
+          'bulk modulus model (dissolving air), actuator volume'),
+        F(('Figure 6.45',), '§6.4', '"[back-pressure] is not that crucial and it is not as '
+          'critical as the presence of a larger volume"',
+          (ct + 'fig6_44-45_volume_backpressure.png',), c645,
+          'back-pressure read as tank_pressure +2 bar on top of the leakage law'),
+        # ------------------------------------------------------------------ chapter 7
+        F(('Figure 7.1',), '§7.5', '"a RMS reduction is obtained close to the first two '
+          'resonances (at about 1.2 Hz and 2.6 Hz) and a worsening for frequencies higher than '
+          '3.5 Hz"', ('thesis-full-car/fig7_1-4_road_following.png',), c71,
+          'residual damping at the friction corners, ' + _MEMO),
+        F(('Figure 7.2',), '§7.5', '"The CG chassis displacement is reduced over the whole range '
+          'of frequencies investigated"', ('thesis-full-car/fig7_1-4_road_following.png',),
+          _all_below('road_following', 'cg_disp', 'CG displacement'), _MEMO),
+        F(('Figure 7.3',), '§7.5', '"a RMS pitch angle smaller than the passive one, over all '
+          'the frequency range"', ('thesis-full-car/fig7_1-4_road_following.png',),
+          _all_below('road_following', 'pitch', 'pitch'), _MEMO + ', literal a/b'),
+        F(('Figure 7.4',), '§7.5', '"a reduction of the force up to 4.3 Hz. At higher '
+          'frequencies instead the passive system behaves better"',
+          ('thesis-full-car/fig7_1-4_road_following.png',), c74, _MEMO),
+        F(('Figure 7.5',), '§7.5', '"roll is slightly larger up to 1.4 Hz, but for higher '
+          'frequencies is reduced"', ('thesis-full-car/fig7_5-8_roll.png',),
+          _roll_split('roll', 'roll'), _MEMO),
+        F(('Figure 7.6',), '§7.5', '"Analogous conclusions can be drawn for rear-right '
+          'acceleration"', ('thesis-full-car/fig7_5-8_roll.png',),
+          _roll_split('rr_acc', 'RR acceleration'), _MEMO),
+        F(('Figure 7.7', 'Figure 7.8'), '§7.5', '"working space and dynamic tyre force ... show '
+          'an increase when a roll input is applied"', ('thesis-full-car/fig7_5-8_roll.png',),
+          _roll_increase('rr_ws', 'RR working space'), _MEMO),
+        F(expand('Figure 7.9-7.12'), '§7.5', '"The local accelerations at each corner are by far '
+          'much jerkier ... than the CG acceleration"', reason=_TIME),
+        F(('Figure 7.13', 'Figure 7.14', 'Table 7.1'), '§7.6', '"Controlled response is better '
+          'in terms of CG displacement but not of CG acceleration"',
+          ('thesis-full-car/full_car_tables.csv',), t71, 'road level (ch. 7), ' + _MEMO),
+        F(('Figure 7.15', 'Figure 7.16', 'Table 7.2'), '§7.7', '"the overshoot is only slightly '
+          'smaller than the passive one and the undershoot higher"',
+          ('thesis-full-car/full_car_tables.csv',), t72, 'bump reading, ' + _MEMO),
+    ]
+
+
+def evaluate(results: R) -> list[Finding]:
+    """The catalogue with each check run against ``results`` (study name -> JSON)."""
+    out = []
+    for f in catalogue():
+        f = replace(f)
+        if f.check is None:
+            f.status = UNCHECKED if 'needs' in f.reason or 'measured' in f.reason or \
+                'withheld' in f.reason or 'compared' in f.reason else NONE
+            f.detail = f.reason
+        else:
+            try:
+                ok, f.detail = f.check(results)
+            except (KeyError, IndexError, ValueError, TypeError, ZeroDivisionError) as exc:
+                ok, f.detail = False, f'check failed: {type(exc).__name__}: {exc}'
+                f.status = UNCHECKED
+            else:
+                if f.reason:   # computed for information, not a thesis finding we can test
+                    f.status = UNCHECKED
+                    f.detail = f'{f.detail}; {f.reason}'
+                else:
+                    f.status = HOLDS if ok else FAILS
+        out.append(f)
+    return out
+
+
+# ============================================================================ report
+def _read_sweeps(path: str) -> dict[str, dict[str, Any]]:
+    """``full_car_sine_sweeps.csv`` -> {input: {'freq_hz': [...], controller: {q: [...]}}}."""
+    out: dict[str, dict[str, Any]] = {}
+    with open(path, newline='') as fh:
+        for row in csv.DictReader(fh):
+            s = out.setdefault(row['input'], {'freq_hz': []})
+            c = s.setdefault(row['controller'], {})
+            f = float(row['freq_hz'])
+            if f not in s['freq_hz']:
+                s['freq_hz'].append(f)
+            for k, v in row.items():
+                if k.startswith('rms_'):
+                    c.setdefault(k[4:], []).append(float(v))
+    return out
+
+
+def studies_md_path() -> str | None:
+    """``src/fd_bringup/STUDIES.md`` beside the (symlinked) package sources, if present."""
+    here = os.path.dirname(os.path.realpath(__file__))
+    for cand in (os.path.join(os.path.dirname(here), 'STUDIES.md'),
+                 os.path.join(os.getcwd(), 'src', 'fd_bringup', 'STUDIES.md')):
+        if os.path.exists(cand):
+            return cand
+    return None
+
+
+def ambiguity_table(studies_md: str | None = None) -> str:
+    """The rows of the ambiguity table of STUDIES.md ("Ambiguities each study depends on"),
+    verbatim."""
+    path = studies_md or studies_md_path()
+    if path is None:
+        return '(STUDIES.md not found)\n'
+    with open(path, encoding='utf-8') as fh:
+        lines = fh.read().splitlines()
+    start = next((i for i, ln in enumerate(lines) if ln.lower().startswith('## ambigu')), None)
+    if start is None:
+        return '(no ambiguity section in STUDIES.md)\n'
+    rows = []
+    for ln in lines[start + 1:]:
+        if ln.startswith('## '):
+            break
+        if ln.startswith('|'):
+            rows.append(ln)
+    return '\n'.join(rows) + '\n'
+
+
+def write_report(path: str, findings: Sequence[Finding], timing: Mapping[str, float],
+                 quick: bool) -> str:
+    counts = {s: sum(f.status == s for f in findings) for s in (HOLDS, FAILS, UNCHECKED, NONE)}
+    items = sorted({i for f in findings for i in f.items},
+                   key=lambda s: (s.split()[0], *map(int, s.split()[1].split('.'))))
+    lines = ['# Thesis findings against the project (chapters 3-7)', '',
+             'Generated by `ros2_ws/fdsim study thesis`' + (' --quick (short runs: findings '
+                                                            'are not meaningful)' if quick else '')
+             + '. Each row: the thesis item(s), what the thesis says (its section), the '
+             'project\'s figure or table, and whether the finding holds, computed from the '
+             'results. The thesis\'s controlled numbers are withheld: only qualitative findings '
+             'are compared. A finding that does not hold names the modelling choice it depends '
+             'on.', '',
+             f'Summary: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[UNCHECKED]} '
+             f'not checkable, {counts[NONE]} without a simulation counterpart; {len(items)} '
+             'tables and figures listed.', '',
+             'Study wall times [s]: ' + ', '.join(f'{k} {v:.0f}' for k, v in timing.items()), '']
+    chapter = None
+    for f in findings:
+        ch = f.items[0].split()[1].split('.')[0]
+        if ch != chapter:
+            chapter = ch
+            lines += ['', f'## Chapter {ch}', '',
+                      '| item | section | thesis | project | finding | result |',
+                      '|---|---|---|---|---|---|']
+        files = ', '.join(f'[{os.path.basename(p)}]({p})' for p in f.files) or '-'
+        result = f.detail
+        if f.status == FAILS and f.depends:
+            result += f'. Depends on: {f.depends}'
+        cell = [', '.join(f.items), f.section, f.quote, files, f'**{f.status}**', result]
+        lines.append('| ' + ' | '.join(c.replace('|', '/').replace('\n', ' ') for c in cell)
+                     + ' |')
+    lines += ['', '## Every table and figure of chapters 3-7', '', ', '.join(items), '',
+              '## Ambiguities and the readings used (STUDIES.md)', '', ambiguity_table()]
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write('\n'.join(lines) + '\n')
+    return path
+
+
+def study_thesis(ctx: Any) -> dict[str, Any]:
+    """Run every thesis study (each in parallel) into sub-folders and write the report."""
+    from fd_bringup.analysis.report import _jsonable
+    from fd_bringup.studies import STUDIES
+    results: dict[str, Any] = {}
+    timing: dict[str, float] = {}
+    for name in SUBSTUDIES:
+        sub = os.path.join(ctx.out, name)
+        os.makedirs(sub, exist_ok=True)
+        t0 = time.perf_counter()
+        res = _jsonable(STUDIES[name][0](replace(ctx, out=sub)))
+        timing[name] = time.perf_counter() - t0
+        with open(os.path.join(sub, f'{name}.json'), 'w') as fh:
+            json.dump(res, fh, indent=1, allow_nan=False)
+        results[name] = res
+        ctx.text.write('\n')
+    results['_full_car_sweeps'] = _read_sweeps(os.path.join(ctx.out, 'thesis-full-car',
+                                                            'full_car_sine_sweeps.csv'))
+    findings = evaluate(results)
+    path = write_report(os.path.join(ctx.out, 'thesis-report.md'), findings, timing, ctx.quick)
+    ctx.text.write(f'thesis report: {path}\n')
+    return {'report': os.path.basename(path), 'wall_time_s': timing,
+            'summary': {s: sum(f.status == s for f in findings)
+                        for s in (HOLDS, FAILS, UNCHECKED, NONE)},
+            'findings': [{'items': list(f.items), 'section': f.section, 'status': f.status,
+                          'detail': f.detail} for f in findings],
+            'items': sorted({i for f in findings for i in f.items})}

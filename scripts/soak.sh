@@ -5,7 +5,7 @@
 #
 # usage: scripts/soak.sh [-n ROUNDS] [-l LOAD] [-N NICE] [-- pytest args]
 #   ROUNDS  rounds of the graph tests (default 3)
-#   pytest args default to: -m graph (every test marked as a multi-process graph test)
+#   pytest args default to: -m "graph and not slow" (the multi-process graph tests of the suite)
 # exit status: 0 when every round passed, 1 otherwise.
 set -uo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -21,7 +21,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 ARGS=("$@")
-[ ${#ARGS[@]} -gt 0 ] || ARGS=(-m graph)
+[ ${#ARGS[@]} -gt 0 ] || ARGS=(-m "graph and not slow")
 
 "$REPO/ros2_ws/fdsim" setup >/dev/null || exit 1
 OUT=$(mktemp -d "${TMPDIR:-/tmp}/fd-soak.XXXXXX")

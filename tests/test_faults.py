@@ -36,7 +36,12 @@ def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path)
     for t in r['per_trial']:
         assert 'latency' in t, t
         assert t['safe_current'] < 0, t                       # vent position
-        assert t['latency'] >= 0.99 * r['stale_timeout'], t   # never before the deadline
+        # never before the deadline: the drive's newest command was at least stale_timeout
+        # old when it vented (its own age at detection; the time since this process sent
+        # its last command is the same unless that command reached the drive late)
+        age = t.get('age_at_detection')
+        assert t['latency'] >= 0.99 * r['stale_timeout'] or (
+            age is not None and age == age and age >= 0.99 * r['stale_timeout']), t
         assert t['latency'] < r['stale_timeout'] + 0.5, t     # loose: see the script
         assert t['detected_by'] in ('QoS deadline missed', 'publisher liveliness lost') or \
             t['detected_by'].startswith('older than'), t

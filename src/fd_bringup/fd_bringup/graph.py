@@ -17,6 +17,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -259,9 +260,20 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
         names = [n for n in running if n != '/recorder'] + (['/recorder'] if '/recorder' in
                                                            running else [])
         failures = []
-        for n in names:
-            # the recorder merges its segments into one file when it stops: give it time
-            rc = running[n].stop(timeout=60.0 if n == '/recorder' else 10.0)
+        # every node at once (SIGINT to all, then wait): a loaded machine takes seconds per
+        # node to shut down, and one after the other would add them up; the recorder after
+        # them (it merges its segments into one file when it stops: give it time)
+        nodes = [n for n in names if n != '/recorder']
+        for n in nodes:
+            running[n].signal(signal.SIGINT)
+        t_stop = time.monotonic() + 10.0
+        while any(running[n].poll() is None for n in nodes) and time.monotonic() < t_stop:
+            time.sleep(0.05)
+        # what is still running gets the escalation (SIGINT again, SIGTERM, SIGKILL)
+        codes = {n: running[n].stop(timeout=5.0) for n in nodes}
+        if '/recorder' in running:
+            codes['/recorder'] = running['/recorder'].stop(timeout=60.0)
+        for n, rc in codes.items():
             if rc not in (0, None, -2, -15, 130, 143) and n != finisher_name(process_model):
                 failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
         if own_domain:

@@ -35,9 +35,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from fd_bringup.procs import cpu_seconds
 
@@ -145,6 +147,8 @@ def _rt_role(role: str) -> None:
         ticks[0] += 1
     node.create_timer(1.0 / rate, on_timer)
     t0 = time.monotonic()
+    from fd_common.startup import mark_ready
+    mark_ready(role)
     _serve(node, on_exit=lambda: print(json.dumps(
         {'role': role, 'rate': ticks[0] / (time.monotonic() - t0), 'set_rate': rate}),
         flush=True))
@@ -152,11 +156,22 @@ def _rt_role(role: str) -> None:
 
 def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object]:
     """CPU of the seven-process realtime skeleton over ``window`` seconds."""
+    import tempfile
+
+    from fd_common.startup import READY_DIR_ENV
+
+    from fd_bringup.graph import StartupWatch
     roles = ['road', 'plant', *[f'drive:{c}' for c in CORNERS], 'controller']
+    ready = Path(tempfile.mkdtemp(prefix='fd_floor_ready_'))
+    env = {**os.environ, READY_DIR_ENV: str(ready)}
     kids = {r: subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--role', r],
-                                env=os.environ, stdout=subprocess.PIPE, text=True)
+                                env=env, stdout=subprocess.PIPE, text=True)
             for r in roles}
     try:
+        # the warm-up counts from the moment every role is up, however long start-up took
+        watch = StartupWatch(kids, ready, 60.0)
+        while not watch.up(time.monotonic()):
+            time.sleep(0.05)
         time.sleep(warmup)
         c0 = {r: cpu_seconds(k.pid) for r, k in kids.items()}
         t0 = time.monotonic()
@@ -166,6 +181,7 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
     finally:
         for k in kids.values():
             k.terminate()
+        shutil.rmtree(ready, ignore_errors=True)
     rates = {}
     for r, k in kids.items():
         try:

@@ -542,6 +542,7 @@ class FdNode(Node):
                 message=f'{self.rate:g} Hz', hardware_id=self.get_name(), values=[
                     KeyValue(key='periods', value=str(self._rt_done)),
                     KeyValue(key='skipped', value=str(self.skipped_periods)),
+                    KeyValue(key='start', value=repr(self._rt_t0)),
                     KeyValue(key='monotonic', value=repr(time.monotonic()))]))
         for key, (level, msg, vals) in sorted(self._diag_status.items()):
             st = DiagnosticStatus(level=level, name=f'{self.get_fully_qualified_name()}:'

@@ -278,6 +278,8 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                 failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
         if own_domain:
             procs.release_domain(domain)
+        for f in failures:
+            log(f'warning: did not stop cleanly: {f}')
     bag = None
     if record is not None and record.get('output'):
         bag = Path(record['output'])

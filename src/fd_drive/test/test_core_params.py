@@ -13,7 +13,7 @@ CONFIG = os.path.join(os.path.dirname(__file__), '..', 'config', 'drive.yaml')
 
 def test_example_yaml_is_valid_and_holds_the_defaults():
     with open(CONFIG) as fh:
-        values = yaml.safe_load(fh)['drive']['ros__parameters']
+        values = yaml.safe_load(fh)['/**/drive']['ros__parameters']
     p = build(DriveParams, validate_mapping(specs_of(DriveParams), values))
     assert p == DriveParams()
 

@@ -352,11 +352,11 @@ def _csv_job(path: str, variant: str | None, duration: float, t_start: float) ->
 def study_car_tests(ctx: Ctx) -> dict[str, Any]:
     """Chapter 6: car tests and validation cases (figs 6.22-6.45), white noise, offset bump."""
     if ctx.quick:
-        freqs = [3.0]
+        freqs = [2.0, 3.0]
         settle, periods, win = 0.6, 2, 0.5
         noise_dur, noise_t0, bump_dur = 1.5, 0.5, 1.6
         periods_b = OFFSET_BUMP_PERIODS[:1]
-        coarse = [3.0]
+        coarse = [2.0, 3.0]
         sens = SENS_CASES
     else:
         freqs, coarse = sorted(_grid(1.0, 5.0, 0.5) + [2.2]), _grid(1.0, 5.0, 1.0)

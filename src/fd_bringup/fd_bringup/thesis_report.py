@@ -428,11 +428,25 @@ def c622(r: R) -> tuple[bool, str]:
     better = x < p
     frac = float(np.mean(better))
     low = [fi for fi, b in zip(f, better) if not b]
-    fp, fx = f[int(np.argmax(p))], f[int(np.argmax(x))]
-    ok = frac > 0.5 and all(fi <= 2.0 for fi in low) and fx <= fp and x.max() < p.max()
+    fp, xp = _resonance(f, p)
+    fx, xx = _resonance(f, x)
+    ok = frac > 0.5 and all(fi <= 2.0 for fi in low) and fx <= fp and xx < xp
     return ok, (f'controlled better at {frac:.0%} of 1-5 Hz; passive better at {low or "none"} '
-                f'Hz (thesis: only up to 1.8 Hz); peak at {fx:g} Hz (passive {fp:g} Hz), '
-                f'{x.max():.3f} vs {p.max():.3f}')
+                f'Hz (thesis: only up to 1.8 Hz); resonance peak at {fx:g} Hz (passive {fp:g} '
+                f'Hz), {xx:.3f} vs {xp:.3f}; at {f[0]:g} Hz {x[0]:.3f} vs {p[0]:.3f}')
+
+
+def _resonance(f: Sequence[float], y: np.ndarray) -> tuple[float, float]:
+    """(frequency, value) of the largest interior local maximum (a resonance peak, not the
+    end of the range), or of the largest value when the curve has none."""
+    from fd_bringup.studies_thesis import local_maxima
+    pk = local_maxima(f, y)
+    if not pk:
+        i = int(np.argmax(y))
+        return float(f[i]), float(y[i])
+    vals = {fi: float(y[list(f).index(fi)]) for fi in pk}
+    fm = max(vals, key=vals.get)
+    return fm, vals[fm]
 
 
 def c623(r: R) -> tuple[bool, str]:
@@ -564,6 +578,8 @@ def c644(r: R) -> tuple[bool, str]:
     d = _rel(s, 'volume x10')
     hi = [i for i, fi in enumerate(f) if fi > 2.5]
     lo = [i for i, fi in enumerate(f) if fi <= 2.5]
+    if not hi or not lo:
+        raise ValueError('needs frequencies on both sides of 2.5 Hz')
     ok = d[hi].mean() > 0.10 and d[hi].mean() > np.abs(d[lo]).mean()
     return ok, (f'volume x10: mean change above 2.5 Hz {d[hi].mean():+.0%}, below '
                 f'{d[lo].mean():+.0%}')
@@ -572,6 +588,8 @@ def c644(r: R) -> tuple[bool, str]:
 def c645(r: R) -> tuple[bool, str]:
     f, s = _sens(r)
     hi = [i for i, fi in enumerate(f) if fi > 2.5]
+    if not hi:
+        raise ValueError('needs frequencies above 2.5 Hz')
     a = float(np.abs(_rel(s, 'back-pressure +2 bar'))[hi].mean())
     b = float(np.abs(_rel(s, 'volume x10'))[hi].mean())
     return a < b, f'mean |change| above 2.5 Hz: back-pressure {a:.0%}, volume x10 {b:.0%}'
@@ -742,7 +760,8 @@ def catalogue() -> list[Finding]:
           (sm + 'sliding_mode.csv',), c416, 'controller rate and drive dynamics'),
         F(('Figure 4.12',), '§4.6', 'switching condition (4.42), x dx/dt < 0, "which allows '
           'spring force cancellation"', (sm + 'sliding_mode.csv',), c412,
-          'controller law lyapunov_force_tracking'),
+          'signal chain: the controller sees x and its 100 Hz backward difference, not the ideal '
+          'rate (controller.signal_chain)'),
         F(('Figure 4.18',), '§4.4', '"the presence of a negative offset of 0.01 m ... due to '
           'the mean value different from null of the control force ... The acceleration ... '
           'does not present any offset"', (sm + 'sliding_mode.csv',), c418,
@@ -1027,6 +1046,22 @@ def write_report(path: str, findings: Sequence[Finding], timing: Mapping[str, fl
     with open(path, 'w', encoding='utf-8') as fh:
         fh.write('\n'.join(lines) + '\n')
     return path
+
+
+def rebuild(out: str, timing: Mapping[str, float] | None = None, quick: bool = False) -> str:
+    """Write ``thesis-report.md`` again from the sub-study JSON files of a ``thesis`` run in
+    ``out`` (e.g. after a change of the catalogue), without running anything."""
+    results: dict[str, Any] = {}
+    for name in SUBSTUDIES:
+        with open(os.path.join(out, name, f'{name}.json')) as fh:
+            results[name] = json.load(fh)
+    results['_full_car_sweeps'] = _read_sweeps(os.path.join(out, 'thesis-full-car',
+                                                            'full_car_sine_sweeps.csv'))
+    if timing is None and os.path.exists(os.path.join(out, 'thesis.json')):
+        with open(os.path.join(out, 'thesis.json')) as fh:
+            timing = json.load(fh).get('wall_time_s')
+    return write_report(os.path.join(out, 'thesis-report.md'), evaluate(results),
+                        timing or {}, quick)
 
 
 def study_thesis(ctx: Any) -> dict[str, Any]:

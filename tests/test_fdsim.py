@@ -185,6 +185,12 @@ def test_a_realtime_run_is_visible_in_the_exported_domain(tmp_path):
             names.split()), names
         assert step.startswith('step ')
     finally:
-        os.killpg(run.pid, signal.SIGINT)
-        _, err = run.communicate(timeout=120)
+        # SIGTERM (fdsim takes it as Ctrl-C): a run started from a backgrounded shell
+        # inherits SIGINT ignored; never leave the run behind
+        os.killpg(run.pid, signal.SIGTERM)
+        try:
+            _, err = run.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            os.killpg(run.pid, signal.SIGKILL)
+            raise
     assert f'ROS_DOMAIN_ID={d}' in err

@@ -52,7 +52,7 @@ def main(argv: list[str]) -> int:
               f'bag {res.bag}', file=sys.stderr)
         runs[labels[variant]] = load_run_arrays(res.bag)
     rep = write_report(out / 'report', runs, baseline='passive',
-                       title=f'{args.scenario}: multivariable balance logic vs passive')
+                       title=f'{scn.name}: {scn.description}, against its passive twin')
     keys = ('rms_cg_acc', 'max_cg_acc', 'min_cg_acc', 'wk_rms_cg_acc', 'vdv_cg_acc',
             'rms_ws_fl', 'rms_ws_rr', 'max_ws_rr', 'min_ws_rr', 'rms_tyre_force_fl',
             'rms_tyre_force_rr', 'rms_pitch', 'rms_roll', 'hydraulic_energy')

@@ -124,3 +124,24 @@ def test_metric_units():
     assert report.metric_unit('rms_roll') == 'rad'
     assert report.metric_unit('hydraulic_energy_fr') == 'J'
     assert report.metric_unit('rms_jerk_cg') == 'm/s^3'
+
+
+def test_the_verdict_comes_first_and_states_the_trade_off(tmp_path):
+    """Linear runs: half the input amplitude halves every verdict figure (comfort, road
+    holding, working space), and the report says so before the full table."""
+    runs = {'passive': _run(1.0), 'semi': _run(0.5)}
+    runs['passive']['meta']['static_tyre_load'] = [2500.0] * 4
+    runs['semi']['meta']['static_tyre_load'] = [2500.0] * 4
+    out = report.write_report(tmp_path / 'rep', runs, baseline='passive')
+    v = {n: report.verdict(m, runs[n]['meta']['static_tyre_load'])
+         for n, m in out['metrics'].items()}
+    for key in ('wk_rms_cg_acc', 'max_rms_dynamic_tyre_force', 'max_rms_ws', 'max_abs_ws',
+                'max_dynamic_to_static_tyre_load'):
+        assert v['semi'][key] == pytest.approx(0.5 * v['passive'][key], rel=1e-6), key
+    # 100 N amplitude about 2500 N: RMS 100/sqrt(2) N over the static load
+    assert v['passive']['max_dynamic_to_static_tyre_load'] == pytest.approx(
+        100.0 / math.sqrt(2) / 2500.0, rel=1e-3)
+    assert v['passive']['max_abs_ws'] == pytest.approx(0.01, rel=1e-3)   # peaks as |x|
+    text = open(out['report_md'], encoding='utf-8').read()
+    assert text.index('## Verdict') < text.index('## Comfort and handling metrics')
+    assert '**semi** against passive: comfort better by 50.0 %' in text

@@ -280,6 +280,95 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
     return paths
 
 
+def verdict(metrics: Mapping[str, float], static_load: Sequence[float | None] | None = None
+            ) -> dict[str, float]:
+    """The few figures an engineer reads first, from one run's metrics: comfort (ISO 2631-1
+    Wk-weighted RMS and VDV of the body acceleration), road holding (the largest corner's
+    dynamic tyre force RMS, and over its static load where that is known; the largest
+    lift-off share) and working space (the largest corner's RMS and peak |x|)."""
+    out: dict[str, float] = {}
+    for k in ('wk_rms_cg_acc', 'vdv_cg_acc'):
+        if k in metrics:
+            out[k] = float(metrics[k])
+    corners = [c for c in ('fl', 'fr', 'rl', 'rr') if f'rms_ws_{c}' in metrics] or \
+        [k[len('rms_ws_'):] for k in metrics if k.startswith('rms_ws_')]
+    tyre = {c: metrics[f'rms_tyre_force_{c}'] for c in corners
+            if f'rms_tyre_force_{c}' in metrics}
+    if tyre:
+        out['max_rms_dynamic_tyre_force'] = float(max(tyre.values()))
+        loads = list(static_load) if isinstance(static_load, (list, tuple)) else None
+        if loads and len(loads) == 4:
+            ratios = [tyre[c] / loads[i] for i, c in enumerate(('fl', 'fr', 'rl', 'rr'))
+                      if c in tyre and loads[i]]
+            if ratios:
+                out['max_dynamic_to_static_tyre_load'] = float(max(ratios))
+    lift = [metrics[f'liftoff_fraction_{c}'] for c in corners
+            if f'liftoff_fraction_{c}' in metrics]
+    if lift:
+        out['max_liftoff_fraction'] = float(max(lift))
+    ws = [metrics[f'rms_ws_{c}'] for c in corners]
+    if ws:
+        out['max_rms_ws'] = float(max(ws))
+    peaks = [max(abs(metrics.get(f'max_ws_{c}', 0.0)), abs(metrics.get(f'min_ws_{c}', 0.0)))
+             for c in corners if f'max_ws_{c}' in metrics or f'min_ws_{c}' in metrics]
+    if peaks:
+        out['max_abs_ws'] = float(max(peaks))
+    return out
+
+
+_VERDICT_ROWS = (('comfort', 'wk_rms_cg_acc', 'Wk-weighted RMS body acceleration', 'm/s^2'),
+                 ('comfort', 'vdv_cg_acc', 'vibration dose value (Wk)', 'm/s^1.75'),
+                 ('road holding', 'max_rms_dynamic_tyre_force',
+                  'largest dynamic tyre force RMS', 'N'),
+                 ('road holding', 'max_dynamic_to_static_tyre_load',
+                  'largest dynamic / static tyre load', '1'),
+                 ('road holding', 'max_liftoff_fraction', 'largest lift-off share', '1'),
+                 ('working space', 'max_rms_ws', 'largest RMS working space', 'm'),
+                 ('working space', 'max_abs_ws', 'largest peak |working space|', 'm'))
+
+
+def _verdict_lines(runs: Mapping[str, Mapping[str, Any]],
+                   metrics_by_run: Mapping[str, Mapping[str, float]], base: str | None
+                   ) -> list[str]:
+    """The verdict table (lower is better in every row) and one sentence per run on the
+    trade-off against the baseline."""
+    v = {n: verdict(m, (runs[n].get('meta') or {}).get('static_tyre_load'))
+         for n, m in metrics_by_run.items()}
+    names = list(v)
+    rows = [r for r in _VERDICT_ROWS if any(r[1] in v[n] for n in names)]
+    if not rows:
+        return []
+    lines = ['## Verdict', '', 'Lower is better in every row; the changes are against '
+             f'**{base}**.', '', '| | figure | unit | ' + ' | '.join(names) + ' |',
+             '|---|---|---|' + '---|' * len(names)]
+    for group, key, label, unit in rows:
+        cells = []
+        for n in names:
+            x = v[n].get(key)
+            cell = '–' if x is None else _fmt(x)
+            b = v.get(base, {}).get(key) if base else None
+            if x is not None and b and n != base:
+                cell += f' ({_fmt_pct(100.0 * (x - b) / abs(b))})'
+            cells.append(cell)
+        lines.append(f'| {group} | {label} | {unit} | ' + ' | '.join(cells) + ' |')
+    lines.append('')
+    for n in names:
+        if n == base or base not in v:
+            continue
+        parts = []
+        for group, key in (('comfort', 'wk_rms_cg_acc'),
+                           ('road holding', 'max_rms_dynamic_tyre_force'),
+                           ('working space', 'max_rms_ws')):
+            x, b = v[n].get(key), v[base].get(key)
+            if x is not None and b:
+                d = 100.0 * (x - b) / abs(b)
+                parts.append(f'{group} {"better" if d < 0 else "worse"} by {abs(d):.1f} %')
+        if parts:
+            lines.append(f'**{n}** against {base}: ' + ', '.join(parts) + '.')
+            lines.append('')
+    return lines
+
+
 def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
               metrics_by_run: Mapping[str, Mapping[str, float]], base: str | None,
               plot_paths: Mapping[str, str], out_dir: str, notes: Sequence[str]) -> str:
@@ -293,6 +382,7 @@ def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
         flag = ' (baseline)' if n == base else ''
         lines.append(f'- **{n}**{flag}' + (f': {scalars}' if scalars else ''))
     lines.append('')
+    lines += _verdict_lines(runs, metrics_by_run, base)
     lines.append('## Comfort and handling metrics')
     lines.append('')
     if metrics_by_run:

@@ -177,23 +177,31 @@ def test_realtime_rates_within_2_percent(domain, tmp_path: Path, process_model: 
                   domain=domain)
     finally:
         bp.close()
-    last: dict[str, dict[str, float]] = {}
+    reports: dict[str, list[dict[str, float]]] = {}
     for _, arr in bp.boxes['/diagnostics']:
         for st in arr.status:
             if st.name.endswith(': realtime'):
-                last[st.name[:-len(': realtime')]] = {kv.key: float(kv.value)
-                                                      for kv in st.values}
-    assert set(last) >= set(scn.nodes), sorted(last)
+                reports.setdefault(st.name[:-len(': realtime')], []).append(
+                    {kv.key: float(kv.value) for kv in st.values})
+    assert set(reports) >= set(scn.nodes), sorted(reports)
     for node in scn.nodes:
-        r = last[node]
-        # the periods served (not skipped) over the node's whole run, from its own start:
-        # a node that stalled with the machine serves the periods it missed in a burst, so
-        # its count over a short window swings, and over the run it must hold the rate
-        span = r['monotonic'] - r['start']
-        assert span >= 6.0, ('too little of the run was observed', node, span)
-        rate = (r['periods'] - r['skipped']) / span
         want = float(scn.nodes[node]['rate'])
-        assert abs(rate - want) <= 0.02 * want, (node, rate, want, r)
+        # from the first report 3 s after the node's start (its start-up, when the first
+        # periods wait for the process to finish building, is not the rate it holds) to the
+        # last one: the periods served (not skipped)
+        pts = [r for r in reports[node] if r['monotonic'] - r['start'] >= 3.0]
+        assert len(pts) >= 2, ('too little of the run was observed', node, reports[node])
+        a, b = pts[0], pts[-1]
+        span = b['monotonic'] - a['monotonic']
+        assert span >= 6.0, ('too little of the run was observed', node, span)
+
+        def behind(r, want=want):
+            return (r['monotonic'] - r['start']) * want - r['periods']
+        served = (b['periods'] - b['skipped']) - (a['periods'] - a['skipped'])
+        # periods it caught up on in the window belong to before it: not counted; periods it
+        # fell further behind by are the shortfall they are
+        rate = (served + min(0.0, behind(b) - behind(a))) / span
+        assert abs(rate - want) <= 0.02 * want, (node, rate, want, a, b)
 
 
 def test_currents_depend_on_working_spaces(domain, tmp_path: Path):

@@ -110,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         ex = make_executor(args.executor)
         for n in nodes:
             ex.add_node(n)
+        if any(not getattr(n, 'lockstep', True) for n in nodes):
+            sched.realtime_priority()   # realtime: hold the rates against other work
         sched.freeze_startup_heap()
         spin(ex, *nodes)
         code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import statistics
 import sys
 import tempfile
@@ -79,6 +80,11 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
         '-r', '__ns:=/wd', '-r', '__node:=drive'], env=procs.ros_env(domain), log_dir=log_dir)
     probe = Probe(domain, name='fd_watchdog_trials')
     trials: list[dict[str, Any]] = []
+    # this process is the drive's command source: it runs at the priority of a realtime node
+    # for the trials (the drive does too), so that a busy machine delays it no more
+    from fd_common import sched
+    nice_before = os.getpriority(os.PRIO_PROCESS, 0)
+    sched.realtime_priority()
     try:
         proc.start()
         pub = probe.node.create_publisher(ValveCommand, '/wd/valve_current',
@@ -146,13 +152,17 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                 continue
             first = next(s for _, s in states[n1:] if s.safe_state)
             t_safe = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
-            probe.spin_for(0.02)
-            reason, age = '', None
-            for _, arr in diags[nd:]:
-                for st in arr.status:
-                    if st.name.endswith(': command') and st.level != b'\x00':
-                        kv = {v.key: v.value for v in st.values}
-                        reason, age = kv.get('reason', ''), float(kv.get('age', 'nan'))
+            def stale_report(nd=nd):
+                """The drive's report of the stale command (its reason and its own age
+                of the newest command it had), once it has arrived."""
+                for _, arr in diags[nd:]:
+                    for st in arr.status:
+                        if st.name.endswith(': command') and st.level != b'\x00':
+                            kv = {v.key: v.value for v in st.values}
+                            return kv.get('reason', ''), float(kv.get('age', 'nan'))
+                return None
+            probe.spin_until(lambda: stale_report() is not None, 2.0)
+            reason, age = stale_report() or ('', None)
             lat = t_safe - t_last
             bound = stale_timeout + 1.0 / rate
             trials.append({'trial': k, 'ok': lat <= bound and first.current < 0,
@@ -160,8 +170,11 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                            'age_at_detection': age, 'recovery_commands': recovery_cmds,
                            'safe_current': first.current})
             k += 1
-            probe.spin_for(0.05)
+            # a quiet spell before the next trial: a command still in flight (a loaded
+            # machine delivers late) must not count towards the next recovery
+            probe.spin_for(0.3)
     finally:
+        sched.set_nice(nice_before, all_threads=True)
         probe.close()
         proc.stop(timeout=5.0)
         if own:

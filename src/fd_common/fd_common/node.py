@@ -810,6 +810,8 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
         executor = make_executor(kind)
         executor.add_node(node)
         sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
+        if not getattr(node, 'lockstep', True):
+            sched.realtime_priority()   # realtime: hold the rate against other work
         sched.freeze_startup_heap()
         spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -65,6 +65,29 @@ def end_startup_boost() -> None:
     set_nice(thread_nice, all_threads=True)
 
 
+#: Nice value of a realtime node once it is up: a realtime graph holds its rates against
+#: other work on the machine (CPU-bound jobs at nice 0 or above), where permitted.
+REALTIME_NICE = -5
+#: Environment variable that overrides :data:`REALTIME_NICE` (e.g. 0 to run as any other
+#: process).
+REALTIME_ENV = 'FD_REALTIME_NICE'
+
+
+def realtime_priority() -> int | None:
+    """Give this process (its autogroup and every thread) the realtime nice value
+    (:data:`REALTIME_NICE`, or ``$FD_REALTIME_NICE``); returns the value set, None when it
+    was not permitted (no CAP_SYS_NICE) or is 0 (left as it is)."""
+    try:
+        value = int(os.environ.get(REALTIME_ENV, REALTIME_NICE))
+    except ValueError:
+        value = REALTIME_NICE
+    if value == 0:
+        return None
+    before = os.getpriority(os.PRIO_PROCESS, 0)
+    set_nice(value, all_threads=True)
+    return value if os.getpriority(os.PRIO_PROCESS, 0) == value or before == value else None
+
+
 def freeze_startup_heap() -> None:
     """Move every object alive now (modules, compiled kernels, entities) out of the garbage
     collector's reach (:func:`gc.freeze`), once a node is up.

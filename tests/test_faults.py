@@ -387,9 +387,12 @@ def test_boosted_restart_returns_to_normal_priority_once_up(domain, tmp_path: Pa
     """A node started with the start-up boost (how the fault injector restarts a killed
     node into a busy graph) runs its start-up at STARTUP_NICE and drops the boost itself once
     it is up: its autogroup back at nice 0, every thread at the launcher's nice value."""
+    # FD_REALTIME_NICE=0: the realtime priority a realtime node takes once it is up is left
+    # out here (test_sched), so that what is seen is the boost dropped
     p = procs.NodeProcess('/rr/drive', 'fd_drive', 'drive',
                           ['-r', '__ns:=/rr', '-p', 'time_mode:=realtime'],
-                          env=procs.ros_env(domain), log_dir=tmp_path / 'logs')
+                          env=dict(procs.ros_env(domain), FD_REALTIME_NICE='0'),
+                          log_dir=tmp_path / 'logs')
     p.start(boost=True)
     try:
         if _has_cap_sys_nice():   # the boost is set before the exec returns

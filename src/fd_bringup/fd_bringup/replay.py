@@ -90,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     t_wall0 = time.monotonic()
     try:
         node = rclpy.create_node('fd_replay')
+        from fd_common import sched
+        sched.realtime_priority()   # it keeps the recorded timing: a realtime publisher
         pubs = {}
         for t in topics:
             mt, prof = conns[t]

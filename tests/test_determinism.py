@@ -37,6 +37,11 @@ def canonical(msg):
 def _payloads(domain: int, tmp: Path, process_model: str, name: str,
               scenario: str = 'full_car_random_50', duration: float = 2.0):
     scn = load_scenario(scenario, duration=duration)
+    # a domain of its own per run: the observer of the run before, closed but still in the
+    # writers' discovery until its lease ends, must not stand in the matching count for
+    # this run's observer (the start counts matches, it cannot name them)
+    from fd_bringup import procs
+    domain = procs.allocate_domain()
     bp = BackgroundProbe(domain, {}, lockstep=True)
     from fd_bringup.probe import observer_qos
     boxes = {t: bp.probe.subscribe(ty, t, observer_qos(True)) for t, ty in TOPICS.items()}
@@ -46,6 +51,7 @@ def _payloads(domain: int, tmp: Path, process_model: str, name: str,
         time.sleep(0.5)
     finally:
         bp.close()
+        procs.release_domain(domain)
     n_steps = int(round(duration * scn.exchange_rate))
     out = {}
     for t, box in boxes.items():

@@ -391,21 +391,20 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
         i += n
         return rs
 
-    for label in CAR_CASES:
-        rs = take(len(freqs))
+    def case(group: str, label: str, fs: Sequence[float]) -> dict[str, Any]:
+        rs = take(len(fs))
         c = {k: _series(rs, 'rr', k) for k in keys}
         c.update({k: _series(rs, None, k) for k in ('thd_body', 'thd_ws', 'jerk_peak',
                                                     'acc_peak')})
-        out['cases'][label] = c
-        rows += [[label, f] + [c[k][j] for k in c] for j, f in enumerate(freqs)]
+        out[group][label] = c
+        rows.extend([label, f] + [c[k][j] for k in c] for j, f in enumerate(fs))
+        return c
+
+    for label in CAR_CASES:
+        c = case('cases', label, freqs)
     ck = list(c)
     for label in sens:
-        rs = take(len(coarse))
-        c = {k: _series(rs, 'rr', k) for k in keys}
-        c.update({k: _series(rs, None, k) for k in ('thd_body', 'thd_ws', 'jerk_peak',
-                                                    'acc_peak')})
-        out['sensitivity'][label] = c
-        rows += [[label, f] + [c[k][j] for k in c] for j, f in enumerate(coarse)]
+        case('sensitivity', label, coarse)
     _write_csv(os.path.join(ctx.out, 'car_tests.csv'), ['case', 'freq_hz'] + ck, rows)
     nz = take(2)
     out['white_noise'] = {'passive': nz[0], 'X': nz[1], 'rms_input_m': WHITE_NOISE_RMS,

@@ -686,6 +686,8 @@ class FaultInjector:
     after the run.
     """
 
+    READY_LIMIT_FACTOR = 10.0
+
     def __init__(self, scn: Scenario, faults: list[Fault], *, mode: str, domain: int,
                  out_dir: Path, log: Callable[[str], None] = print,
                  ready_timeout: float = 60.0) -> None:
@@ -749,12 +751,17 @@ class FaultInjector:
         self._thread.start()
 
     def _wait_ready(self, running: dict[str, Any]) -> None:
+        """Waits for the graph to carry traffic, bounded by progress: it gives up when the
+        processes have used no CPU for ``ready_timeout`` seconds (a hung start-up), and in any
+        case after ``READY_LIMIT_FACTOR * ready_timeout`` (nodes that run but never publish),
+        so a loaded machine's slow start-up cannot eat the window."""
         mon = self.monitor
         assert mon is not None
         names = [f'/plant: {c}_friction' for c in CORNERS] + ['/controller: working_space'] + \
             [f'/{c}/drive: command' for c in CORNERS]
-        deadline = time.monotonic() + self.ready_timeout
-        while time.monotonic() < deadline:
+        t0 = since = time.monotonic()
+        cpu_seen = -1.0
+        while True:
             for n, p in running.items():
                 if p.poll() is not None:
                     raise FaultError(f'node {n} died before the faults started: '
@@ -764,11 +771,19 @@ class FaultInjector:
                     break
             elif all(mon.level(n) == 0 for n in names):
                 break
+            now = time.monotonic()
+            cpu = sum(c for c in (procs.cpu_seconds(p.pid) for p in running.values()
+                                  if getattr(p, 'pid', None) is not None) if c == c)
+            if cpu > cpu_seen + 0.02:
+                cpu_seen, since = cpu, now
+            stalled = now - since > self.ready_timeout
+            if stalled or now - t0 > self.READY_LIMIT_FACTOR * self.ready_timeout:
+                missing = [n for n in names if mon.level(n) != 0]
+                why = (f'no progress (no CPU used) for {self.ready_timeout:g} s' if stalled
+                       else f'not up after {self.READY_LIMIT_FACTOR * self.ready_timeout:g} s')
+                raise FaultError(f'graph {why} (not fresh: '
+                                 f'{", ".join(missing) or "/clock"})')
             time.sleep(0.02)
-        else:
-            missing = [n for n in names if mon.level(n) != 0]
-            raise FaultError(f'graph not up after {self.ready_timeout:g} s (not fresh: '
-                             f'{", ".join(missing) or "/clock"})')
         mon.t0 = time.monotonic()
         self.t_ready = mon.t0
         self.log(f'faults: graph up, {len(self.faults)} fault(s) scheduled')

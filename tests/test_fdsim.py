@@ -30,6 +30,14 @@ def test_every_command_has_help(cmd):
     assert 'usage' in (out.stdout + out.stderr).lower()
 
 
+def test_top_level_help_comes_from_python_and_lists_every_command():
+    from fd_bringup.cli import COMMANDS, SHELL_COMMANDS
+    out = _run('--help', timeout=120)
+    assert out.returncode == 0, out.stderr[-500:]
+    for cmd in (*SHELL_COMMANDS, *COMMANDS):
+        assert f'  {cmd} ' in out.stdout, cmd
+
+
 def test_env_makes_rclpy_and_the_executables_work_by_hand():
     env = dict(os.environ)
     for k in ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'VIRTUAL_ENV', '_ROS_WHEELS_BOOTSTRAP_COMPLETE',

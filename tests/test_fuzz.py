@@ -181,7 +181,7 @@ def test_yaml_can_still_set_start_up_values(tmp_path: Path):
 
 
 def test_relay_rejects_bad_types_at_start(tmp_path: Path):
-    from fd_bringup.relay import message_class
+    from fd_common.msgtypes import message_class
     from fd_common.schema import ParameterError
     assert message_class('fd_msgs/msg/ValveCommand').__name__ == 'ValveCommand'
     for bad in ('fd_msgs/ValveCommand', 'fd_msgs/msg/Nope', 'nopkg/msg/X', ''):

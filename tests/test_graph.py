@@ -47,6 +47,9 @@ def test_lockstep_per_node_runs_and_leaves_nothing(domain, tmp_path: Path):
     finally:
         bp.close()
     assert res.sim_time == 5.0
+    # every node stopped cleanly, and the master's own summary gave the run's wall time
+    assert res.failures == []
+    assert res.lockstep_wall is not None and res.lockstep_wall > 0.0
     states = [m for _, m in bp.boxes['plant/state']]
     steps = sorted({int(m.step) for m in states})
     assert steps[-1] >= 2500 and steps[:3] == [0, 1, 2]

@@ -11,11 +11,11 @@ import yaml
 from fd_bringup.graph import run_graph
 from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
+from fd_common.corners import CORNERS
 
 from fd_msgs.msg import DamperMotion, FrictionForce, WorkingSpace
 
 pytestmark = pytest.mark.graph
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
 def _bounce_params(tmp: Path) -> str:

@@ -47,7 +47,6 @@ import os
 import re
 import shutil
 import struct
-import subprocess
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -57,9 +56,9 @@ from typing import Any
 
 import numpy as np
 import yaml
+from fd_common.corners import CORNERS
 from fd_common.schema import FdError
 
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 METADATA_TOPIC = '/fd/run_metadata'
 METADATA_TYPE = 'std_msgs/msg/String'
 RUN_METADATA_FILE = 'run_metadata.json'
@@ -185,23 +184,6 @@ def qos(*, reliable: bool = True, transient_local: bool = False, depth: int = 10
 # --------------------------------------------------------------------------------------------
 # Small things
 # --------------------------------------------------------------------------------------------
-
-def git_revision(repo: str | os.PathLike | None = None) -> str:
-    """``git rev-parse HEAD`` of ``repo`` (the fd checkout by default); 'unknown' if none."""
-    if repo is None:
-        try:
-            from fd_bringup.procs import REPO
-            repo = REPO
-        except Exception:  # pragma: no cover
-            return 'unknown'
-    try:
-        r = subprocess.run(['git', '-C', os.fspath(repo), 'rev-parse', 'HEAD'],
-                           capture_output=True, text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return 'unknown'
-    rev = r.stdout.strip()
-    return rev if r.returncode == 0 and re.fullmatch(r'[0-9a-f]{7,64}', rev) else 'unknown'
-
 
 def _yaml_dump(obj: Any) -> str:
     dumper = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)

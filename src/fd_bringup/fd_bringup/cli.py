@@ -8,23 +8,65 @@ import sys
 
 from fd_common.schema import FdError
 
-#: command -> module with ``main(argv) -> int``
+#: command -> (module with ``main(argv) -> int``, one-line description)
 COMMANDS = {
-    'demo': 'fd_bringup.demo',
-    'run': 'fd_bringup.run_cmd',
-    'replay': 'fd_bringup.replay',
-    'regress': 'fd_bringup.regress',
-    'report': 'fd_bringup.report_cmd',
-    'study': 'fd_bringup.studies',
-    'bench': 'fd_bringup.bench',
-    'reliability': 'fd_bringup.reliability',
+    'demo': ('fd_bringup.demo', 'the main job: the default scenario and its passive twin, '
+             'lockstep, recorded, with a report'),
+    'run': ('fd_bringup.run_cmd', 'bring up the node graph for one scenario (--list shows '
+            'them), in your ROS domain'),
+    'replay': ('fd_bringup.replay', 'republish a recorded bag (with its /clock)'),
+    'regress': ('fd_bringup.regress', 'replay-driven regression of the controller against a '
+                'recorded bag'),
+    'report': ('fd_bringup.report_cmd', 'comfort metrics, plots and report.md for a run '
+               'directory or a bag'),
+    'study': ('fd_bringup.studies', 'reproduce a thesis study with the batch engine '
+              '(--list shows them)'),
+    'bench': ('fd_bringup.bench', 'benchmarks (lockstep/realtime graph, batch engine); '
+              '--json for one object'),
+    'reliability': ('fd_bringup.reliability', 'watchdog, fault-injection, fuzz and '
+                    'bag-durability trials'),
 }
+
+#: what the shell front does itself (before Python can run)
+SHELL_COMMANDS = {
+    'setup': 'create ros2_ws/.venv, install the pinned ROS 2 Jazzy wheels and Python '
+             'dependencies (ros2_ws/requirements.lock) and colcon-build the workspace '
+             '(seconds when nothing changed; --force redoes it)',
+    'env': 'print the lines that make ros2 run and the node executables work in this shell '
+           '(eval "$(ros2_ws/fdsim env)")',
+    'test': 'set up if needed and run the test suite (pytest); extra arguments go to pytest',
+}
+
+ENVIRONMENT = """\
+Environment: ROS_DOMAIN_ID (exported, else one derived from the checkout path, 1-99),
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a Fast DDS profile limiting traffic to
+127.0.0.1 and shared memory are always set (ros2_ws/fastdds_localhost.xml)."""
+
+
+def usage() -> str:
+    """The text of ``ros2_ws/fdsim --help``."""
+    import textwrap
+
+    def rows(table: dict[str, str]) -> list[str]:
+        out = []
+        for name, text in table.items():
+            lines = textwrap.wrap(text, 76)
+            out.append(f'  {name:12s} {lines[0]}')
+            out.extend(f'  {"":12s} {x}' for x in lines[1:])
+        return out
+    return '\n'.join([
+        'usage: ros2_ws/fdsim <command> [options]', '',
+        'Set-up and environment:', *rows(SHELL_COMMANDS), '',
+        'Running the graph and the studies (each sets up first if needed):',
+        *rows({k: v[1] for k, v in COMMANDS.items()}), '',
+        "'ros2_ws/fdsim <command> --help' describes each command and its options.", '',
+        ENVIRONMENT])
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ('-h', '--help'):
-        print('usage: fdsim {' + ','.join(COMMANDS) + '} [--help]')
+    if not argv or argv[0] in ('-h', '--help', 'help'):
+        print(usage())
         return 0
     cmd, rest = argv[0], argv[1:]
     if cmd not in COMMANDS:
@@ -34,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     from fd_bringup.procs import install_sigterm_as_interrupt
     install_sigterm_as_interrupt()
     try:
-        mod = importlib.import_module(COMMANDS[cmd])
+        mod = importlib.import_module(COMMANDS[cmd][0])
         return int(mod.main(rest) or 0)
     except FdError as e:
         print(f'error: fdsim {cmd}: {e}', file=sys.stderr)

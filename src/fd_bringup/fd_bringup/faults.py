@@ -66,12 +66,12 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fd_common.corners import CORNERS
 from fd_common.schema import FdError, ParameterError
 
 from fd_bringup import procs
 from fd_bringup.scenario import NODES, Scenario, flatten, node_specs
 
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 RELAY_PREFIX = '/fault'
 
 

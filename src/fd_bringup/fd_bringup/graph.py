@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import signal
 import sys
@@ -26,14 +25,13 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fd_common.corners import CORNERS
 from fd_common.lockstep import decimation
 from fd_common.schema import FdError
-from fd_common.startup import READY_DIR_ENV, read_progress, ready_file
+from fd_common.startup import READY_DIR_ENV, read_progress, read_result, ready_file
 
 from fd_bringup import procs
 from fd_bringup.scenario import NODES, Scenario, nest
-
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
 class GraphError(FdError):
@@ -50,6 +48,8 @@ class RunResult:
     process_model: str
     logs: dict[str, str] = field(default_factory=dict)
     lockstep_wall: float | None = None   # master's wall time from t_0 to the last step
+    #: nodes that did not stop cleanly (each with its exit code and last error line)
+    failures: list[str] = field(default_factory=list)
 
     @property
     def rtf(self) -> float:
@@ -284,14 +284,12 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     if record is not None and record.get('output'):
         bag = Path(record['output'])
     logs = {n: p.log_text() for n, p in running.items()}
-    lock_wall = None
-    for text in logs.values():
-        m = re.search(r'lockstep run done at step \d+: sim=([\d.]+) s wall=([\d.]+) s', text)
-        if m:
-            lock_wall = float(m.group(2))
+    summary = read_result(ready_dir) if mode == 'lockstep' else None
+    lock_wall = float(summary['wall_time']) if summary and 'wall_time' in summary else None
     return RunResult(out_dir=out_dir, bag=bag, wall_time=wall, sim_time=scn.duration,
                      mode=mode, process_model=process_model,
-                     logs={n: t[-2000:] for n, t in logs.items()}, lockstep_wall=lock_wall)
+                     logs={n: t[-2000:] for n, t in logs.items()}, lockstep_wall=lock_wall,
+                     failures=failures)
 
 
 class StartupWatch:

@@ -33,6 +33,7 @@ Figures, not assertions. The processes get their DDS environment from the caller
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import shutil
@@ -41,9 +42,9 @@ import sys
 import time
 from pathlib import Path
 
-from fd_bringup.procs import cpu_seconds
+from fd_common.corners import CORNERS
 
-CORNERS = ('fl', 'fr', 'rl', 'rr')
+from fd_bringup.procs import cpu_seconds
 
 
 def _qos():
@@ -51,7 +52,7 @@ def _qos():
     options, inherited by the echo processes)."""
     from fd_common.node import stream_qos
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-    q = stream_qos(True)
+    q = copy.copy(stream_qos(True))     # a copy: the shared constant stays as it is
     v = os.environ.get('FD_FLOOR_QOS', '').split(',')
     if 'best_effort' in v:
         q.reliability = ReliabilityPolicy.BEST_EFFORT

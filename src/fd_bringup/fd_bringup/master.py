@@ -42,7 +42,7 @@ from fd_common.node import (
     stream_qos,
 )
 from fd_common.schema import ParameterError, ParamSpec
-from fd_common.startup import write_progress
+from fd_common.startup import write_progress, write_result
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt64
@@ -245,6 +245,7 @@ class LockstepMaster(FdNode):
         self.get_logger().info(f'lockstep run done at step {self.step}: sim={sim:.6f} s '
                                f'wall={wall:.6f} s rtf={sim / wall if wall > 0 else 0:.3f} '
                                f'(this process: cpu={cpu:.3f} s)')
+        write_result({'step': self.step, 'sim_time': sim, 'wall_time': wall, 'cpu_time': cpu})
         self.finish(0)
 
     def _advance(self) -> None:

@@ -18,12 +18,14 @@ import subprocess
 import time
 from pathlib import Path
 
-from fd_common.ddsports import PRIVATE_DOMAINS
+from fd_common.ddsports import PRIVATE_DOMAINS, checkout_domain
+from fd_common.repo import find_repo
 from fd_common.schema import FdError
 
 from fd_common import sched
 
-REPO = Path(os.environ.get('FD_REPO') or Path(__file__).resolve().parents[3])
+#: the fd checkout (``fd_common.repo.find_repo``; the source tree's root as a last resort)
+REPO = find_repo() or Path(__file__).resolve().parents[3]
 WS = REPO / 'ros2_ws'
 DDS_PROFILE = WS / 'fastdds_localhost.xml'
 
@@ -105,12 +107,15 @@ def release_domain(d: int) -> None:
 
 
 def ros_env(domain: int | None = None, base: dict[str, str] | None = None) -> dict[str, str]:
-    """Environment for an fd process: localhost-only DDS in its own domain."""
+    """Environment for an fd process: localhost-only DDS in ``domain`` (None: the exported
+    ``ROS_DOMAIN_ID``, else the checkout's own domain, the same rule as ``fdsim env``)."""
     env = dict(os.environ if base is None else base)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     if domain is not None:
         env['ROS_DOMAIN_ID'] = str(domain)
-    env.setdefault('ROS_DOMAIN_ID', '0')
+    if not env.get('ROS_DOMAIN_ID'):
+        # the checkout's own domain, as ``ros2_ws/fdsim env`` exports it
+        env['ROS_DOMAIN_ID'] = str(checkout_domain(REPO))
     env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
     env['FASTDDS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
     env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')

@@ -21,7 +21,6 @@ context is shut down (no drain).
 from __future__ import annotations
 
 import fnmatch
-import importlib
 import json
 import os
 import signal
@@ -32,16 +31,18 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from fd_common.msgtypes import message_class
 from fd_common.node import QOS_LATCHED, FdNode, check_discoverable, make_executor, stream_qos
+from fd_common.repo import git_revision
 from fd_common.schema import FdError, ParameterError
 from fd_common.startup import mark_ready
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String, UInt64
 
-from fd_bringup import bagio
+from fd_bringup import bagio, bagqos
 from fd_bringup.recorder_params import is_pattern, recorder_specs, topic_list
 
 #: last name component(s) of a graph topic -> its type
@@ -77,21 +78,6 @@ def known_type(topic: str) -> str | None:
     return None
 
 
-def message_class(msgtype: str) -> Any:
-    """Python class of a ROS message type ``pkg/msg/Name``."""
-    pkg, sub, name = msgtype.split('/')
-    try:
-        return getattr(importlib.import_module(f'{pkg}.{sub}'), name)
-    except (ImportError, AttributeError):
-        raise ParameterError(f'topics: message type {msgtype} is not importable') from None
-
-
-def _bag_qos(q: QoSProfile) -> Any:
-    return bagio.qos(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
-                     transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
-                     depth=100)
-
-
 def build_metadata(values: dict[str, Any], fqn: str) -> dict[str, Any]:
     """The run metadata document stored with the bag (see the module docstring)."""
     doc: dict[str, Any] = {}
@@ -117,7 +103,7 @@ def build_metadata(values: dict[str, Any], fqn: str) -> dict[str, Any]:
         doc['seed'] = scn['seed']
     doc.setdefault('mode', values['time_mode'])
     if not doc.get('git_rev'):
-        doc['git_rev'] = bagio.git_revision()
+        doc["git_rev"] = git_revision()
     own = {k: (list(v) if isinstance(v, tuple) else v) for k, v in values.items()
            if k != 'metadata_json'}
     nodes = doc.setdefault('nodes', {})
@@ -202,29 +188,26 @@ class RecorderNode(FdNode):
         depth = self.values['queue_depth']
         if msgtype.startswith('fd_msgs/') or name.endswith(('recorder/ack', 'lockstep/done')):
             base = stream_qos(self.lockstep)
-            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                              reliability=base.reliability, durability=base.durability)
+            return bagqos.profile(reliable=base.reliability == ReliabilityPolicy.RELIABLE,
+                                  transient_local=(base.durability
+                                                   == DurabilityPolicy.TRANSIENT_LOCAL),
+                                  depth=depth)
         if name == '/clock':
-            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                              reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            return bagqos.profile(reliable=True, transient_local=True, depth=depth)
         # other topics: as reliable / durable as every publisher offers
         infos = self.get_publishers_info_by_topic(name)
         reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
         durable = bool(infos) and all(
             i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=depth,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
+        return bagqos.profile(reliable=reliable, transient_local=durable, depth=depth)
 
     def _record(self, name: str, msgtype: str) -> None:
         if name in self.handles or name in EXCLUDED:
             return
-        cls = message_class(msgtype)
+        cls = message_class(msgtype, 'topics')
         q = self._qos_for(name, msgtype)
         try:
-            h = self.writer.add_topic(name, msgtype, [_bag_qos(q)])
+            h = self.writer.add_topic(name, msgtype, [bagqos.to_bag(q)])
         except bagio.BagError as e:
             self.set_status(f'topic {name}', WARN, f'not recorded: {e}')
             return

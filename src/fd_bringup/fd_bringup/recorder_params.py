@@ -6,10 +6,9 @@ layout of the bags it writes.
 
 from __future__ import annotations
 
+from fd_common.corners import CORNERS
 from fd_common.params import common_specs
 from fd_common.schema import ParamSpec
-
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 #: Topics recorded when ``topics`` is empty (relative names resolve in the recorder's
 #: namespace, the root namespace in the graph).

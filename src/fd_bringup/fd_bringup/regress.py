@@ -17,7 +17,7 @@ import sys
 import time
 from typing import Any
 
-from fd_common.node import CORNERS
+from fd_common.corners import CORNERS
 from fd_common.schema import FdError
 
 from fd_bringup import bagio

@@ -18,13 +18,13 @@ subscriber's watchdog sees exactly the faulted stream. Counts are reported on
 
 from __future__ import annotations
 
-import importlib
 import random
 import time
 from collections import deque
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from fd_common.msgtypes import message_class
 from fd_common.node import QOS_STREAM, FdNode, run_node, stream_qos, watched_qos
 from fd_common.schema import ParameterError, ParamSpec
 
@@ -41,17 +41,6 @@ RELAY_SPECS = [
     ParamSpec('seed', 'int', 1, 'seed of the drop decisions', lo=0, hi=2**31 - 1,
               read_only=True),
 ]
-
-
-def message_class(name: str) -> Any:
-    """``pkg/msg/Name`` (or ``pkg.msg.Name``) → the message class; ParameterError if unknown."""
-    parts = name.replace('.', '/').split('/')
-    if len(parts) != 3 or parts[1] != 'msg' or not all(parts):
-        raise ParameterError(f'msg_type: {name!r} is not of the form package/msg/Name')
-    try:
-        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError):
-        raise ParameterError(f'msg_type: {name!r} is not an installed message type') from None
 
 
 class FaultRelay(FdNode):

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any
 
 from fd_common.schema import FdError
 
@@ -45,23 +44,6 @@ def _args(argv: list[str] | None):
     return args, ros_args
 
 
-def _qos(profiles: list[Any], min_depth: int = 1000):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rosbags.interfaces import QosDurability, QosReliability
-    reliable, durable, depth = True, False, 100
-    if profiles:
-        p = profiles[0]
-        reliable = p.reliability != QosReliability.BEST_EFFORT
-        durable = p.durability == QosDurability.TRANSIENT_LOCAL
-        depth = int(p.depth or 100)
-    depth = max(depth, min_depth)   # a burst at --rate 0 must not overrun the writer history
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=(ReliabilityPolicy.RELIABLE if reliable
-                                   else ReliabilityPolicy.BEST_EFFORT),
-                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if durable
-                                  else DurabilityPolicy.VOLATILE))
-
-
 def main(argv: list[str] | None = None) -> int:
     args, ros_args = _args(list(sys.argv[1:] if argv is None else argv))
     counts = bagio.topic_counts(args.bag)          # BagError for a bad bag, before ROS
@@ -79,11 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     conns = bagio.topic_qos(args.bag)
 
     import rclpy
+    from fd_common.msgtypes import message_class
     from fd_common.node import QOS_CLOCK
     from rclpy.executors import ExternalShutdownException
     from rosgraph_msgs.msg import Clock
 
-    from fd_bringup.recorder import message_class
+    from fd_bringup import bagqos
     rclpy.init(args=[sys.argv[0]] + ros_args)
     node = None
     sent = 0
@@ -95,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         pubs = {}
         for t in topics:
             mt, prof = conns[t]
-            pubs[t] = node.create_publisher(message_class(mt), t, _qos(prof, args.depth))
+            pubs[t] = node.create_publisher(message_class(mt), t,
+                                            bagqos.from_bag(prof, args.depth))
         clock_pub = node.create_publisher(Clock, '/clock', QOS_CLOCK) if args.clock else None
         if args.wait_subscribers > 0:
             deadline = time.monotonic() + 30.0

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import Any
+
+from fd_common.repo import git_revision
 
 from fd_bringup import procs
 from fd_bringup.cli import parser
@@ -16,21 +17,6 @@ from fd_bringup.graph import RunResult, run_graph
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario
 
 DEFAULT_SCENARIO = 'full_car_random_50'
-
-
-def git_revision() -> str:
-    try:
-        out = subprocess.run(['git', '-C', str(procs.REPO), 'rev-parse', 'HEAD'],
-                             capture_output=True, text=True, timeout=10)
-        rev = out.stdout.strip()
-        if out.returncode == 0 and rev:
-            dirty = subprocess.run(['git', '-C', str(procs.REPO), 'status', '--porcelain',
-                                    '--untracked-files=no'], capture_output=True, text=True,
-                                   timeout=10).stdout.strip()
-            return rev + ('-dirty' if dirty else '')
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return 'unknown'
 
 
 def run_metadata(scn: Scenario, mode: str, process_model: str) -> dict[str, Any]:
@@ -167,4 +153,11 @@ def main(argv: list[str]) -> int:
             procs.release_domain(domain)
     print(f'fdsim run: done in {res.wall_time:.1f} s wall ({res.rtf:.2f}x real time); '
           f'run directory {out}')
-    return 0
+    return stop_status(res, 'fdsim run')
+
+
+def stop_status(res: RunResult, who: str) -> int:
+    """0 when every node stopped cleanly, else 1 after naming each one that did not."""
+    for f in res.failures:
+        print(f'error: {who}: node did not stop cleanly: {f}', file=sys.stderr)
+    return 1 if res.failures else 0

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fd_bringup.bagio import BagError
+from fd_common.corners import CORNERS
 
 from fd_bringup import bagio
 
@@ -22,7 +23,6 @@ FF_T = 'fd_msgs/msg/FrictionForce'
 VC_T = 'fd_msgs/msg/ValveCommand'
 DS_T = 'fd_msgs/msg/DriveState'
 DT_NS = 2_000_000          # 500 Hz exchange period
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
 def header(step: int, frame: str = '') -> object:

@@ -35,6 +35,32 @@ EPHEMERAL_PORTS = (32768, 60999)
 PRIVATE_DOMAINS = range(1, 102)
 
 
+def posix_cksum(data: bytes) -> int:
+    """The CRC of POSIX ``cksum`` (CRC-32, polynomial 0x04C11DB7, MSB first, the length
+    appended, the result inverted)."""
+    crc = 0
+    def feed(byte: int) -> None:
+        nonlocal crc
+        crc ^= byte << 24
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x04C11DB7) if crc & 0x80000000 else (crc << 1)
+            crc &= 0xFFFFFFFF
+    for b in data:
+        feed(b)
+    n = len(data)
+    while n:
+        feed(n & 0xFF)
+        n >>= 8
+    return ~crc & 0xFFFFFFFF
+
+
+def checkout_domain(repo: str | os.PathLike) -> int:
+    """The ROS domain a checkout uses when ``ROS_DOMAIN_ID`` is not exported: a stable
+    value in 1-99 from its path, so that two checkouts on one machine do not meet (the same
+    rule as ``ros2_ws/fdsim env``: ``cksum`` of the path, modulo 99, plus 1)."""
+    return posix_cksum(os.fspath(repo).encode()) % 99 + 1
+
+
 def discovery_port(domain: int, participant_id: int) -> int:
     """The discovery (metatraffic) unicast port of participant ``participant_id``."""
     return (PORT_BASE + DOMAIN_GAIN * domain + OFFSET_DISCOVERY_UNICAST

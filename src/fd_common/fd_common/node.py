@@ -50,9 +50,6 @@ from fd_common.params import common_specs
 from fd_common.schema import FdError, ParameterError, ParamSpec
 from fd_common.startup import mark_ready
 
-CORNERS = ('fl', 'fr', 'rl', 'rr')
-"""Corner order and namespaces used everywhere."""
-
 BIG = 1.0e300
 BIG_INT = 2**62
 

@@ -9,6 +9,7 @@ duration from the moment every node is up.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 
@@ -55,5 +56,34 @@ def read_progress(ready_dir: str | os.PathLike) -> tuple[float, float] | None:
         with open(os.path.join(ready_dir, PROGRESS_FILE)) as f:
             a, b = f.read().split()
         return float(a), float(b)
+    except (OSError, ValueError):
+        return None
+
+
+RESULT_FILE = 'result.json'
+
+
+def write_result(result: dict) -> None:
+    """The lockstep master's summary when a run is done (steps, simulated and wall seconds
+    from t_0 to the last step, its own CPU seconds), in ``$FD_READY_DIR/result.json``, so
+    the bring-up reads the figures instead of parsing a log line."""
+    d = os.environ.get(READY_DIR_ENV)
+    if not d:
+        return
+    tmp = os.path.join(d, RESULT_FILE + '.tmp')
+    try:
+        with open(tmp, 'w') as f:
+            json.dump(result, f)
+        os.replace(tmp, os.path.join(d, RESULT_FILE))
+    except OSError as e:  # pragma: no cover - the run itself is complete
+        print(f'warning: cannot write the run summary in {d}: {e}', file=sys.stderr)
+
+
+def read_result(ready_dir: str | os.PathLike) -> dict | None:
+    """What :func:`write_result` wrote, else None."""
+    try:
+        with open(os.path.join(ready_dir, RESULT_FILE)) as f:
+            out = json.load(f)
+        return out if isinstance(out, dict) else None
     except (OSError, ValueError):
         return None

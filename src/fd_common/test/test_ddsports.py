@@ -127,3 +127,26 @@ def test_a_real_participant_passes_and_one_whose_ports_are_taken_is_named(tmp_pa
         assert why is not None and 'may not discover it' in why, why
     finally:
         procs.release_domain(d)
+
+
+def test_posix_cksum_matches_the_standard_check_values():
+    from fd_common.ddsports import posix_cksum
+    # the POSIX cksum of the empty input and of "123456789" (CRC-32/CKSUM check value is
+    # for the message without its length; cksum appends the length)
+    assert posix_cksum(b'') == 4294967295
+    assert posix_cksum(b'123456789') == 930766865
+
+
+def test_checkout_domain_is_the_one_fdsim_env_exports(tmp_path):
+    import os
+    import subprocess
+
+    from fd_bringup.procs import REPO, ros_env
+    from fd_common.ddsports import checkout_domain
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    out = subprocess.run(['bash', str(REPO / 'ros2_ws' / 'fdsim'), 'env'], env=env,
+                         capture_output=True, text=True, check=True).stdout
+    line = [x for x in out.splitlines() if x.startswith('export ROS_DOMAIN_ID=')][0]
+    assert int(line.split('=', 1)[1]) == checkout_domain(REPO)
+    assert 1 <= checkout_domain(REPO) <= 99
+    assert ros_env(None, base=env)['ROS_DOMAIN_ID'] == str(checkout_domain(REPO))

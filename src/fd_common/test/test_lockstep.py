@@ -39,3 +39,13 @@ def test_topics_off_the_list_are_not_waited_for():
     # e.g. an observer with an incompatible QoS that DDS will never match
     reports = {'/plant': [('pub', '/plant/state', 0), ('sub', '/road/profile', 0)]}
     assert matching_missing(READY, reports, ['/plant']) == []
+
+
+def test_run_summary_round_trips_through_the_ready_dir(tmp_path, monkeypatch):
+    from fd_common import startup
+    assert startup.read_result(tmp_path) is None
+    monkeypatch.setenv(startup.READY_DIR_ENV, str(tmp_path))
+    startup.write_result({'step': 10, 'wall_time': 1.5})
+    assert startup.read_result(tmp_path) == {'step': 10, 'wall_time': 1.5}
+    (tmp_path / startup.RESULT_FILE).write_text('not json')
+    assert startup.read_result(tmp_path) is None

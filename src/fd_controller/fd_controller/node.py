@@ -33,8 +33,9 @@ import math
 from typing import Any
 
 import numpy as np
+from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox, decimation
-from fd_common.node import CORNERS, FdNode, InputWatch, run_node, stream_qos
+from fd_common.node import FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
 
 from fd_controller.core import Controller, ControllerExtras

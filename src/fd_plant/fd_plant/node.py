@@ -33,8 +33,9 @@ import math
 from typing import Any
 
 import numpy as np
+from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox
-from fd_common.node import CORNERS, QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
+from fd_common.node import QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
 from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
 

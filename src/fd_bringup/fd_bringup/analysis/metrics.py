@@ -11,6 +11,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
+from fd_common.corners import CORNERS
 from scipy import integrate
 from scipy import signal as sps
 
@@ -25,7 +26,6 @@ __all__ = [
 ]
 
 #: Corner suffixes in index order 0..3.
-CORNERS = ('fl', 'fr', 'rl', 'rr')
 
 
 # ----------------------------------------------------------------------------- sampling

@@ -11,10 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from fd_common.corners import CORNERS
 from fd_common.schema import FdError, ParameterError, pfield, specs_of
-
-CORNERS: tuple[str, ...] = ('fl', 'fr', 'rl', 'rr')
-"""Corner names in index order."""
 
 MODES: tuple[str, ...] = ('zero', 'four_poster', 'sine_sweep', 'road_sine', 'pseudo_random',
                           'iso8608', 'bump', 'csv')

@@ -785,6 +785,29 @@ def spring_rates(plant: dict[str, Any]) -> float | list[float] | None:
     return None
 
 
+def plant_loads_and_damping(plant: dict[str, Any]) -> dict[str, Any]:
+    """From the plant's recorded parameters: the static tyre load of each corner [N] (None
+    where there is no tyre) and the viscous damping rate of each corner [N*s/m] (the
+    passive damper, or the residual damping beside a friction damper); ``{}`` when the
+    parameters do not build a plant model."""
+    from fd_plant.core import static_tyre_loads
+    from fd_plant.params import build_model_params
+    model = plant.get('model')
+    if model not in ('full_car', 'quarter_car', 'one_dof'):
+        return {}
+    try:
+        p = build_model_params({'preset': '', **plant})   # what the plant node built
+    except Exception:   # parameters of another version: no loads, the report says less
+        return {}
+    out: dict[str, Any] = {'static_tyre_load': [float(w) if math.isfinite(w) else None
+                                                for w in static_tyre_loads(p)]}
+    if model == 'full_car':
+        out['c_viscous'] = [float(c) for c in p.c_corner]
+    elif model == 'quarter_car':
+        out['c_viscous'] = float(p.c)
+    return out
+
+
 def run_meta(doc: dict[str, Any], path: str | os.PathLike | None = None) -> dict[str, Any]:
     """Normalised run metadata for reports: scenario, variant, seed, mode, git_rev, params."""
     scn = doc.get('scenario')
@@ -809,6 +832,8 @@ def run_meta(doc: dict[str, Any], path: str | os.PathLike | None = None) -> dict
         if ks is not None:
             meta['ks'] = ks
         meta.setdefault('model', plant.get('model'))
+        for k, v in plant_loads_and_damping(plant).items():
+            meta.setdefault(k, v)
         meta.setdefault('exchange_rate', plant.get('exchange_rate'))
     ctrl = params.get('/controller')
     if ctrl and 'law' in ctrl:

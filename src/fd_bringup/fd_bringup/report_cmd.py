@@ -22,9 +22,14 @@ def _args(argv: list[str]):
     ap.add_argument('paths', nargs='+', metavar='RUN_DIR|BAG', help='run directories or bags')
     ap.add_argument('--out', default=None, help='output folder')
     ap.add_argument('--baseline', default=None, help='run name used as the baseline')
-    ap.add_argument('--t-start', type=float, default=None, help='analysis window start [s]')
+    ap.add_argument('--t-start', type=float, default=None,
+                    help='analysis window start [s] (default: each run\'s start + --settle)')
+    ap.add_argument('--settle', type=float, default=1.0,
+                    help='start transient left out of the statistics when --t-start is not '
+                    'given [s] (default 1; 0 keeps the whole record)')
     ap.add_argument('--t-end', type=float, default=None, help='analysis window end [s]')
-    ap.add_argument('--title', default='fd run report', help='report heading')
+    ap.add_argument('--title', default=None,
+                    help='report heading (default: from the runs\' scenarios)')
     return ap.parse_args(argv)
 
 
@@ -60,6 +65,18 @@ def collect_runs(paths: list[str]) -> dict[str, dict[str, Any]]:
     return runs
 
 
+def default_title(runs: dict[str, dict[str, Any]]) -> str:
+    """``<scenario>: <run> against <run> ...`` from the runs' recorded scenarios."""
+    scenarios = []
+    for run in runs.values():
+        name = str((run.get('meta') or {}).get('scenario') or '')
+        if name and name not in scenarios:
+            scenarios.append(name)
+    what = ', '.join(scenarios) or 'fd runs'
+    return f'{what}: ' + ' against '.join(runs) if len(runs) > 1 else (
+        f'{what}: {next(iter(runs))}' if runs else what)
+
+
 def default_out(first: str) -> Path:
     p = Path(first)
     lay = None
@@ -79,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     runs = collect_runs(args.paths)
     out = Path(args.out) if args.out else default_out(args.paths[0])
     res = write_report(out, runs, baseline=args.baseline, t_start=args.t_start,
-                       t_end=args.t_end, title=args.title)
+                       t_end=args.t_end, title=args.title or default_title(runs),
+                       settle=args.settle)
     for note in res['notes']:
         print(f'note: {note}')
     print(f'report: {res["report_md"]} ({len(runs)} run(s), {len(res["plots"])} plots, '

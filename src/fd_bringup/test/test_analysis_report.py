@@ -132,7 +132,8 @@ def test_the_verdict_comes_first_and_states_the_trade_off(tmp_path):
     runs = {'passive': _run(1.0), 'semi': _run(0.5)}
     runs['passive']['meta']['static_tyre_load'] = [2500.0] * 4
     runs['semi']['meta']['static_tyre_load'] = [2500.0] * 4
-    out = report.write_report(tmp_path / 'rep', runs, baseline='passive')
+    # the whole record (a whole number of periods: the RMS about the mean is exact)
+    out = report.write_report(tmp_path / 'rep', runs, baseline='passive', settle=0.0)
     v = {n: report.verdict(m, runs[n]['meta']['static_tyre_load'])
          for n, m in out['metrics'].items()}
     for key in ('wk_rms_cg_acc', 'max_rms_dynamic_tyre_force', 'max_rms_ws', 'max_abs_ws',
@@ -145,3 +146,77 @@ def test_the_verdict_comes_first_and_states_the_trade_off(tmp_path):
     text = open(out['report_md'], encoding='utf-8').read()
     assert text.index('## Verdict') < text.index('## Comfort and handling metrics')
     assert '**semi** against passive: comfort better by 50.0 %' in text
+
+
+def test_the_statistics_leave_the_start_transient_out_by_default(tmp_path):
+    run = _run(1.0, full=False)
+    run['cg_acc'] = np.where(run['t'] < 1.0, 100.0, run['cg_acc'])    # a start transient
+    out = report.write_report(tmp_path / 'a', {'r': run})
+    # 1-6 s of a 1.5 Hz unit sine: a whole number of half periods, RMS 1/sqrt(2)
+    assert out['metrics']['r']['rms_cg_acc'] == pytest.approx(1 / math.sqrt(2), rel=1e-3)
+    assert out['metrics']['r']['duration'] == pytest.approx(5.0, abs=0.01)
+    whole = report.write_report(tmp_path / 'b', {'r': run}, settle=0.0)
+    assert whole['metrics']['r']['rms_cg_acc'] > 40.0
+    md = open(out['report_md'], encoding='utf-8').read()
+    assert 'statistics over 1-' in md
+    with pytest.raises(report.AnalysisError):
+        report.write_report(tmp_path / 'c', {'r': run}, settle=-1.0)
+
+
+def test_table_rows_are_the_meaningful_ones():
+    m = {'a': {'duration': 5.0, 'fs': 200.0, 'max_ws_rr': 0.02, 'min_ws_rr': -0.03,
+               'rms_roll': 1e-17, 'max_roll': 2e-17, 'min_roll': -2e-17, 'rms_pitch': 1e-3},
+         'b': {'duration': 5.0, 'fs': 200.0, 'max_ws_rr': 0.01, 'min_ws_rr': -0.015,
+               'rms_roll': 3e-18, 'max_roll': 1e-17, 'min_roll': -1e-17, 'rms_pitch': 2e-3}}
+    rows, dropped = report.table_metrics(m)
+    assert set(rows['a']) == {'peak_abs_ws_rr', 'rms_pitch'}
+    assert rows['a']['peak_abs_ws_rr'] == 0.03 and rows['b']['peak_abs_ws_rr'] == 0.015
+    assert dropped == ['peak_abs_roll', 'rms_roll']
+    # a smaller peak reads as a negative change, like an RMS
+    text = report.comparison_table(m)
+    assert 'peak_abs_ws_rr' in text and '-50.0 %' in text and 'duration' not in text
+
+
+def test_road_gains_of_a_static_gain_is_that_gain_at_every_frequency():
+    fs, n = 200.0, 4000
+    rng = np.random.default_rng(3)
+    road = rng.standard_normal((n, 4)) * 0.01
+    road[:, 1] = 0.0                                   # a corner whose pad does not move
+    k = np.array([2.0, 5.0, 3.0, 0.5])
+    run = {'t': np.arange(n) / fs, 'road': road, 'tyre_force': road * k}
+    gains = report.road_gains(run, 'tyre_force')
+    assert len(gains) == 4
+    for j in (0, 2, 3):
+        f, g = gains[j]
+        band = (f > 0.5) & (f < 30.0)
+        assert np.allclose(g[band], k[j], rtol=1e-9)
+    assert np.all(np.isnan(gains[1][1]))
+    one = {'t': run['t'], 'road': road[:, 0], 'tyre_force': 7.0 * road[:, 0]}
+    (f, g), = report.road_gains(one, 'tyre_force')
+    assert np.allclose(g[f > 0.5], 7.0, rtol=1e-9)
+    assert report.road_gains({'t': run['t'], 'road': np.zeros((n, 4)),
+                              'tyre_force': road}, 'tyre_force') == []
+
+
+def test_viscous_force_is_minus_c_times_the_rate():
+    v = np.array([[0.1, -0.2, 0.3, 0.0]])
+    run = {'working_space_rate': v, 'meta': {'c_viscous': [400.0, 400.0, 160.0, 160.0]}}
+    assert np.allclose(report._viscous_force(run), [[-40.0, 80.0, -48.0, 0.0]])
+    run['meta'] = {'c_viscous': 1000.0}
+    assert np.allclose(report._viscous_force(run), -1000.0 * v)
+    assert report._viscous_force({'working_space_rate': v, 'meta': {}}) is None
+
+
+def test_report_draws_spectra_transmissibility_and_force_loops(tmp_path):
+    run = _run(1.0)
+    t = run['t']
+    rng = np.random.default_rng(1)
+    run['road'] = 0.01 * rng.standard_normal((t.size, 4))
+    run['corner_acc'] = 30.0 * run['road']
+    run['meta']['c_viscous'] = [400.0] * 4
+    out = report.write_report(tmp_path, {'passive': run})
+    for key in ('psd_cg_acc', 'transmissibility_body', 'transmissibility_tyre_force',
+                'force_velocity_passive', 'damper_force'):
+        assert _is_png(out['plots'][key]), key
+    with pytest.raises(report.AnalysisError):
+        plots.plot_psd_loglog(tmp_path / 'x.png', {}, fmin=30.0, fmax=0.5)

@@ -373,3 +373,24 @@ def test_a_bag_reads_with_the_definitions_it_stores(tmp_path: Path) -> None:
     assert all(m.legacy_gain == 2.5 for m in got)
     assert np.allclose(got[3].x, 0.03)
     assert not hasattr(TS.types[WS_T](header=None, step=0, x=None, valid=None), 'legacy_gain')
+
+
+def test_recorded_plant_parameters_give_static_loads_that_carry_the_car_and_the_damping():
+    from fd_plant.core import FullCarParams
+    from fd_plant.core.params import GRAVITY
+    from fd_plant.params import plant_specs
+    values = {s.name: s.default for s in plant_specs()}
+    values['model'] = 'full_car'
+    out = bagio.plant_loads_and_damping(values)
+    p = FullCarParams()
+    # the four static tyre loads carry the whole car: body, two front wheels, rear axle
+    assert sum(out['static_tyre_load']) == pytest.approx((p.m + 2 * p.m1 + p.m2) * GRAVITY,
+                                                         rel=1e-12)
+    fl, fr, rl, rr = out['static_tyre_load']
+    assert fl == fr and rl == rr
+    assert out['c_viscous'] == list(p.c_corner)
+    values['model'] = 'quarter_car'
+    q = bagio.plant_loads_and_damping(values)
+    assert [w for w in q['static_tyre_load'] if w is not None] == [pytest.approx(
+        (165.0 + 20.0) * GRAVITY)]
+    assert bagio.plant_loads_and_damping({'model': 'full_car', 'full_car.m': 'x'}) == {}

@@ -16,7 +16,8 @@ from matplotlib.figure import Figure
 from .iso2631 import AnalysisError
 
 __all__ = ['plot_time_traces', 'plot_psd_comparison', 'plot_phase_plane',
-           'plot_spring_normal_force', 'plot_transmissibility']
+           'plot_spring_normal_force', 'plot_transmissibility', 'plot_psd_loglog',
+           'plot_corner_gains', 'plot_force_velocity']
 
 _CORNER_NAMES = ('FL', 'FR', 'RL', 'RR')
 _DPI = 110
@@ -208,4 +209,88 @@ def plot_transmissibility(path: str | os.PathLike,
         ax.set_title(title)
     if curves:
         ax.legend(fontsize='small')
+    return _save(fig, path)
+
+
+def plot_psd_loglog(path: str | os.PathLike,
+                    panels: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]], *,
+                    ylabel: str = 'PSD [(m/s$^2$)$^2$/Hz]', title: str = '',
+                    fmin: float = 0.5, fmax: float = 30.0) -> str:
+    """Power spectral densities on log-log axes over ``fmin``-``fmax`` [Hz], one panel per
+    entry of ``panels`` (panel title -> {label: (f [Hz], pxx [u^2/Hz])}), e.g. the raw and
+    the Wk-weighted body acceleration side by side."""
+    if not 0.0 < fmin < fmax:
+        raise AnalysisError(f'PSD band {fmin:g}-{fmax:g} Hz is not 0 < fmin < fmax')
+    n = max(len(panels), 1)
+    fig = Figure(figsize=(5.0 * n, 4.5), layout='constrained')
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, (name, spectra) in zip(axes, panels.items()):
+        for label, (f, p) in spectra.items():
+            f = np.asarray(f, dtype=float)
+            p = np.asarray(p, dtype=float)
+            keep = (f >= fmin) & (f <= fmax) & (p > 0.0)
+            if keep.any():
+                ax.loglog(f[keep], p[keep], lw=0.9, label=label)
+        ax.set_xlim(fmin, fmax)
+        ax.set_xlabel('frequency [Hz]')
+        ax.set_ylabel(ylabel)
+        ax.set_title(name)
+        ax.grid(True, which='both', alpha=0.3)
+        if spectra:
+            ax.legend(fontsize='small')
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_corner_gains(path: str | os.PathLike,
+                      curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]], *,
+                      ylabel: str, title: str = '', fmin: float = 0.5,
+                      fmax: float = 30.0) -> str:
+    """Frequency-response gains per corner on log-log axes: ``curves`` maps a run label to
+    one ``(f [Hz], |H|)`` per corner (1 or 4), drawn in the FL, FR / RL, RR grid."""
+    ncol = max((len(c) for c in curves.values()), default=1)
+    fig, axes = _grid(ncol, title)
+    for label, per_corner in curves.items():
+        for j, (f, g) in enumerate(per_corner):
+            f = np.asarray(f, dtype=float)
+            g = np.asarray(g, dtype=float)
+            keep = (f >= fmin) & (f <= fmax) & np.isfinite(g) & (g > 0.0)
+            if keep.any():
+                axes[j].loglog(f[keep], g[keep], lw=0.9, label=label)
+    for j, ax in enumerate(axes[:ncol]):
+        ax.set_xlim(fmin, fmax)
+        ax.set_xlabel('frequency [Hz]')
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which='both', alpha=0.3)
+        if ncol > 1:
+            ax.set_title(_CORNER_NAMES[j])
+    if curves:
+        axes[0].legend(fontsize='small')
+    return _save(fig, path)
+
+
+def plot_force_velocity(path: str | os.PathLike, v: np.ndarray,
+                        forces: Mapping[str, np.ndarray], *, title: str = '') -> str:
+    """Force-velocity loops per corner: each force of ``forces`` (label -> (N,) or (N, 4)
+    [N], e.g. the friction force and the viscous force) against the working-space rate
+    ``v`` [m/s]."""
+    vcols = _corner_columns(v, 'working_space_rate')
+    fig, axes = _grid(len(vcols), title)
+    for label, fcol in forces.items():
+        cols = _corner_columns(fcol, label)
+        if len(cols) != len(vcols):
+            raise AnalysisError(f'{label}: {len(cols)} corners against {len(vcols)} rates')
+        for j, (vj, fj) in enumerate(zip(vcols, cols)):
+            axes[j].plot(vj, fj, lw=0.5, alpha=0.8, label=label)
+    for j, ax in enumerate(axes[:len(vcols)]):
+        ax.axhline(0.0, color='0.5', lw=0.5)
+        ax.axvline(0.0, color='0.5', lw=0.5)
+        ax.set_xlabel('working-space rate [m/s]')
+        ax.set_ylabel('force on the body [N]')
+        ax.grid(True, alpha=0.3)
+        if len(vcols) > 1:
+            ax.set_title(_CORNER_NAMES[j])
+    if forces:
+        axes[0].legend(fontsize='small')
     return _save(fig, path)

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import metrics as mt
 from . import plots
-from .iso2631 import AnalysisError
+from .iso2631 import AnalysisError, weight_signal
 
 __all__ = ['write_report', 'comparison_table', 'metric_unit']
 
@@ -68,8 +68,47 @@ def _fmt_pct(v: float | None) -> str:
     return f'{v:+.1f} %'
 
 
+#: metrics shown in the run list, not as table rows (no change between runs means anything)
+_NOT_ROWS = ('duration', 'fs')
+#: below this an angle is numerical noise [rad] (a symmetric run's roll is ~1e-17)
+ANGLE_NOISE = 1e-9
+
+
+def table_metrics(metrics_by_run: Mapping[str, Mapping[str, float]]
+                  ) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """The rows an engineer reads, and the names of those left out.
+
+    The window length and sample rate go to the run list; every ``max_X``/``min_X`` pair
+    becomes one ``peak_abs_X = max(|max_X|, |min_X|)`` (a percentage then reads the same way
+    as for an RMS: negative is smaller); pitch and roll rows whose values stay below
+    :data:`ANGLE_NOISE` in every run (a symmetric road: numerical zero) are left out.
+    ``metrics.json`` keeps every metric as computed.
+    """
+    out: dict[str, dict[str, float]] = {}
+    for name, m in metrics_by_run.items():
+        row: dict[str, float] = {}
+        for k, v in m.items():
+            if k in _NOT_ROWS:
+                continue
+            if k.startswith('min_') and 'max_' + k[4:] in m:
+                continue
+            if k.startswith('max_') and 'min_' + k[4:] in m:
+                row['peak_abs_' + k[4:]] = max(abs(float(v)), abs(float(m['min_' + k[4:]])))
+                continue
+            row[k] = v
+        out[name] = row
+    keys = {k for row in out.values() for k in row}
+    dropped = sorted(k for k in keys if k.endswith(('pitch', 'roll')) and all(
+        abs(float(row.get(k, 0.0))) < ANGLE_NOISE for row in out.values()))
+    for row in out.values():
+        for k in dropped:
+            row.pop(k, None)
+    return out, dropped
+
+
 def _table_rows(metrics_by_run: Mapping[str, Mapping[str, float]], baseline: str | None
                 ) -> tuple[list[str], list[list[str]]]:
+    metrics_by_run, _ = table_metrics(metrics_by_run)
     names = list(metrics_by_run)
     pct = mt.compare_runs(metrics_by_run, baseline) if names else {}
     base = names[0] if baseline is None and names else baseline
@@ -153,10 +192,15 @@ def _ks_of(run: Mapping[str, Any], ks: float | Sequence[float] | None):
     return meta.get('ks')
 
 
+#: start transient left out of the statistics by default [s]
+DEFAULT_SETTLE = 1.0
+
+
 def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any]], *,
                  baseline: str | None = None, ks: float | Sequence[float] | None = None,
                  t_start: float | None = None, t_end: float | None = None,
-                 title: str = 'fd run comparison') -> dict[str, Any]:
+                 title: str = 'fd run comparison',
+                 settle: float = DEFAULT_SETTLE) -> dict[str, Any]:
     """Write ``report.md``, ``metrics.json`` and PNG plots comparing runs.
 
     Parameters
@@ -171,7 +215,11 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
         Spring rates [N/m] for the spring/normal-force plot; otherwise ``meta['ks']`` of each
         run is used, and the plot is skipped if neither exists.
     t_start, t_end : float, optional
-        Analysis window for the metrics [s] (plots show the whole record).
+        Analysis window for the metrics [s] (plots show the whole record). Without
+        ``t_start`` the window starts ``settle`` seconds after each run's first sample.
+    settle : float
+        Start transient left out when ``t_start`` is not given [s] (default 1 s; 0 keeps
+        the whole record). A run shorter than twice this is analysed whole, with a note.
     title : str
         Report heading.
 
@@ -187,7 +235,10 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
     names = list(runs)
     if baseline is not None and baseline not in runs:
         raise AnalysisError(f'baseline run {baseline!r} not among {names}')
+    if not (math.isfinite(settle) and settle >= 0.0):
+        raise AnalysisError(f'settle: {settle!r} must be a finite number >= 0 s')
     notes: list[str] = []
+    windows: dict[str, tuple[float, float]] = {}
     metrics_by_run: dict[str, dict[str, float]] = {}
     for name in names:
         run = runs[name]
@@ -197,9 +248,20 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
             continue
         try:
             meta = run.get('meta') if isinstance(run.get('meta'), dict) else {}
+            t = np.asarray(run['t'], dtype=float)
+            t0 = t_start
+            if t0 is None and t.size:
+                t0 = float(t[0])
+                if settle > 0.0 and float(t[-1] - t[0]) > 2.0 * settle:
+                    t0 += settle
+                elif settle > 0.0:
+                    notes.append(f'run {name!r} is shorter than {2 * settle:g} s: analysed '
+                                 'from its first sample (no settle window)')
             metrics_by_run[name] = mt.comfort_metrics(
-                run['t'], run, t_start=t_start, t_end=t_end,
+                run['t'], run, t_start=t0, t_end=t_end,
                 static_tyre_load=meta.get('static_tyre_load'))
+            windows[name] = (float(t0 if t0 is not None else 0.0),
+                             float(t_end if t_end is not None else t[-1]))
         except AnalysisError as e:
             notes.append(f'run {name!r}: {e}')
             metrics_by_run[name] = {}
@@ -210,7 +272,8 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
     plot_paths = _write_plots(out_dir, runs, ks, notes)
 
     json_path = os.path.join(out_dir, 'metrics.json')
-    doc = {'baseline': base, 'runs': {n: {'metrics': metrics_by_run[n],
+    doc = {'baseline': base, 'windows': windows,
+           'runs': {n: {'metrics': metrics_by_run[n],
                                           'meta': runs[n].get('meta') or {}} for n in names},
            'percent_change': pct, 'plots': plot_paths, 'notes': notes}
     with open(json_path, 'w', encoding='utf-8') as fh:
@@ -218,7 +281,8 @@ def write_report(out_dir: str | os.PathLike, runs: Mapping[str, Mapping[str, Any
 
     md_path = os.path.join(out_dir, 'report.md')
     with open(md_path, 'w', encoding='utf-8') as fh:
-        fh.write(_markdown(title, runs, with_metrics, base, plot_paths, out_dir, notes))
+        fh.write(_markdown(title, runs, with_metrics, base, plot_paths, out_dir, notes,
+                           windows))
     return {'report_md': md_path, 'metrics_json': json_path, 'plots': plot_paths,
             'metrics': metrics_by_run, 'percent_change': pct, 'notes': notes}
 
@@ -238,23 +302,56 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
     overlay('cg_acc', 'acceleration [m/s$^2$]', 'Body acceleration at the CG')
     overlay('working_space', 'working space [m]', 'Working space')
     overlay('tyre_force', 'tyre force [N]', 'Tyre force')
-    overlay('friction_force', 'friction force [N]', 'Damper friction force')
+    # damper force on the body: the friction force, and the viscous force -c*x_dot (the
+    # passive damper itself in a passive run; the residual damping beside a friction damper)
+    forces = {}
+    for n, r in timed.items():
+        t = np.asarray(r['t'])
+        if r.get('friction_force') is not None:
+            forces[f'{n}: friction'] = (t, np.asarray(r['friction_force']))
+        visc = _viscous_force(r)
+        if visc is not None:
+            forces[f'{n}: viscous -c·ẋ'] = (t, visc)
+    if forces:
+        paths['damper_force'] = plots.plot_time_traces(
+            os.path.join(out_dir, 'damper_force.png'), None, forces,
+            ylabel='force on the body [N]', title='Damper force: friction and viscous (c·ẋ)')
     overlay('pitch', 'pitch [rad]', 'Pitch')
     overlay('roll', 'roll [rad]', 'Roll')
 
-    spectra = {}
+    raw, weighted = {}, {}
     for n, r in timed.items():
         if r.get('cg_acc') is None:
             continue
         try:
             _, fs, (a,) = mt.as_uniform(r['t'], r['cg_acc'])
+            raw[n] = mt.psd(a, fs, resolution=PSD_RESOLUTION)
+            weighted[n] = mt.psd(weight_signal(a, fs, 'Wk'), fs, resolution=PSD_RESOLUTION)
         except AnalysisError as e:
             notes.append(f'run {n!r}: no PSD ({e})')
-            continue
-        spectra[n] = mt.psd(a, fs)
-    if spectra:
-        paths['psd_cg_acc'] = plots.plot_psd_comparison(
-            os.path.join(out_dir, 'psd_cg_acc.png'), spectra, title='PSD of body acceleration')
+    if raw:
+        paths['psd_cg_acc'] = plots.plot_psd_loglog(
+            os.path.join(out_dir, 'psd_cg_acc.png'),
+            {'unweighted': raw, 'ISO 2631-1 Wk weighted': weighted},
+            title=f'PSD of the body acceleration at the CG, {PSD_BAND[0]:g}-{PSD_BAND[1]:g} Hz',
+            fmin=PSD_BAND[0], fmax=PSD_BAND[1])
+
+    for key, out_key, label, ylabel in (
+            ('corner_acc', 'transmissibility_body', 'road → body acceleration above the corner',
+             '|H| [(m/s$^2$)/m]'),
+            ('tyre_force', 'transmissibility_tyre_force', 'road → tyre force', '|H| [N/m]')):
+        curves = {}
+        for n, r in timed.items():
+            try:
+                curves[n] = road_gains(r, key)
+            except AnalysisError as e:
+                notes.append(f'run {n!r}: no {label} transmissibility ({e})')
+        curves = {n: c for n, c in curves.items() if c}
+        if curves:
+            paths[out_key] = plots.plot_corner_gains(
+                os.path.join(out_dir, f'{out_key}.png'), curves, ylabel=ylabel,
+                title=f'Transmissibility {label} (H1 estimate)', fmin=PSD_BAND[0],
+                fmax=PSD_BAND[1])
 
     for n, r in timed.items():
         slug = _slug(n)
@@ -266,6 +363,21 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
                     r['working_space_rate'], title=f'Phase plane: {n}')
             except AnalysisError as e:
                 notes.append(f'run {n!r}: no phase plane ({e})')
+        v = r.get('working_space_rate')
+        if v is not None and (r.get('friction_force') is not None
+                              or _viscous_force(r) is not None):
+            loop = {}
+            if r.get('friction_force') is not None:
+                loop['friction'] = np.asarray(r['friction_force'])
+            visc = _viscous_force(r)
+            if visc is not None:
+                loop['viscous -c·ẋ'] = visc
+            try:
+                paths[f'force_velocity_{n}'] = plots.plot_force_velocity(
+                    os.path.join(out_dir, f'force_velocity_{slug}.png'), v, loop,
+                    title=f'Force-velocity loops: {n}')
+            except AnalysisError as e:
+                notes.append(f'run {n!r}: no force-velocity loop ({e})')
         k = _ks_of(r, ks)
         if x is not None and r.get('normal_force') is not None:
             if k is None:
@@ -278,6 +390,58 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
             except (AnalysisError, ValueError) as e:
                 notes.append(f'run {n!r}: no spring/normal force plot ({e})')
     return paths
+
+
+#: band of the spectra and transmissibility plots [Hz] (ISO 2631-1 Wk is defined 0.5-80 Hz;
+#: a car's body and wheel-hop modes lie within 1-15 Hz)
+PSD_BAND = (0.5, 30.0)
+#: Welch resolution of those plots [Hz] (4 s segments)
+PSD_RESOLUTION = 0.25
+
+
+def _viscous_force(run: Mapping[str, Any]) -> np.ndarray | None:
+    """Viscous force on the body ``-c*x_dot`` [N] per corner from ``meta['c_viscous']`` and
+    the working-space rate; None without either."""
+    meta = run.get('meta') or {}
+    c = meta.get('c_viscous')
+    v = run.get('working_space_rate')
+    if c is None or v is None:
+        return None
+    v = np.asarray(v, dtype=float)
+    c_arr = np.asarray(c, dtype=float)
+    if v.ndim == 2 and c_arr.ndim == 0:
+        # a quarter car recorded in the 4-arrays: its damping at every corner it moves
+        c_arr = np.full(v.shape[1], float(c_arr))
+    if v.ndim == 2 and c_arr.shape != (v.shape[1],):
+        return None
+    return -c_arr * v
+
+
+def road_gains(run: Mapping[str, Any], key: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """H1 gain ``(f, |H|)`` from each corner's road input to ``run[key]`` at that corner:
+    one entry per corner (NaN gains where the road does not move there), a single entry when
+    only one corner moves (a quarter car, a single-wheel test), ``[]`` when none does."""
+    road, y = run.get('road'), run.get(key)
+    if road is None or y is None or run.get('t') is None:
+        return []
+    _, fs, (u, yy) = mt.as_uniform(run['t'], road, y)
+    u = u.reshape(u.shape[0], -1)
+    yy = yy.reshape(yy.shape[0], -1)
+    if u.shape[1] != yy.shape[1]:
+        raise AnalysisError(f'road has {u.shape[1]} corners, {key} {yy.shape[1]}')
+    out: list[tuple[np.ndarray, np.ndarray] | None] = []
+    for j in range(u.shape[1]):
+        if np.ptp(u[:, j]) <= 0.0 or not np.all(np.isfinite(u[:, j])):
+            out.append(None)
+            continue
+        f, g, _, _ = mt.transmissibility_h1(u[:, j], yy[:, j], fs, resolution=PSD_RESOLUTION)
+        out.append((f, g))
+    if all(c is None for c in out):
+        return []
+    if len(out) == 1 or sum(c is not None for c in out) == 1:
+        return [next(c for c in out if c is not None)]     # one moving corner: one panel
+    f0 = next(c for c in out if c is not None)[0]
+    return [c if c is not None else (f0, np.full_like(f0, np.nan)) for c in out]
 
 
 def verdict(metrics: Mapping[str, float], static_load: Sequence[float | None] | None = None
@@ -371,7 +535,8 @@ def _verdict_lines(runs: Mapping[str, Mapping[str, Any]],
 
 def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
               metrics_by_run: Mapping[str, Mapping[str, float]], base: str | None,
-              plot_paths: Mapping[str, str], out_dir: str, notes: Sequence[str]) -> str:
+              plot_paths: Mapping[str, str], out_dir: str, notes: Sequence[str],
+              windows: Mapping[str, tuple[float, float]] | None = None) -> str:
     lines = [f'# {title}', '']
     lines.append('## Runs')
     lines.append('')
@@ -380,6 +545,11 @@ def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
         scalars = ', '.join(f'{k}={_fmt(v)}' for k, v in meta.items()
                             if isinstance(v, (str, int, float, bool, np.number)))
         flag = ' (baseline)' if n == base else ''
+        m = metrics_by_run.get(n) or {}
+        win = (windows or {}).get(n)
+        if win is not None and m:
+            scalars = (f'statistics over {win[0]:g}-{win[1]:g} s at {_fmt(m.get("fs"))} Hz'
+                       + (f'; {scalars}' if scalars else ''))
         lines.append(f'- **{n}**{flag}' + (f': {scalars}' if scalars else ''))
     lines.append('')
     lines += _verdict_lines(runs, metrics_by_run, base)
@@ -388,7 +558,12 @@ def _markdown(title: str, runs: Mapping[str, Mapping[str, Any]],
     if metrics_by_run:
         lines.append(f'SI units; percentage changes are relative to **{base}**. Weighted '
                      'measures use ISO 2631-1 Wk; `rms_tyre_force_*` is the RMS about the mean '
-                     '(dynamic tyre force).')
+                     '(dynamic tyre force); `peak_abs_*` is the largest magnitude.')
+        _, dropped = table_metrics(metrics_by_run)
+        if dropped:
+            lines.append('')
+            lines.append(f'Left out as numerically zero in every run (< {ANGLE_NOISE:g} rad): '
+                         + ', '.join(f'`{k}`' for k in dropped) + '.')
         lines.append('')
         lines.append(_markdown_table(metrics_by_run, base))
     else:

@@ -238,9 +238,16 @@ class SegmentedWriter:
 
     def __init__(self, path: str | os.PathLike, *, storage: str = 'mcap',
                  segment_duration: float = 1.0, custom_data: dict[str, str] | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 compression: str = 'none') -> None:
         from rosbags.rosbag2 import StoragePlugin
         self.root = Path(path)
+        if compression not in COMPRESSIONS:
+            raise BagError(f'compression {compression!r} is not one of {", ".join(COMPRESSIONS)}')
+        if compression != 'none' and storage != 'mcap':
+            raise BagError(f'compression {compression!r} needs the mcap storage (the merged '
+                           'file\'s chunks are compressed)')
+        self.compression = compression
         if self.root.exists():
             raise BagError(f'{self.root}: exists already (a bag is never overwritten)')
         if storage not in ('mcap', 'sqlite3'):
@@ -365,6 +372,11 @@ class SegmentedWriter:
         tmp = self.root / '.merging'
         shutil.rmtree(tmp, ignore_errors=True)
         w = Writer(tmp, version=BAG_VERSION, storage_plugin=self._plugin)
+        if self.compression == 'zstd':
+            # MCAP chunk compression: the file stays one plain MCAP that ros2 bag, Foxglove
+            # and rosbags read without a decompression step
+            from rosbags.rosbag2 import CompressionFormat, CompressionMode
+            w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         for k, v in self.custom_data.items():
             w.set_custom_data(k, v)
         w.open()
@@ -439,11 +451,16 @@ def merge_infos(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+#: compression of the merged bag file: none, or zstd chunks inside the MCAP file
+COMPRESSIONS = ('none', 'zstd')
+
+
 def write_bag(path: str | os.PathLike, messages: Iterable[tuple[str, str, int, Any]], *,
               storage: str = 'mcap', segment_duration: float = 0.0,
               metadata: dict[str, Any] | None = None,
               offered_qos: dict[str, Sequence[Any]] | None = None,
-              clock: Callable[[], float] = time.monotonic, merge: bool = False) -> Path:
+              clock: Callable[[], float] = time.monotonic, merge: bool = False,
+              compression: str = 'none') -> Path:
     """Write ``(topic, msgtype, timestamp_ns, message)`` records as an fd run bag.
 
     ``message`` is a rosbags message object (serialised here) or raw CDR bytes. With
@@ -452,7 +469,7 @@ def write_bag(path: str | os.PathLike, messages: Iterable[tuple[str, str, int, A
     """
     custom = {CUSTOM_KEY: json.dumps(metadata, sort_keys=True)} if metadata is not None else {}
     w = SegmentedWriter(path, storage=storage, segment_duration=segment_duration,
-                        custom_data=custom, clock=clock)
+                        custom_data=custom, clock=clock, compression=compression)
     handles: dict[str, int] = {}
     ts = typestore()
     try:

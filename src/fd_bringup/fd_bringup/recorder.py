@@ -136,7 +136,7 @@ class RecorderNode(FdNode):
         try:
             self.writer = bagio.SegmentedWriter(
                 self.path, storage=v['storage'], segment_duration=v['segment_duration'],
-                custom_data={bagio.CUSTOM_KEY: meta_text})
+                custom_data={bagio.CUSTOM_KEY: meta_text}, compression=v['compression'])
         except bagio.BagError as e:
             raise ParameterError(f'output: {e}') from None
         (self.path / bagio.RUN_METADATA_FILE).write_text(json.dumps(self.doc, indent=1,

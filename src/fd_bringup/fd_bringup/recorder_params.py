@@ -34,6 +34,9 @@ RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('merge_on_close', 'bool', True, 'when the recorder stops, merge the segments '
               'into one file (a plain one-file rosbag2 bag); false keeps the segments',
               read_only=True),
+    ParamSpec('compression', 'str', 'none', 'compression of the merged file: none, or zstd '
+              '(MCAP chunk compression, read by ros2 bag, Foxglove and rosbags as is; mcap '
+              'storage with merge_on_close only)', choices=('none', 'zstd'), read_only=True),
     ParamSpec('log_time', 'str', 'auto', 'bag timestamp of a message: receive (wall clock at '
               'reception, as ros2 bag record), header (its header stamp: sim time in lockstep; '
               'node clock for types without a header) or auto (header in lockstep, receive in '

@@ -394,3 +394,26 @@ def test_recorded_plant_parameters_give_static_loads_that_carry_the_car_and_the_
     assert [w for w in q['static_tyre_load'] if w is not None] == [pytest.approx(
         (165.0 + 20.0) * GRAVITY)]
     assert bagio.plant_loads_and_damping({'model': 'full_car', 'full_car.m': 'x'}) == {}
+
+
+def test_a_zstd_bag_is_one_mcap_file_with_compressed_chunks_and_the_same_messages(
+        tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+    recs = ws_records(300)
+    plain = bagio.write_bag(tmp_path / 'plain', recs, segment_duration=0.5,
+                            clock=FakeClock(0.01), merge=True)
+    z = bagio.write_bag(tmp_path / 'z', recs, segment_duration=0.5, clock=FakeClock(0.01),
+                        merge=True, compression='zstd')
+    a = [(r.topic, r.timestamp, r.data) for r in bagio.iterate(plain)]
+    b = [(r.topic, r.timestamp, r.data) for r in bagio.iterate(z)]
+    assert a == b
+    with open(z / 'z_0.mcap', 'rb') as fh:
+        reader = make_reader(fh)
+        chunks = {c.compression for c in reader.get_summary().chunk_indexes}
+        assert chunks == {'zstd'}
+        assert sum(1 for _ in reader.iter_messages()) == 300
+    assert (z / 'z_0.mcap').stat().st_size < (plain / 'plain_0.mcap').stat().st_size
+    with pytest.raises(BagError, match='needs the mcap storage'):
+        bagio.SegmentedWriter(tmp_path / 's', storage='sqlite3', compression='zstd')
+    with pytest.raises(BagError, match='is not one of'):
+        bagio.SegmentedWriter(tmp_path / 'x', compression='lz4')

@@ -36,35 +36,38 @@ def canonical(msg):
 
 def _payloads(domain: int, tmp: Path, process_model: str, name: str,
               scenario: str = 'full_car_random_50', duration: float = 2.0):
+    """Every step's payload of the compared topics, from the run's own bag: the master
+    waits for the recorder at every step, so the bag holds every sample however loaded the
+    machine is (an observer in another process may miss samples when a composed graph
+    outruns it)."""
+    from rclpy.serialization import deserialize_message
+
+    from fd_bringup import bagio, procs
     scn = load_scenario(scenario, duration=duration)
-    # a domain of its own per run: the observer of the run before, closed but still in the
-    # writers' discovery until its lease ends, must not stand in the matching count for
-    # this run's observer (the start counts matches, it cannot name them)
-    from fd_bringup import procs
+    # a domain of its own per run: the participants of the run before, closed but still in
+    # discovery until their leases end, must not stand in this run's matching count
     domain = procs.allocate_domain()
-    bp = BackgroundProbe(domain, {}, lockstep=True)
-    from fd_bringup.probe import observer_qos
-    boxes = {t: bp.probe.subscribe(ty, t, observer_qos(True)) for t, ty in TOPICS.items()}
     try:
         run_graph(scn, mode='lockstep', process_model=process_model, out_dir=tmp / name,
-                  domain=domain, ready_extra=','.join(f'{t}:1:1' for t in TOPICS))
-        time.sleep(0.5)
+                  domain=domain,
+                  record={'output': str(tmp / name / 'bag')})
     finally:
-        bp.close()
         procs.release_domain(domain)
     n_steps = int(round(duration * scn.exchange_rate))
-    out = {}
-    for t, box in boxes.items():
-        # header stamps are sim time (step * dt), so whole serialized payloads must match;
-        # steps past the end are cut (nodes may run a few lookahead steps while stopping)
-        out[t] = {int(m.step): canonical(m) for _, m in box if m.step <= n_steps}
+    out: dict[str, dict] = {t: {} for t in TOPICS}
+    names = {'/' + t.lstrip('/'): t for t in TOPICS}
+    for rec in bagio.iterate(tmp / name / 'bag', list(names)):
+        t = names[rec.topic]
+        m = deserialize_message(rec.data, TOPICS[t])
+        # header stamps are sim time (step * dt), so whole payloads must match; steps past
+        # the end are cut (nodes may run a few lookahead steps while stopping)
+        if m.step <= n_steps:
+            out[t][int(m.step)] = canonical(m)
     return out
 
 
 def _same(a: dict, b: dict, n_min: int) -> bool:
-    """Equal payloads on every step both observers saw (an observer in another process may
-    miss samples when the composed graph outruns it; the recorder, which the master waits
-    for, does not)."""
+    """Equal payloads on every step of both runs (at least ``n_min`` of them)."""
     common = sorted(set(a) & set(b))
     assert len(common) >= n_min, (len(a), len(b), len(common))
     return all(a[k] == b[k] for k in common)

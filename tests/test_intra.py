@@ -64,8 +64,8 @@ def test_local_delivery_without_dds_then_dds_for_an_outside_subscriber(domain):
     try:
         a, b = g.node('a'), g.node('b')
         got: list[int] = []
-        b.create_subscription(UInt64, 'chain', lambda m: got.append(m.data), stream_qos(True))
-        pub = a.create_publisher(UInt64, 'chain', stream_qos(True))
+        b.fd_subscription(UInt64, 'chain', lambda m: got.append(m.data), stream_qos(True))
+        pub = a.fd_publisher(UInt64, 'chain', stream_qos(True))
         assert isinstance(pub, intra.IntraPublisher)
         reg = intra.registry(g.ctx)
         for k in range(100):
@@ -102,17 +102,17 @@ def test_cascade_is_a_flat_fifo_not_a_recursion(domain):
     try:
         a, b = g.node('a'), g.node('b')
         n_total = 20000                       # far beyond the recursion limit
-        pa = a.create_publisher(UInt64, 'ping', stream_qos(True))
-        pb = b.create_publisher(UInt64, 'pong', stream_qos(True))
+        pa = a.fd_publisher(UInt64, 'ping', stream_qos(True))
+        pb = b.fd_publisher(UInt64, 'pong', stream_qos(True))
         seen: list[int] = []
-        b.create_subscription(UInt64, 'ping', lambda m: pb.publish(UInt64(data=m.data + 1)),
+        b.fd_subscription(UInt64, 'ping', lambda m: pb.publish(UInt64(data=m.data + 1)),
                               stream_qos(True))
 
         def on_pong(m: UInt64) -> None:
             seen.append(m.data)
             if m.data < n_total:
                 pa.publish(UInt64(data=m.data + 1))
-        a.create_subscription(UInt64, 'pong', on_pong, stream_qos(True))
+        a.fd_subscription(UInt64, 'pong', on_pong, stream_qos(True))
         pa.publish(UInt64(data=0))
         g.spin(2.0)                           # a drain that used its budget resumes later
         assert seen == list(range(1, n_total + 2, 2))
@@ -125,8 +125,8 @@ def test_raw_subscriber_gets_the_cdr_bytes(domain):
     try:
         a, b = g.node('a'), g.node('b')
         raw: list[bytes] = []
-        b.create_subscription(FrictionForce, 'ff', raw.append, stream_qos(True), raw=True)
-        pub = a.create_publisher(FrictionForce, 'ff', stream_qos(True))
+        b.fd_subscription(FrictionForce, 'ff', raw.append, stream_qos(True), raw=True)
+        pub = a.fd_publisher(FrictionForce, 'ff', stream_qos(True))
         m = FrictionForce(step=7, friction_force=-12.5, normal_force=40.0)
         m.header.stamp = Time(sec=1, nanosec=2)
         pub.publish(m)
@@ -147,7 +147,7 @@ def test_clock_hub_sets_every_local_clock(domain):
         clock_entries = reg.subs['/clock']
         assert len(clock_entries) == 3
         assert sum(e.callback is not None for e in clock_entries) == 1   # one hub
-        pub = master.create_publisher(Clock, '/clock', QOS_CLOCK)
+        pub = master.fd_publisher(Clock, '/clock', QOS_CLOCK)
         pub.publish(Clock(clock=Time(sec=3, nanosec=500)))
         for u in users:
             assert u.get_clock().now().nanoseconds == 3 * 10**9 + 500
@@ -168,11 +168,21 @@ def test_off_without_the_parameter_and_in_realtime(domain):
     g = _Graph(domain)
     try:
         plain = g.node('plain', intra_on=False)
-        assert not isinstance(plain.create_publisher(UInt64, 'x', 10), intra.IntraPublisher)
+        assert not isinstance(plain.fd_publisher(UInt64, 'x', 10), intra.IntraPublisher)
         rt = _Node('rt', context=g.ctx, parameter_overrides=[
             Parameter('time_mode', value='realtime'), Parameter('intra_process', value=True)])
         g.nodes.append(rt)
         # realtime (wall-clock timers, watched streams, optional DDS deadline): never intra
-        assert not isinstance(rt.create_publisher(UInt64, 'y', 10), intra.IntraPublisher)
+        assert not isinstance(rt.fd_publisher(UInt64, 'y', 10), intra.IntraPublisher)
     finally:
         g.close()
+
+
+def test_fd_node_leaves_rclpy_node_methods_as_they_are():
+    """In-process delivery comes through FdNode's own factories (fd_publisher, ...), not by
+    overriding rclpy's Node API, so an rclpy release that changes those signatures cannot
+    break it silently."""
+    from rclpy.node import Node
+    for name in ('create_publisher', 'create_subscription', 'create_timer',
+                 'destroy_publisher', 'destroy_subscription'):
+        assert getattr(FdNode, name) is getattr(Node, name), name

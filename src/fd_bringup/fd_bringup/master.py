@@ -112,10 +112,10 @@ class LockstepMaster(FdNode):
         self.n_steps = int(round(self.values['duration'] * self.values['exchange_rate']))
         self.clock_decim = decimation(self.values['exchange_rate'], self.values['clock_rate'],
                                       'clock_rate')
-        self.clock_pub = self.create_publisher(Clock, '/clock', QOS_CLOCK)
-        self.done_pub = self.create_publisher(UInt64, 'lockstep/done', QOS_LATCHED)
-        self.create_subscription(WorkingSpace, 'plant/working_space', self._on_plant, self.qos)
-        self.create_subscription(UInt64, 'recorder/ack', self._on_ack, self.qos)
+        self.clock_pub = self.fd_publisher(Clock, '/clock', QOS_CLOCK)
+        self.done_pub = self.fd_publisher(UInt64, 'lockstep/done', QOS_LATCHED)
+        self.fd_subscription(WorkingSpace, 'plant/working_space', self._on_plant, self.qos)
+        self.fd_subscription(UInt64, 'recorder/ack', self._on_ack, self.qos)
         self.step = -1          # last published clock step
         self.plant_step = -1    # last plant output step seen
         self.ack = -1
@@ -125,7 +125,7 @@ class LockstepMaster(FdNode):
         self.exit_code = 0
         self._ready_missing: list[str] = []
         self._ready_since = self._ready_logged = time.monotonic()
-        self._poll = self.create_timer(0.05, self._check_ready)
+        self._poll = self.fd_timer(0.05, self._check_ready)
 
     def _on_matching(self, msg: DiagnosticStatus) -> None:
         self.matching[msg.name] = decode_matching((kv.key, kv.value) for kv in msg.values)
@@ -181,7 +181,7 @@ class LockstepMaster(FdNode):
             self._t_start = time.monotonic()
             self._cpu_start = time.process_time()
             self._progress = (self.plant_step, self.ack, self._t_start)
-            self.create_timer(1.0, self._check_stall)
+            self.fd_timer(1.0, self._check_stall)
             self._tick(0)
             return
         now = time.monotonic()

@@ -145,9 +145,9 @@ class RecorderNode(FdNode):
         self.meta_handle = self.writer.add_topic(bagio.METADATA_TOPIC, bagio.METADATA_TYPE,
                                                  [bagio.qos(transient_local=True, depth=1)])
         self.meta_written = False
-        self.meta_pub = self.create_publisher(String, bagio.METADATA_TOPIC, QOS_LATCHED)
+        self.meta_pub = self.fd_publisher(String, bagio.METADATA_TOPIC, QOS_LATCHED)
         self.meta_pub.publish(String(data=meta_text))
-        self.ack_pub = self.create_publisher(UInt64, 'recorder/ack', stream_qos(True))
+        self.ack_pub = self.fd_publisher(UInt64, 'recorder/ack', stream_qos(True))
         self.ack = -1
         self.state_handle = -1
         self.handles: dict[str, int] = {}
@@ -173,9 +173,9 @@ class RecorderNode(FdNode):
                 self._record(name, mt)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.patterns or self.pending:
-            self.create_timer(v['discovery_period'], self._discover, clock=steady)
+            self.fd_timer(v['discovery_period'], self._discover, clock=steady)
         period = v['segment_duration'] / 4 if v['segment_duration'] > 0 else 0.5
-        self.create_timer(min(0.25, max(0.02, period)), self._on_timer, clock=steady)
+        self.fd_timer(min(0.25, max(0.02, period)), self._on_timer, clock=steady)
         self.get_logger().info(
             f'recording {len(self.handles)} topic(s)'
             + (f' + patterns {self.patterns}' if self.patterns else '')
@@ -218,7 +218,7 @@ class RecorderNode(FdNode):
         self.handles[name] = h
         if name == self.resolve_topic_name('plant/state'):
             self.state_handle = h
-        self.subs.append(self.create_subscription(
+        self.subs.append(self.fd_subscription(
             cls, name, lambda data, h=h: self._on_msg(h, data), q, raw=True))
 
     def _discover(self) -> None:

@@ -62,9 +62,9 @@ class FaultRelay(FdNode):
         t = self.values['stale_timeout']
         out_qos = stream_qos(True) if self.lockstep else watched_qos(t, t)
         in_qos = stream_qos(True) if self.lockstep else QOS_STREAM
-        self.pub = self.create_publisher(cls, self.values['output'], out_qos)
-        self.create_subscription(cls, self.values['input'], self._on_msg, in_qos, raw=True)
-        self._timer = self.create_timer(0.001, self._release)
+        self.pub = self.fd_publisher(cls, self.values['output'], out_qos)
+        self.fd_subscription(cls, self.values['input'], self._on_msg, in_qos, raw=True)
+        self._timer = self.fd_timer(0.001, self._release)
         self._timer.cancel()
         self._report()
         self.get_logger().info(f'relay {self.values["input"]} -> {self.values["output"]}: '

@@ -225,12 +225,12 @@ class FdNode(Node):
         self.lockstep = self.mode == 'lockstep'
         self.rate: float = self.values['rate']
         self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._diag_pub = self.fd_publisher(DiagnosticArray, '/diagnostics', 10)
         if self.lockstep and self.values['intra_process']:
             self._enable_intra_process()
         self._diag_status: dict[str, tuple[bytes, str, dict[str, str]]] = {}
         if self.values['diagnostics_period'] > 0:
-            self.create_timer(self.values['diagnostics_period'], self.publish_diagnostics)
+            self.fd_timer(self.values['diagnostics_period'], self.publish_diagnostics)
         if self.lockstep and self.REPORTS_MATCHING:
             self._start_matching_report()
 
@@ -273,26 +273,32 @@ class FdNode(Node):
         if getattr(ts, '_clock_sub', None) is not None:   # use_sim_time: /clock
             self._intra.add_clock(self, ts)
 
-    def create_publisher(self, msg_type: Any, topic: str, qos_profile: Any, **kwargs: Any):
-        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+    # The fd_* factories below wrap rclpy's create_* (which FdNode leaves as they are): with
+    # intra-process delivery on they hand back a delivering wrapper, otherwise rclpy's own
+    # object. Node code creates its endpoints and timers through them.
+    def fd_publisher(self, msg_type: Any, topic: str, qos_profile: Any, **kwargs: Any):
+        """``create_publisher``, delivering in-process when the node is composed."""
+        pub = self.create_publisher(msg_type, topic, qos_profile, **kwargs)
         reg = getattr(self, '_intra', None)
         return pub if reg is None else intra.IntraPublisher(pub, reg)
 
-    def create_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
-                            qos_profile: Any, **kwargs: Any):
+    def fd_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
+                        qos_profile: Any, **kwargs: Any):
+        """``create_subscription``, also fed in-process when the node is composed."""
         reg = getattr(self, '_intra', None)
         if reg is None:
-            return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
-        sub = super().create_subscription(msg_type, topic, reg.guard(callback), qos_profile,
-                                          **kwargs)
+            return self.create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
+        sub = self.create_subscription(msg_type, topic, reg.guard(callback), qos_profile,
+                                       **kwargs)
         reg.add(sub.topic_name, self, sub, callback, raw=bool(kwargs.get('raw', False)))
         return sub
 
-    def create_timer(self, timer_period_sec: float, callback: Any, *args: Any, **kwargs: Any):
+    def fd_timer(self, timer_period_sec: float, callback: Any, *args: Any, **kwargs: Any):
+        """``create_timer`` whose callback lets in-process deliveries finish first."""
         reg = getattr(self, '_intra', None)
         if reg is not None and callback is not None:
             callback = reg.guard(callback)
-        return super().create_timer(timer_period_sec, callback, *args, **kwargs)
+        return self.create_timer(timer_period_sec, callback, *args, **kwargs)
 
     def wanted(self, pub: Any) -> bool:
         """Whether a message for ``pub`` is worth building now (analysis-only topics):
@@ -303,14 +309,16 @@ class FdNode(Node):
             return pub.wanted()
         return pub.get_subscription_count() > 0
 
-    def destroy_subscription(self, subscription: Any) -> bool:
+    def fd_destroy_subscription(self, subscription: Any) -> bool:
+        """``destroy_subscription`` of one made by :meth:`fd_subscription`."""
         reg = getattr(self, '_intra', None)
         if reg is not None:
             reg.remove_sub(subscription)
-        return super().destroy_subscription(subscription)
+        return self.destroy_subscription(subscription)
 
-    def destroy_publisher(self, publisher: Any) -> bool:
-        return super().destroy_publisher(getattr(publisher, 'publisher', publisher))
+    def fd_destroy_publisher(self, publisher: Any) -> bool:
+        """``destroy_publisher`` of one made by :meth:`fd_publisher`."""
+        return self.destroy_publisher(getattr(publisher, 'publisher', publisher))
 
     def destroy_node(self) -> None:
         reg = getattr(self, '_intra', None)
@@ -387,7 +395,7 @@ class FdNode(Node):
         self._rt_t0 = time.monotonic()
         self._rt_done = 0
         self.skipped_periods = 0
-        self.create_timer(1.0 / self.rate, self._rt_tick)
+        self.fd_timer(1.0 / self.rate, self._rt_tick)
 
     def _rt_tick(self) -> None:
         now = time.monotonic()
@@ -421,12 +429,12 @@ class FdNode(Node):
         check watches it), :func:`watched_qos` with this node's ``stale_timeout`` with it
         on."""
         if self.lockstep:
-            return self.create_publisher(msg_type, topic, stream_qos(True))
+            return self.fd_publisher(msg_type, topic, stream_qos(True))
         cbs = PublisherEventCallbacks(
             incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
         t = self.values['stale_timeout']
         q = watched_qos(t, t) if self.values['qos_watchdog'] else stream_qos(False)
-        return self.create_publisher(msg_type, topic, q, event_callbacks=cbs)
+        return self.fd_publisher(msg_type, topic, q, event_callbacks=cbs)
 
     def watched_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
                              watch: InputWatch) -> Any:
@@ -434,11 +442,11 @@ class FdNode(Node):
         timer every period (:meth:`report_watch`); with ``qos_watchdog`` the QoS deadline and
         liveliness events also put it into the stale state at once."""
         if self.lockstep:
-            return self.create_subscription(msg_type, topic, callback, stream_qos(True))
+            return self.fd_subscription(msg_type, topic, callback, stream_qos(True))
         cbs = SubscriptionEventCallbacks(
             incompatible_qos=lambda e, topic=topic: self._incompatible(topic, e))
         if not self.values['qos_watchdog']:
-            return self.create_subscription(msg_type, topic, callback, stream_qos(False),
+            return self.fd_subscription(msg_type, topic, callback, stream_qos(False),
                                             event_callbacks=cbs)
 
         def deadline(e: QoSRequestedDeadlineMissedInfo) -> None:
@@ -452,7 +460,7 @@ class FdNode(Node):
 
         cbs.deadline, cbs.liveliness = deadline, liveliness
         t = self.values['stale_timeout']
-        return self.create_subscription(msg_type, topic, callback, watched_qos(t, t),
+        return self.fd_subscription(msg_type, topic, callback, watched_qos(t, t),
                                         event_callbacks=cbs)
 
     def _incompatible(self, topic: str, e: Any) -> None:

@@ -81,7 +81,7 @@ class ControllerNode(FdNode):
         self.dt_sample = 1.0 / self.rate
         self.pub_cmd = [self.watched_publisher(ValveCommand, f'{c}/valve_current')
                         for c in CORNERS]
-        self.pub_status = self.create_publisher(ControllerStatus, 'controller/status',
+        self.pub_status = self.fd_publisher(ControllerStatus, 'controller/status',
                                                 self.qos)
         self._state_sub = None
         self._pressure_subs: list[Any] = []
@@ -107,11 +107,11 @@ class ControllerNode(FdNode):
     def _ensure_inputs(self, cp: Any) -> None:
         law = cp.law
         if needs_plant_state(law, cp.signal_chain) and self._state_sub is None:
-            self._state_sub = self.create_subscription(VehicleState, 'plant/state',
+            self._state_sub = self.fd_subscription(VehicleState, 'plant/state',
                                                        self._on_state, self.qos)
         if needs_pressure(law) and not self._pressure_subs:
             self._pressure_subs = [
-                self.create_subscription(DriveState, f'{c}/drive_state',
+                self.fd_subscription(DriveState, f'{c}/drive_state',
                                          lambda m, i=i: self._on_drive_state(i, m), self.qos)
                 for i, c in enumerate(CORNERS)]
 

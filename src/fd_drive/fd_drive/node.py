@@ -68,12 +68,12 @@ class DriveNode(FdNode):
         self.safe = not self.lockstep
         self.frame_id = self.get_namespace().strip('/') or 'corner'
         self.pub_force = self.watched_publisher(FrictionForce, 'friction_force')
-        self.pub_state = self.create_publisher(DriveState, 'drive_state', self.qos)
+        self.pub_state = self.fd_publisher(DriveState, 'drive_state', self.qos)
         self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
                                     self.values['recover_count'])
         self.watched_subscription(ValveCommand, 'valve_current', self._on_command,
                                   self.cmd_watch)
-        self.create_subscription(DamperMotion, 'damper_motion', self._on_motion, self.qos)
+        self.fd_subscription(DamperMotion, 'damper_motion', self._on_motion, self.qos)
         self.inbox = StepInbox(('motion', 'current'))
         if not self.lockstep:
             self.start_realtime(self._on_timer)

@@ -70,11 +70,11 @@ class PlantNode(FdNode):
         self.road = np.zeros(4)
         self.road_dot = np.zeros(4)
         self.step_k = 0
-        self.pub_motion = [self.create_publisher(DamperMotion, f'{c}/damper_motion', self.qos)
+        self.pub_motion = [self.fd_publisher(DamperMotion, f'{c}/damper_motion', self.qos)
                            for c in CORNERS]
         self.pub_ws = self.watched_publisher(WorkingSpace, 'plant/working_space')
-        self.pub_state = self.create_publisher(VehicleState, 'plant/state', self.qos)
-        self.create_subscription(RoadProfile, 'road/profile', self._on_road, self.qos)
+        self.pub_state = self.fd_publisher(VehicleState, 'plant/state', self.qos)
+        self.fd_subscription(RoadProfile, 'road/profile', self._on_road, self.qos)
         self.watch = [InputWatch(f'{c}/friction_force', self.values['stale_timeout'],
                                  self.values['recover_count']) for c in CORNERS]
         for i, c in enumerate(CORNERS):
@@ -84,7 +84,7 @@ class PlantNode(FdNode):
         self.started = False
         self._clock_sub = None
         if self.lockstep:
-            self._clock_sub = self.create_subscription(Clock, '/clock', self._on_clock,
+            self._clock_sub = self.fd_subscription(Clock, '/clock', self._on_clock,
                                                        QOS_CLOCK)
         else:
             self.start_realtime(self._on_timer)
@@ -162,7 +162,7 @@ class PlantNode(FdNode):
             self._try_step()
         if self._clock_sub is not None:   # only the first tick matters: stop the deliveries
             sub, self._clock_sub = self._clock_sub, None
-            self.destroy_subscription(sub)
+            self.fd_destroy_subscription(sub)
 
     def _try_step(self) -> None:
         if not self.started:

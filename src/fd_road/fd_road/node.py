@@ -34,11 +34,11 @@ class RoadNode(FdNode):
         self.qos = stream_qos(self.lockstep)
         self.decim = decimation(self.values['exchange_rate'], self.rate)
         self.model = self._make_model(self.values)
-        self.pub = self.create_publisher(RoadProfile, 'road/profile', self.qos)
+        self.pub = self.fd_publisher(RoadProfile, 'road/profile', self.qos)
         self.step = 0
         self.published = -1
         if self.lockstep:
-            self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
+            self.fd_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
         else:
             self.start_realtime(self._on_timer)
         self.get_logger().info(f'road: {self.values["mode"]}, {self.rate:g} Hz, {self.mode}')

@@ -3,13 +3,11 @@ lockstep graph against the cores run directly (the batch engine, no ROS)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fd_bringup.graph import run_graph
-from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
 
 from fd_msgs.msg import FrictionForce, ValveCommand, VehicleState, WorkingSpace
@@ -89,19 +87,21 @@ def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
     """Same scenario through the ROS graph and through the cores directly (batch engine):
     RMS accelerations within 1 % (they are in fact bit-identical)."""
     from fd_bringup.batch import simulate
+    from rclpy.serialization import deserialize_message
+
+    from fd_bringup import bagio
     scn = load_scenario('full_car_random_50', duration=3.0)
-    bp = BackgroundProbe(domain, {'plant/state': VehicleState}, lockstep=True)
-    try:
-        run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
-                  domain=domain, ready_extra='plant/state:1:1')
-        time.sleep(0.5)
-    finally:
-        bp.close()
-    states = {int(m.step): m for _, m in bp.boxes['plant/state']}
+    # the run's own bag: every step (the master waits for the recorder), however loaded
+    run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
+              domain=domain, record={'output': str(tmp_path / 'g' / 'bag')})
+    states = {}
+    for rec in bagio.iterate(tmp_path / 'g' / 'bag', ['/plant/state']):
+        m = deserialize_message(rec.data, VehicleState)
+        states[int(m.step)] = m
     run = simulate(scn)
     batch_acc = np.asarray(run['cg_acc'])
     steps = [k for k in sorted(states) if k < len(batch_acc)]
-    assert len(steps) >= 700, len(steps)
+    assert len(steps) >= 1500, len(steps)
     graph_acc = np.array([states[k].cg_acc for k in steps])
     rms_g = float(np.sqrt(np.mean(graph_acc ** 2)))
     rms_b = float(np.sqrt(np.mean(batch_acc[steps] ** 2)))

@@ -54,26 +54,40 @@ controller results are identical either way.
 
 Loops. The default is a compiled step loop (:mod:`fd_bringup.batch_kernel`, numba when it
 is installed, plain Python otherwise): the road of a block of steps is sampled at once with
-:meth:`~fd_road.core.RoadModel.sample_each` (``sample`` bit for bit), the controller and the
-sensor run in Python, and one call of :func:`~fd_bringup.batch_kernel.run_steps` advances the
-plant and the drives over the exchange steps of one controller period (5 at 500 Hz / 100 Hz)
-through the very kernels that :class:`~fd_drive.core.Drive` (:mod:`fd_drive.core.kernel`:
-substeps, pad history, coulomb/stribeck law) and :class:`~fd_plant.core.Plant`
-(:mod:`fd_plant.core.kernel`: explicit-loop step and output map) call in the nodes, so a
-batch run stays bit-identical to the graph. Runs the compiled loop does not cover take the
-Python loop, which steps the core objects one exchange step at a time exactly as the nodes
-do (same bits): runtime fault events (``faults``), ``supply='shared'``, the plant's ``rk4``
-integrator and unilateral tyre (``tyre_model``), and pads with velocity memory
-(``friction_memory`` velocity_sign / both) or the seven_parameter law;
-``simulate(..., fast=False)`` forces it.
+:meth:`~fd_road.core.RoadModel.sample_each` (``sample`` bit for bit), and the plant and the
+drives advance through the very kernels that :class:`~fd_drive.core.Drive`
+(:mod:`fd_drive.core.kernel`: substeps, pad history, coulomb/stribeck law) and
+:class:`~fd_plant.core.Plant` (:mod:`fd_plant.core.kernel`: explicit-loop step and output
+map) call in the nodes, so a batch run stays bit-identical to the graph. The controller is
+compiled too (:mod:`fd_controller.core.kernel`, the signal chain of
+:class:`~fd_controller.core.Controller` on arrays, the laws of
+:mod:`fd_controller.core.laws` compiled from their own source, bit for bit the Python
+controller): with an ideal sensor and a law that reads no plant state (every law but
+skyhook, groundhook, spring x friction switching and the thesis chain) one call of
+:func:`~fd_bringup.batch_kernel.run_periods` advances the plant, the drives and the
+controller over a whole road block (4095 steps, or up to the next progress report);
+otherwise the sensor and the extras run in Python and one call of
+:func:`~fd_bringup.batch_kernel.run_steps` advances the plant and the drives over the
+exchange steps of one controller period (5 at 500 Hz / 100 Hz), after one compiled
+controller sample. ``controller='python'`` takes the Python controller once per period
+instead (the engine as it was before the controller was compiled; the default without
+numba, where the Python controller is the faster). Runs the compiled loop does not cover
+take the Python loop, which steps the core objects (the Python controller among them) one
+exchange step at a time exactly as the nodes do (same bits): runtime fault events
+(``faults``), ``supply='shared'``, the plant's ``rk4`` integrator and unilateral tyre
+(``tyre_model``), and pads with velocity memory (``friction_memory`` velocity_sign / both) or
+the seven_parameter law; ``simulate(..., fast=False)`` forces it.
 
 Speed (:func:`bench_batch`, one core of the 2-core development machine, 500 Hz exchange,
-100 Hz controller, 20 drive substeps per step): 162-172x real time for the full car with four
-drives and 252-264x for the quarter car with the compiled loop; the Python loop, which steps
-the core objects, about 75x / 138x (it was 49x / 88x before the kernels). What is left per
-controller period: the Python controller (about 25 us, some 40 % of a full-car run), the
-compiled steps (4 drives x 5 steps x 20 substeps, plant, records) and the road's 400 sines and
-cosines per step.
+100 Hz controller, 20 drive substeps per step): with the compiled controller about 250x real
+time for the full car with four drives and about 800x for the quarter car, against 131-139x
+and about 240x with the Python controller in the same rounds (``batch_speedup_full_car``
+1.80-1.95, ``batch_speedup_quarter_car`` about 3.1-4.2, 2026-12-17, the machine shared with
+other jobs); the Python loop, which steps the core objects, about 75x / 138x. The Python
+controller took about 25 us per controller period; what is left of a full-car run with the
+compiled controller is nearly all compiled arithmetic: the road's 200 sine-cosine pairs per
+step (about 1.5 ms per simulated second), the four drives' substeps (about 2 ms) and the
+plant (about 0.3 ms).
 """
 
 from __future__ import annotations
@@ -87,9 +101,11 @@ from typing import Any
 
 import numpy as np
 import yaml
+from fd_common.jit import COMPILED
 from fd_common.lockstep import decimation, dt_ns
 from fd_common.schema import FdError
 from fd_controller.core import Controller, ControllerExtras
+from fd_controller.core import kernel as ckernel
 from fd_controller.core.params import NEEDS_PRESSURE, needs_state
 from fd_controller.params import build_controller
 from fd_drive.core import Drive, SharedSupplyDrives
@@ -246,7 +262,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
              duration: float | None = None, all_drives: bool = False,
              supply: str = 'per_node',
              progress: Callable[[float], None] | None = None,
-             fast: bool | None = None) -> dict[str, Any]:
+             fast: bool | None = None, controller: str | None = None) -> dict[str, Any]:
     """Run one scenario in the batch engine (see the module docstring for the scheme).
 
     Parameters
@@ -275,6 +291,14 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         Step loop: None (default) the compiled loop (:mod:`fd_bringup.batch_kernel`) where it
         applies, else the Python loop; True requires the compiled loop (:class:`BatchError`
         where it does not apply); False forces the Python loop. Both give the same bits.
+    controller : {None, 'compiled', 'python'}, optional
+        Controller of the compiled loop: ``compiled`` (the default None where numba is
+        installed) the compiled sample (:mod:`fd_controller.core.kernel`), inside the
+        compiled loop over many controller periods (:func:`~fd_bringup.batch_kernel.
+        run_periods`) when the sensor is ideal and the law reads no plant state, else one
+        compiled call per period; ``python`` the Python :class:`~fd_controller.core.
+        Controller` once per period (the default without numba). The Python loop always
+        steps the Python controller. All give the same bits.
 
     Returns
     -------
@@ -282,6 +306,10 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         The run dict (module docstring).
     """
     scn = _as_scenario(scn)
+    if controller is None:
+        controller = 'compiled' if COMPILED else 'python'
+    if controller not in ('compiled', 'python'):
+        raise BatchError(f'controller: {controller!r} is not compiled or python')
     if record_every < 1:
         raise BatchError(f'record_every: {record_every!r} must be >= 1')
     if supply not in ('per_node', 'shared'):
@@ -419,6 +447,30 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
             kw['ws_rate'] = np.array(wsr)
         return ControllerExtras(**kw)
 
+    use_ck = controller == 'compiled' and ckernel.supported(ctrl)
+    if use_ck:
+        k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es = ckernel.arrays(ctrl)
+        k_out = np.zeros((7, 4))
+        ones4 = np.ones(4)
+
+    def _ex(values: Any) -> np.ndarray:
+        return nan4 if values is None else np.asarray(values, dtype=float)
+
+    def _control_k(t: float, x_meas: Any, valid: Any, extras: Any
+                   ) -> tuple[list[float], list[float], list[float]]:
+        # _control through the compiled sample (the same bits)
+        x = np.asarray(x_meas, dtype=float)
+        ok = ones4 if valid is None else (valid & np.isfinite(x)).astype(float)
+        if extras is None:
+            ckernel.sample(t, x, ok, nan4, nan4, nan4, nan4, nan4, k_pc, k_cc, k_tp, k_tz,
+                           k_fb, k_fa, k_es, k_out)
+        else:
+            ckernel.sample(t, x, ok, _ex(extras.pressure), _ex(extras.body_acc),
+                           _ex(extras.body_vel), _ex(extras.wheel_vel), _ex(extras.ws_rate),
+                           k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, k_out)
+        cur = k_out[0].tolist()
+        return cur, k_out[1].tolist(), [_applied(j, cur[j]) for j in range(4)]
+
     compiled = (fast is not False and shared is None and not events
                 and plant.params.integrator != 'rk4' and not plant.unilateral
                 and all(drives[j] is not None and drives[j].pad.compiled for j in active))
@@ -426,8 +478,9 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         raise BatchError('fast: this run needs the Python step loop (runtime fault events, '
                          "supply='shared', the rk4 integrator, the unilateral tyre, or a "
                          'seven_parameter / velocity_sign pad)')
+    periods = (compiled and use_ck and ideal_sensor
+               and not needs_state(cp.law, cp.signal_chain))
     if compiled:
-        # ---- compiled loop: one call of batch_kernel.run_steps per controller period ----
         f_pl, cd_pl, v_pl, tmp_pl, sub_pl = plant.kernel_buffers(dt_plant)
         y = np.empty(cd_pl.shape[0])
         ws0, wsr0 = ws_sl.start, wsr_sl.start
@@ -460,6 +513,48 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         road_k0 = road_end = 0
         z_blk = zd_blk = np.empty((0, 4))
         k = 0
+    if periods:
+        # ---- compiled loop with the controller: one call of batch_kernel.run_periods per
+        # road block (per progress report), many controller periods each ----------------
+        x_last = np.zeros(4)
+        stuck = np.array([1.0 if vals_drive[j].get('fault.stuck', False) else 0.0
+                          for j in range(4)])
+        stuck_i = np.array([command_current(vals_drive[j], dparams[j], 0.0)
+                            for j in range(4)])
+        rated_a = np.array(rated, dtype=float)
+        press = np.zeros(4)
+        r_meas_k = r_meas if rec_meas else np.zeros((1, 4))
+        while k < n_steps:
+            if k >= road_end:
+                road_k0, road_end = k, min(n_steps, k + block)
+                z_blk, zd_blk = road.sample_each(
+                    (np.arange(road_k0, road_end, dtype=np.int64) * step_ns) * 1e-9)
+            k_start = k
+            k_end = road_end
+            if progress is not None:
+                k_end = min(k_end, (k // progress_every + 1) * progress_every)
+            k = batch_kernel.run_periods(
+                k, k_end, record_every, step_ns, decim, ws_decim, all_four,
+                f_pl, cd_pl, v_pl, tmp_pl, y, sub_pl, wsr0, ws0,
+                z_blk, zd_blk, road_k0, act, fric_v, st, kc, sp, kz, nsub, h_sub, tau,
+                ht, hv, hidx, fp, cur_a, dem_a, held, fd_buf, rated_a, stuck, stuck_i,
+                x_last, rec_meas, ones4, nan4,
+                k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, k_out,
+                rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
+                r_ps, r_pw, r_meas_k, qp, press)
+            if k < k_end:                             # a pad history is full: grow them all
+                wide = 2 * ht.shape[1] + int(nsub.max())
+                ht = np.hstack((ht, np.zeros((4, wide - ht.shape[1]))))
+                hv = np.hstack((hv, np.zeros((4, wide - hv.shape[1]))))
+            for _ in range(k - k_start):              # the plant's clock
+                plant.time += dt_plant
+            if progress is not None:
+                for kk in range(k_start, k):
+                    if kk % progress_every == 0:
+                        progress(kk / n_steps)
+    elif compiled:
+        # ---- compiled loop: one call of batch_kernel.run_steps per controller period ----
+        control = _control_k if use_ck else _control
         while k < n_steps:
             if k >= road_end:
                 road_k0, road_end = k, min(n_steps, k + block)
@@ -480,7 +575,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
                 t = k0 * step_ns * 1e-9
                 extras = _extras(ctrl.params, y, y[wsr_sl], held,
                                  None if k0 == 0 or not all_four else st[:, 1])
-                cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
+                cur_cmd, fn_dem, applied = control(t, x_meas, valid, extras)
                 cur_a[:] = applied
                 dem_a[:] = fn_dem
             while k < k1:
@@ -670,40 +765,71 @@ _BENCH = {'full_car': ('full_car_random_50', None), 'quarter_car': ('quarter_car
           'one_dof': ('quarter_car_random_50', None)}
 
 
-def batch_rtf(model: str = 'full_car', seconds: float = 2.0, *, repeats: int = 1) -> float:
+def _bench_scenario(model: str, seconds: float) -> Scenario:
+    if model not in _BENCH:
+        raise BatchError(f'model: {model!r} is not one of {", ".join(_BENCH)}')
+    name, variant = _BENCH[model]
+    if model == 'one_dof':
+        return load(name, variant, {'plant': {'model': 'one_dof', 'preset': 'pilot_rig'}},
+                    duration=seconds)
+    return load(name, variant, duration=seconds)
+
+
+def batch_rtf(model: str = 'full_car', seconds: float = 2.0, *, repeats: int = 1,
+              controller: str | None = None) -> float:
     """Real-time factor of the batch engine for ``model`` (best of ``repeats``).
 
     ``full_car``: the shipped ``full_car_random_50`` scenario (multivariable law, four
     drives integrated); ``quarter_car``: ``quarter_car_random_50`` (switched state feedback,
     one drive integrated: the three other corners cannot act on a quarter car); ``one_dof``:
-    the same with the pilot-rig plant. Only the stepping loop is timed.
+    the same with the pilot-rig plant. Only the stepping loop is timed. ``controller`` as in
+    :func:`simulate`.
     """
-    if model not in _BENCH:
-        raise BatchError(f'model: {model!r} is not one of {", ".join(_BENCH)}')
-    name, variant = _BENCH[model]
-    if model == 'one_dof':
-        scn = load(name, variant, {'plant': {'model': 'one_dof', 'preset': 'pilot_rig'}},
-                   duration=seconds)
-    else:
-        scn = load(name, variant, duration=seconds)
+    scn = _bench_scenario(model, seconds)
     best = 0.0
     for _ in range(max(1, repeats)):
-        run = simulate(scn)
+        run = simulate(scn, controller=controller)
         best = max(best, float(run['meta']['rtf']))
     return best
 
 
-def bench_batch(seconds: float = 2.0, repeats: int = 2) -> dict[str, float]:
+def bench_batch(seconds: float = 8.0, repeats: int = 5) -> dict[str, Any]:
     """Benchmark figures for ``fdsim bench``: real-time factors on one core.
+
+    Each model runs ``repeats`` rounds after a short warm-up run (numba's compilation or
+    cache load is not timed); a round is the same run twice back to back, with the compiled
+    controller (the default) and with the Python controller (``controller='python'``, the
+    engine as it was before the controller was compiled).
 
     Returns
     -------
     dict
-        ``{'batch_rtf_full_car': x, 'batch_rtf_quarter_car': y}`` (simulated seconds per
-        wall-clock second, exchange rate 500 Hz, controller 100 Hz, drive substep 1e-4 s).
+        ``batch_rtf_<model>`` (best round, compiled controller) and its ``_rounds``;
+        ``batch_rtf_<model>_python_controller`` (best round) and its ``_rounds``;
+        ``batch_speedup_<model>``: the median over the rounds of the compiled run's real-time
+        factor over the Python-controller run's, and its ``_rounds``; for ``full_car`` and
+        ``quarter_car`` (simulated seconds per wall-clock second, exchange rate 500 Hz,
+        controller 100 Hz, drive substep 1e-4 s).
     """
-    return {'batch_rtf_full_car': batch_rtf('full_car', seconds, repeats=repeats),
-            'batch_rtf_quarter_car': batch_rtf('quarter_car', seconds, repeats=repeats)}
+    out: dict[str, Any] = {}
+    for model in ('full_car', 'quarter_car'):
+        warm = _bench_scenario(model, 0.1)
+        simulate(warm, controller='compiled')
+        simulate(warm, controller='python')
+        scn = _bench_scenario(model, seconds)
+        fast: list[float] = []
+        slow: list[float] = []
+        for _ in range(max(1, repeats)):
+            fast.append(float(simulate(scn, controller='compiled')['meta']['rtf']))
+            slow.append(float(simulate(scn, controller='python')['meta']['rtf']))
+        ratios = [f / s for f, s in zip(fast, slow)]
+        out[f'batch_rtf_{model}'] = max(fast)
+        out[f'batch_rtf_{model}_rounds'] = fast
+        out[f'batch_rtf_{model}_python_controller'] = max(slow)
+        out[f'batch_rtf_{model}_python_controller_rounds'] = slow
+        out[f'batch_speedup_{model}'] = float(np.median(ratios))
+        out[f'batch_speedup_{model}_rounds'] = ratios
+    return out
 
 
 def rms_summary(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, float]:

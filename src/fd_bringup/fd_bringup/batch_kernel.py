@@ -20,6 +20,13 @@ bit-identical to the lockstep graph. Every exchange step whose index is a multip
 ``record_every`` is written to the record arrays (row ``k // record_every``), with the same
 meaning as in :func:`fd_bringup.batch.simulate`.
 
+:func:`run_periods` is the same loop with the controller inside: on the controller steps
+the compiled controller sample (:func:`fd_controller.core.kernel.sample`, bit for bit
+:meth:`fd_controller.core.Controller.update`) on the working spaces of the step, then the
+currents the drives apply (the drive node's clip and stuck-valve fault), so that one call
+advances many controller periods (ideal sensor, laws that read no plant state; the batch
+engine takes :func:`run_steps` otherwise).
+
 Compiled with numba when it is installed (:func:`fd_common.jit.compile_kernel`), plain
 Python otherwise. numba's disk cache is keyed on this file only, so the compiled function is a
 closure over a fingerprint of the kernel modules it calls: an edit of those gives a new cache
@@ -29,19 +36,22 @@ key and a recompilation, never a stale inlined copy.
 from __future__ import annotations
 
 import hashlib
+import math
 from pathlib import Path
 
 from fd_common.jit import compile_kernel
+from fd_controller.core import kernel as ck
+from fd_controller.core import laws as claws
 from fd_drive.core import kernel as dk
 from fd_plant.core import kernel as pk
 
-__all__ = ['run_steps', 'FINGERPRINT']
+__all__ = ['run_steps', 'run_periods', 'FINGERPRINT']
 
 
 def _fingerprint() -> int:
     """63-bit hash of the sources of the kernel modules :func:`run_steps` calls."""
     h = hashlib.sha256()
-    for mod in (dk, pk):
+    for mod in (dk, pk, ck, claws):
         h.update(Path(mod.__file__).read_bytes())
     return int.from_bytes(h.digest()[:8], 'little') >> 1
 
@@ -127,4 +137,96 @@ def _make(fingerprint: int):
     return compile_kernel(_run_steps)
 
 
+def _make_periods(fingerprint: int):
+    # as _make: a closure over the fingerprint of every kernel module it calls
+    def _run_periods(k0, k1, record_every, step_ns, decim, ws_decim, all_four,
+                     f, cd, v, tmp, y, plant_substeps, wsr0, ws0,
+                     z_road, zd_road, k_road, act, fric, st, c, sp, kz, nsub, h, tau,
+                     ht, hv, hidx, fp, applied, fn_dem, held, fd, rated, stuck, stuck_i,
+                     x_last, rec_meas, ctrl_valid, nan4,
+                     pc, cc, tp, tz, fb, fa, es, ctrl_out,
+                     rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
+                     r_ps, r_pw, r_meas, pump_flow, pressure):
+        """Run the exchange steps ``k0 <= k < k1``, the controller included; returns the
+        first step not run (less than ``k1`` only when a drive's normal-force history is
+        full: grow ``ht``, ``hv`` and call again from there; nothing of that step is done).
+
+        The steps of :func:`run_steps`, and on the controller steps (``k % decim == 0``)
+        the controller sample (:func:`fd_controller.core.kernel.sample`) on the working
+        spaces of step ``k`` (ideal sensor: ``x_last``, the reading of the last step with
+        ``k % ws_decim == 0``) at ``t = k * step_ns * 1e-9``, the actuator pressures of
+        step k-1 (NaN at k = 0 or unless ``all_four`` drives run) and no other extra; the
+        commanded currents clipped to +-``rated`` (non-finite: -rated) or the stuck-valve
+        current (``stuck``, ``stuck_i``) become ``applied``, the demands ``fn_dem``.
+        ``rec_meas``: record ``x_last`` in ``r_meas``.
+        """
+        if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
+            return k0
+        nx = v.shape[0] - 12
+        na = act.shape[0]
+        for k in range(k0, k1):
+            for a in range(na):
+                j = act[a]
+                if not dk.hist_reserve(ht[j], hv[j], hidx[j], nsub[j]):
+                    return k
+            pk.matvec(cd, v, y)
+            if k % ws_decim == 0:
+                for j in range(4):
+                    x_last[j] = y[ws0 + j]
+            if k % decim == 0:
+                t = k * step_ns * 1e-9
+                for j in range(4):
+                    pressure[j] = st[j, 1] if (k != 0 and all_four) else nan4[j]
+                ck.sample(t, x_last, ctrl_valid, pressure, nan4, nan4, nan4, nan4,
+                          pc, cc, tp, tz, fb, fa, es, ctrl_out)
+                for j in range(4):
+                    i_j = ctrl_out[0, j]
+                    rc = rated[j]
+                    if not math.isfinite(i_j):
+                        i_j = -rc
+                    i_j = i_j if i_j < rc else rc        # max(-rc, min(rc, i))
+                    i_j = i_j if i_j > -rc else -rc
+                    if stuck[j] != 0.0:
+                        i_j = stuck_i[j]
+                    applied[j] = i_j
+                    fn_dem[j] = ctrl_out[1, j]
+            rec = k % record_every == 0
+            i = k // record_every
+            r = k - k_road
+            if rec:
+                for m in range(y.shape[0]):
+                    rec_y[i, m] = y[m]
+                for j in range(4):
+                    r_road[i, j] = z_road[r, j]
+                    r_road_rate[i, j] = zd_road[r, j]
+                    rec_held[i, j] = held[j]
+                    r_cur[i, j] = applied[j]
+                    r_dem[i, j] = fn_dem[j]
+                    if rec_meas:
+                        r_meas[i, j] = x_last[j]
+            for a in range(na):
+                j = act[a]
+                f_j, fn_j = dk.drive_output(st[j], c[j], ht[j], hv[j], hidx[j], fp[j],
+                                             y[wsr0 + j])
+                fd[j] = f_j if fric[j] != 0.0 else 0.0
+                dk.drive_advance(st[j], c[j], sp[j], kz[j] * applied[j], nsub[j], h[j],
+                                 ht[j], hv[j], hidx[j], tau[j])
+                if rec:
+                    r_fd[i, j] = fd[j]
+                    r_fn[i, j] = fn_j
+                    r_pa[i, j] = st[j, 1]
+                    r_ps[i, j] = st[j, 0]
+                    r_pw[i, j] = pump_flow[j] * st[j, 0]
+            for j in range(4):
+                v[nx + j] = z_road[r, j]
+                v[nx + 4 + j] = zd_road[r, j]
+                v[nx + 8 + j] = fd[j]
+                held[j] = zd_road[r, j]
+            pk.advance(f, v, tmp, plant_substeps)
+        return k1
+
+    return compile_kernel(_run_periods)
+
+
 run_steps = _make(FINGERPRINT)
+run_periods = _make_periods(FINGERPRINT)

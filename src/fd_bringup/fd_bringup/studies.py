@@ -58,6 +58,11 @@ class Ctx:
     #: ``{section: {param: value}}`` added to every job's overrides (``--set``); a job's
     #: own value of the same parameter wins
     overrides: Mapping[str, Mapping[str, Any]] | None = None
+    #: address of an existing Dask scheduler (``--scheduler tcp://HOST:8786``); None: a
+    #: local cluster of ``jobs`` processes (see :mod:`fd_bringup.sweep`)
+    scheduler: str | None = None
+    #: study-specific settings (``monte-carlo``: ``n``, ``seed``, ``duration``)
+    options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
 
 # ============================================================================ helpers
@@ -155,7 +160,8 @@ def _jobs(ctx: Ctx, jobs: Sequence[Job], label: str) -> list[Any]:
     if ctx.overrides:
         jobs = [dataclasses.replace(j, overrides=_merged(ctx.overrides, j.overrides))
                 for j in jobs]
-    return run_jobs(jobs, ctx.jobs, progress=ctx.progress, label=label)
+    return run_jobs(jobs, ctx.jobs, progress=ctx.progress, label=label,
+                    scheduler=ctx.scheduler)
 
 
 def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
@@ -569,7 +575,7 @@ def study_drive_response(ctx: Ctx) -> dict[str, Any]:
         cycles = 4
     bars = [10.0, 60.0]
     res = map_parallel(_bode_case, [(b, ctx.quick, freqs, cycles) for b in bars], ctx.jobs,
-                       progress=ctx.progress, label='drive response')
+                       progress=ctx.progress, label='drive response', scheduler=ctx.scheduler)
     bode = {f'{b:g}bar': r for b, r in zip(bars, res)}
     rows = [[k, f, g, gd, ph] for k, r in bode.items()
             for f, g, gd, ph in zip(r['freq_hz'], r['gain_pa_per_a'], r['gain_db'],
@@ -676,7 +682,7 @@ def study_controller_tuning(ctx: Ctx) -> dict[str, Any]:
     items = [{'road': road, 'scenario': s, 'duration': d, 't_start': t0, 'mu': mu,
               'maxfev': maxfev} for road, (s, d, t0) in roads.items() for mu in mus]
     res = map_parallel(_tune_case, items, ctx.jobs, progress=ctx.progress,
-                       label='controller tuning')
+                       label='controller tuning', scheduler=ctx.scheduler)
     rows = [[r['road'], r['mu'], r['b'], r['z1'], r['z2'], r['J_rel'], r['J_rel_benchmark'],
              r['evaluations']] for r in res]
     _write_csv(os.path.join(ctx.out, 'controller_tuning.csv'),
@@ -733,29 +739,48 @@ STUDIES.update({
     'thesis-car-tests': (_lazy('fd_bringup.studies_thesis', 'study_car_tests'),
                          'Chapter 6, figs 6.13-6.45: RR wheel 7 mm car tests, controllers, dry '
                          'vs lubricated, sensitivities, white noise, offset bump'),
+    'pilot-rig-lockup': (_lazy('fd_bringup.studies_thesis', 'study_pilot_lockup'),
+                         '§5.4: lock-up of the pilot-rig mass by stiction, b sweep with and '
+                         'without stiction (seven-parameter law)'),
+    'pilot-rig-transient': (_lazy('fd_bringup.studies_thesis', 'study_pilot_transient'),
+                            'Figure 5.22: controlled transient of the pilot rig against the '
+                            'passive one'),
+    'thesis-power': (_lazy('fd_bringup.studies_thesis', 'study_power'),
+                     '§5.2, eqs 5.10-5.11: pump power per damper and the valve dissipation '
+                     'against the underlap (drive core)'),
     'thesis': (_lazy('fd_bringup.thesis_report', 'study_thesis'),
                'every thesis study (chapters 3-7) and thesis-report.md: each table and figure '
                'of chapters 3-7 with the thesis finding and whether it holds'),
+    'monte-carlo': (_lazy('fd_bringup.studies_mc', 'study_monte_carlo'),
+                    'rank passive, the four benchmarks, skyhook, groundhook and the '
+                    'multivariable law over N random ISO 8608 roads, speeds, mu and seeds '
+                    '(mean, 95 % CI, share of wins); --n --seed --duration'),
 })
 
 
 def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
               quick: bool = False, progress: bool = True,
               text: TextIO | None = None,
-              overrides: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
+              overrides: Mapping[str, Mapping[str, Any]] | None = None,
+              scheduler: str | None = None,
+              options: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run one study; returns its JSON object (tables written to ``text``).
 
     ``overrides`` (``{section: {param: value}}``) are added to every batch job of the
     studies that run scenarios (quarter car, transmissibility, full car, pilot rig), e.g.
     ``{'drive': {'friction_memory': 'velocity_sign'}}`` to run one under the other
-    frictional-memory reading; the keys of the result do not change.
+    frictional-memory reading; the keys of the result do not change. ``scheduler`` is
+    the address of an existing Dask scheduler for the sweeps (default: a local cluster of
+    ``jobs`` processes). ``options`` are study-specific settings (``monte-carlo``: ``n``,
+    ``seed``, ``duration``).
     """
     if name not in STUDIES:
         raise batch.BatchError(f'unknown study {name!r} (studies: {", ".join(STUDIES)})')
     out_dir = out or os.path.join('runs', f'study-{name}')
     os.makedirs(out_dir, exist_ok=True)
     ctx = Ctx(out=out_dir, jobs=jobs, quick=quick, progress=progress,
-              text=sys.stdout if text is None else text, overrides=overrides)
+              text=sys.stdout if text is None else text, overrides=overrides,
+              scheduler=scheduler, options=dict(options or {}))
     result = STUDIES[name][0](ctx)
     from fd_bringup.analysis.report import _jsonable
     clean = _jsonable(result)
@@ -775,7 +800,16 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--out', default=None, help='output folder (default runs/study-NAME)')
     ap.add_argument('--jobs', type=int, default=None,
                     help='worker processes (default: all CPUs)')
+    ap.add_argument('--scheduler', default=None, metavar='tcp://HOST:8786',
+                    help='run the sweeps on an existing Dask cluster (default: a local '
+                         'cluster of --jobs processes)')
     ap.add_argument('--quick', action='store_true', help='short variant (for tests)')
+    ap.add_argument('--n', type=int, default=None,
+                    help='monte-carlo: number of random cases')
+    ap.add_argument('--seed', type=int, default=None,
+                    help='monte-carlo: seed of the case generator')
+    ap.add_argument('--duration', type=float, default=None,
+                    help='monte-carlo: simulated time of each run [s]')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     ap.add_argument('--set', action='append', default=[], metavar='SECTION.PARAM=VALUE',
                     help='parameter override for every run of the study (repeatable), e.g. '
@@ -786,8 +820,11 @@ def main(argv: list[str]) -> int:
             print(f'{k:24s} {d}')
         return 0 if a.list else 2
     text = sys.stderr if a.json else sys.stdout
+    opts = {k: v for k, v in (('n', a.n), ('seed', a.seed), ('duration', a.duration))
+            if v is not None}
     res = run_study(a.name, out=a.out, jobs=a.jobs, quick=a.quick,
-                    progress=not a.no_progress, text=text, overrides=parse_set(a.set))
+                    progress=not a.no_progress, text=text, overrides=parse_set(a.set),
+                    scheduler=a.scheduler, options=opts)
     out_dir = a.out or os.path.join('runs', f'study-{a.name}')
     print(f'study {a.name}: results in {out_dir}', file=sys.stderr)
     if a.json:

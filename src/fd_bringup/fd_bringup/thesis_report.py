@@ -26,8 +26,8 @@ import numpy as np
 
 #: The studies ``thesis`` runs, in order (sub-folder = study name).
 SUBSTUDIES = ('thesis-four-poster', 'thesis-sliding-mode', 'thesis-car-tests',
-              'thesis-quarter-car', 'thesis-transmissibility', 'pilot-rig', 'thesis-full-car',
-              'drive-response')
+              'thesis-quarter-car', 'thesis-transmissibility', 'pilot-rig', 'pilot-rig-lockup',
+              'pilot-rig-transient', 'thesis-power', 'thesis-full-car', 'drive-response')
 
 HOLDS, FAILS, UNCHECKED, NONE = ('holds', 'does not hold', 'not checkable',
                                  'no simulation counterpart')
@@ -417,6 +417,125 @@ def c524(r: R) -> tuple[bool, str]:
                                                        zip(s['b'], y))
 
 
+def c524_lockup(r: R) -> tuple[bool, str]:
+    """§5.4 lock-up: with stiction, lock-up near full cancellation (0.8 <= b*mu <= 1.25) at
+    some frequency, where the same law without the static excess locks less than half as
+    often; no lock-up of either at low gains (b*mu <= 0.5)."""
+    from fd_bringup.studies_thesis import LOCK_MIN
+    d = r['pilot-rig-lockup']
+    mu, bs, freqs = float(d['mu']), list(d['b']), list(d['stiction'])
+
+    def fr(case: str, f: str) -> list[float]:
+        return [float(v) for v in d[case][f]['lockup_fraction']]
+    near = [j for j, b in enumerate(bs) if 0.8 <= b * mu <= 1.25 + 1e-9]
+    low = [j for j, b in enumerate(bs) if b * mu <= 0.5 + 1e-9]
+    stick = [(f, j) for f in freqs for j in near if fr('stiction', f)[j] >= LOCK_MIN]
+    caused = [(f, j) for f, j in stick if fr('no_stiction', f)[j] < 0.5 * fr('stiction', f)[j]]
+    low_ok = all(fr(c, f)[j] < LOCK_MIN for c in ('stiction', 'no_stiction') for f in freqs
+                 for j in low)
+
+    def onset(case: str) -> str:
+        out = []
+        for f in freqs:
+            js = [j for j, v in enumerate(fr(case, f)) if v >= LOCK_MIN]
+            out.append(f'{f} Hz: ' + (f'b {bs[js[0]]:g} ({100 * fr(case, f)[js[0]]:.1f} %)'
+                                      if js else 'none'))
+        return '; '.join(out)
+
+    def at(pairs: Sequence[tuple[str, int]], case: str = 'stiction') -> str:
+        return ', '.join(f'{f} Hz b {bs[j]:g} ({100 * fr(case, f)[j]:.1f} % vs '
+                         f'{100 * fr("no_stiction", f)[j]:.1f} % without)'
+                         for f, j in pairs) or 'none'
+    ms = d['mu_static']
+    fast = ''
+    if 'stiction_fast' in d:
+        sf = [(f, j) for f in freqs for j in near if fr('stiction_fast', f)[j] >= LOCK_MIN
+              and fr('no_stiction', f)[j] < 0.5 * fr('stiction_fast', f)[j]]
+        fast = (f'. Sensitivity, stiction rising in {d["fast_dwell_s"]:g} s instead of 0.1 s: '
+                f'caused by stiction near full cancellation at {at(sf, "stiction_fast")}; first '
+                f'b with lock-up {onset("stiction_fast")}')
+    def stuck(case: str) -> str:
+        vals = [float(v) for f in freqs for j in near
+                for v in [d[case][f].get('stuck_fraction', [math.nan] * len(bs))[j]]]
+        vals = [v for v in vals if math.isfinite(v)]
+        return f'{100 * max(vals):.1f} %' if vals else 'n/a'
+    high = [(f, j) for f in freqs for j, b in enumerate(bs) if b * mu >= 1.5 - 1e-9]
+    if high:
+        f, j = max(high, key=lambda p: fr('stiction', p[0])[p[1]])
+        fast += (f'. Beyond full cancellation (b*mu >= 1.5) the largest lock-up with stiction is '
+                 f'{at([(f, j)])}')
+    rv = [(float(d['stiction'][f]['fn_at_reversal'][j]), float(d['stiction'][f]['fn_max'][j]))
+          for f in freqs for j in near if 'fn_at_reversal' in d['stiction'][f]]
+    rv = [p for p in rv if math.isfinite(p[0])]
+    if rv:
+        fast += (f'. Pad normal force at the reversals of the relative velocity near full '
+                 f'cancellation (stiction runs): mean {np.mean([p[0] for p in rv]):.2g} N, '
+                 f'against peaks of {np.mean([p[1] for p in rv]):.3g} N while on')
+    fast += (f'. Friction-law state (loaded pad stuck in pre-sliding), largest share near full '
+             f'cancellation: stiction {stuck("stiction")}, no stiction {stuck("no_stiction")}')
+    return bool(caused) and low_ok, (
+        f'time locked to the table (relative speed < {d["v_threshold"] * 1e3:g} mm/s for '
+        f'>= max({d["t_min"] * 1e3:g} ms, {d.get("period_fraction", 0.0):.0%} of the period) '
+        f'while the table moves; >= {100 * LOCK_MIN:g} % counts) with '
+        f'the seven-parameter law, mu {mu:g}, mu_static {ms["stiction"]:g} (stiction, team '
+        f'choice) or {ms["no_stiction"]:g} (none), near full cancellation (b*mu 0.8-1.25): '
+        f'with stiction at {at(stick)}; caused by stiction at {at(caused)}; at low gains '
+        f'(b*mu <= 0.5) {"none" if low_ok else "some"}. First b with lock-up: stiction '
+        f'{onset("stiction")}; no stiction {onset("no_stiction")}{fast}. Note: the stretch '
+        'rule was set after a first run, in which a fixed 20 ms also counted the slow sliding '
+        'reversals at 0.75 Hz with an unloaded pad (5 % "lock-up" at b = 0.5 without '
+        'stiction, none in the friction-law state)')
+
+
+def c522(r: R) -> tuple[bool, str]:
+    d = r['pilot-rig-transient']
+    p, c = d['passive'], d['balance_logic']
+    asym = abs(c['ratio'] / p['ratio'] - 1.0)
+    ok = asym > 0.1 and c['structure_changes'] >= 2 and bool(c['ends_off'])
+    return ok, (f'negative/positive overshoot ratio: balance logic (b = {d["b"]:g}) '
+                f'{c["ratio"]:.3f} ({c["positive_overshoot"] * 1e3:.2f} / '
+                f'{c["negative_overshoot"] * 1e3:.2f} mm), passive {p["ratio"]:.3f} (linear '
+                f'theory {d["passive_ratio_theory"]:.3f}), {asym:.0%} apart; the demand switched '
+                f'{c["structure_changes"]} times (off, on, off) and '
+                + ('stays off in the dead-band' if c['ends_off'] else 'does not end off'))
+
+
+# --- §5.2 power ----------------------------------------------------------------------------------
+def c52_power(r: R) -> tuple[bool, str]:
+    d = r['thesis-power']
+    e, q = d['estimate']['thesis_15bar'], d['implied_pump_flow']
+    w, wel, ref = e['mechanical_w'], e['electrical_w'], float(d['thesis_w'])
+    prj = d['estimate']['project_supply']
+    v = d['valve'].get('15bar', {})
+    bridge = ''
+    if v and 1e-4 in [round(u, 9) for u in v['underlap']]:
+        j = [round(u, 9) for u in v['underlap']].index(1e-4)
+        bridge = (f'; at 15 bar the u = 0.1 mm valve passes {v["centre_bridge_flow"][j]:.3g} '
+                  'm3/s at its centre (mean leakage over a sine of the spool '
+                  f'{v["leakage_flow"][j]:.3g} m3/s)')
+    err = min(abs(w / ref - 1.0), abs(wel / ref - 1.0))
+    return err < 0.2, (
+        f'App. D pump flow {e["pump_flow"]:.3g} m3/s at 15 bar, eta {d["efficiency"]["pump"]:.3f}:'
+        f' W = {w:.0f} W mechanical, W_el = {wel:.0f} W electrical (thesis "about '
+        f'{ref:g} W": {abs(w / ref - 1):.0%} / {abs(wel / ref - 1):.0%} off; "about" taken as '
+        f'20 %); {ref:g} W implies Qp = {q["mechanical"]:.3g} m3/s (as W) or '
+        f'{q["electrical"]:.3g} m3/s (as W_el); at the project supply '
+        f'{prj["ps_pa"] / 1e5:g} bar the same pump needs {prj["mechanical_w"]:.0f} W '
+        f'({prj["electrical_w"]:.0f} W electrical){bridge}')
+
+
+def c52_underlap(r: R) -> tuple[bool, str]:
+    d = r['thesis-power']['valve']
+    ok, parts = True, []
+    for k, s in d.items():
+        w = _arr(s['dissipation_w'])
+        ok = ok and bool(np.all(np.diff(w) > 0.0))
+        parts.append(f'{k}: ' + ', '.join(f'u {u * 1e3:g} mm {x:.0f} W' for u, x in
+                                          zip(s['underlap'], w)))
+    return ok, ('mean power dissipated in the valve lands, drive core with a sine current over '
+                '+-u at 2 Hz: ' + '; '.join(parts))
+
+
 # --- chapter 6 ---------------------------------------------------------------------------------
 def _cases(r: R) -> R:
     return _ct(r)['cases']
@@ -803,6 +922,14 @@ def catalogue() -> list[Finding]:
                           'thesis-transmissibility/fig5_5_ws.png',
                           'thesis-transmissibility/fig5_6_tyre_force.png'), c54,
           _MEMO + ', z scaling (controller.z_scaling)'),
+        F(('Eq. 5.10', 'Eq. 5.11'), '§5.2', '"with an operating pressure of 15 bar the power '
+          'required is about 150 W per damper" (W = Ps*Qp/eta, eta = 0.90*0.95; W = 0.90*W_el)',
+          ('thesis-power/power_estimate.csv',), c52_power, 'App. D pump flow (the thesis does '
+          'not give the flow of the estimate), which of W and W_el the 150 W is'),
+        F(('Eq. 5.10', 'Eq. 5.11'), '§5.2', '"The power dissipated is an increasing function of '
+          'the underlap (see equation (4.30))"',
+          ('thesis-power/fig5_power_underlap.png', 'thesis-power/valve_dissipation.csv'),
+          c52_underlap, 'valve model (leakage law kls 1.5, ideal supply), the current sweep'),
         F(expand('Figure 5.7-5.10'), '§5.2', '"Sharp transitions in the normal force are a first '
           'indirect ... measure of the ride quality"', reason=_TIME),
         F(('Figure 5.11', 'Figure 5.12'), '§5.3', 'the pseudo-random road model (spectrum, '
@@ -824,13 +951,33 @@ def catalogue() -> list[Finding]:
           'without control"', ('pilot-rig/fig5_21_pilot_rig.png',), c521,
           'rig supply and back-pressure (team choice)'),
         F(('Figure 5.22',), '§5.4', 'controlled transient: "the positive overshoot is different '
-          'from the negative one"', reason=_TIME),
+          'from the negative one" (control off, on, off, then the dead zone)',
+          ('pilot-rig-transient/fig5_22_transient.png', 'pilot-rig-transient/'
+           'fig5_22_transient.csv'), c522, 'table input (half-sine lift, not in the thesis), '
+          'b = 2 (b*mu 0.8), drive lag, dead-band reading (3 % of 5 cm)'),
         F(('Figure 5.23',), '§5.4', '"The acceleration at that frequency [1.5 Hz] in the '
           'semi-active case is much reduced"', ('pilot-rig/pilot_rig.csv',), c523,
           'rig supply (team choice)'),
         F(('Figure 5.24',), '§5.4', '"If b is increased the acceleration ratio at that '
           'frequency decreases tending to an asymptotic value"',
-          ('pilot-rig/fig5_24_b_sweep.png',), c524, 'stiction not modelled (§5.4 lock-up)'),
+          ('pilot-rig/fig5_24_b_sweep.png',), c524, 'friction law: Coulomb without stiction '
+          'here (stiction and the §5.4 lock-up: the next item, seven-parameter law)'),
+        F(('Figure 5.24',), '§5.4', '"an undesired lockup of the mass from time to time; such a '
+          'behaviour occurs when the stiction force is higher than inertial forces. Care had to '
+          'be taken in choosing values of the control force not to lie extremely close to the '
+          'maximum theoretical value that produces full cancellation"',
+          ('pilot-rig-lockup/fig5_24_lockup.png', 'pilot-rig-lockup/pilot_rig_lockup.csv'),
+          c524_lockup, 'stiction parameters (not in the thesis: seven-parameter law with '
+          'mu_static 0.6, pre-sliding stiffness 2e5 N/m, dwell time constant 0.1 s, Stribeck '
+          'velocity 0.01 m/s), lock-up threshold (1 mm/s for 20 ms or 5 % of the period), '
+          'shaker amplitude 5 mm, no '
+          'residual pad load when off (pilot-rig drive: 10 bar, no back-pressure floor), and '
+          'the switching: balance logic turns the pad on only after the relative velocity has '
+          'reversed (x*dx/dt < 0) and the drive builds the pressure over tens of ms, so the pad '
+          'is unloaded at the reversals (the normal force there is in the result) and the '
+          'static excess never acts at them; the pad sticks only where friction itself stops '
+          'the relative motion within an "on" phase, which needs b*mu well above 1, and a '
+          'stuck mass has x*dx/dt = 0, which turns the demand off'),
         F(expand('Figure 5.25-5.33'), '§5.5-5.6', 'damper design, bench rig and friction tests '
           '(the 40 ms delay of fig 5.31-5.32)', reason=_BENCH + '; the 40 ms is drive.tau_l'),
         # ------------------------------------------------------------------ chapter 6
@@ -1053,7 +1200,10 @@ def rebuild(out: str, timing: Mapping[str, float] | None = None, quick: bool = F
     ``out`` (e.g. after a change of the catalogue), without running anything."""
     results: dict[str, Any] = {}
     for name in SUBSTUDIES:
-        with open(os.path.join(out, name, f'{name}.json')) as fh:
+        path = os.path.join(out, name, f'{name}.json')
+        if not os.path.exists(path):   # a run from before the study existed: its checks
+            continue                   # report "check failed" (not checkable)
+        with open(path) as fh:
             results[name] = json.load(fh)
     results['_full_car_sweeps'] = _read_sweeps(os.path.join(out, 'thesis-full-car',
                                                             'full_car_sine_sweeps.csv'))

@@ -20,7 +20,7 @@ PURE = {
     'fd_common': ('corners', 'ddsports', 'jit', 'lockstep', 'msgtypes', 'params', 'repo',
                   'sched', 'schema', 'startup'),
     'fd_bringup': ('bagio', 'batch', 'batch_kernel', 'scenario', 'studies', 'studies_mc',
-                   'studies_thesis', 'sweep', 'thesis_report'),
+                   'studies_thesis', 'studies_time', 'sweep', 'thesis_report'),
 }
 
 

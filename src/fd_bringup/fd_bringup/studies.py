@@ -748,6 +748,9 @@ STUDIES.update({
     'thesis-power': (_lazy('fd_bringup.studies_thesis', 'study_power'),
                      '§5.2, eqs 5.10-5.11: pump power per damper and the valve dissipation '
                      'against the underlap (drive core)'),
+    'thesis-time-histories': (_lazy('fd_bringup.studies_time', 'study_time_histories'),
+                              'Figures 5.7-5.10, 5.13-5.16, 7.9-7.12: time trends and their '
+                              'smoothness (Fn rate, jerk index, >5 Hz share)'),
     'thesis': (_lazy('fd_bringup.thesis_report', 'study_thesis'),
                'every thesis study (chapters 3-7) and thesis-report.md: each table and figure '
                'of chapters 3-7 with the thesis finding and whether it holds'),

@@ -27,7 +27,8 @@ import numpy as np
 #: The studies ``thesis`` runs, in order (sub-folder = study name).
 SUBSTUDIES = ('thesis-four-poster', 'thesis-sliding-mode', 'thesis-car-tests',
               'thesis-quarter-car', 'thesis-transmissibility', 'pilot-rig', 'pilot-rig-lockup',
-              'pilot-rig-transient', 'thesis-power', 'thesis-full-car', 'drive-response')
+              'pilot-rig-transient', 'thesis-power', 'thesis-full-car', 'drive-response',
+              'thesis-time-histories')
 
 HOLDS, FAILS, UNCHECKED, NONE = ('holds', 'does not hold', 'not checkable',
                                  'no simulation counterpart')
@@ -795,6 +796,72 @@ def t72(r: R) -> tuple[bool, str]:
                 f', undershoot {s["rr_min_acc"]:.2f} vs {p["rr_min_acc"]:.2f} m/s2')
 
 
+# --- time histories (thesis-time-histories) -------------------------------------------------------
+#: Thresholds of the time-history checks (stated in STUDIES.md, not fitted to the thesis):
+#: a trace is "smooth" when less than 10 % of its RMS lies above 5 Hz; "by far much jerkier"
+#: is a jerk index (rms(x')/(2 pi f rms(x)), 1 for a sine) at least 1.5 times as large;
+#: "somewhat spiky" at least 1.25 times; Fn is "never set to zero" when it sits at its off
+#: level (within 2 % of its range above the minimum) less than 5 % of the time.
+SMOOTH_HF, JERKIER, SPIKIER, NEVER_OFF = 0.10, 1.5, 1.25, 0.05
+
+
+def _th(r: R) -> R:
+    return r['thesis-time-histories']
+
+
+def c57_10(r: R) -> tuple[bool, str]:
+    nf = _th(r)['normal_force']
+    p, v2 = nf['b=2.5,z1=0,z2=0']['fn'], nf['b=2.5,z1=0,z2=0.2']['fn']
+    v1, v12 = nf['b=2.5,z1=0.2,z2=0']['fn'], nf['b=2.5,z1=0.2,z2=0.2']
+    others = [k for k in nf if k != 'b=2.5,z1=0.2,z2=0']
+    smooth_off = v2['fall_index'] < p['fall_index']
+    worst = all(v1['rise_index'] > nf[k]['fn']['rise_index']
+                and v1['fall_index'] > nf[k]['fn']['fall_index'] for k in others)
+    never_off = v12['fn_off_share'] < NEVER_OFF
+    ok = smooth_off and worst and never_off
+    return ok, ('Fn rise/fall index (max rate over that of a sine of the same peak, 1.5 Hz 2 cm '
+                'sine): ' + ', '.join(f'{k} {e["fn"]["rise_index"]:.2f}/{e["fn"]["fall_index"]:.2f}'
+                                      for k, e in nf.items())
+                + f'; z2=0.2 smooths the off transition: {smooth_off}; z1=0.2,z2=0 sharpest '
+                  f'on and off: {worst}; z1=z2=0.2 at its off level '
+                  f'{v12["fn_off_share"]:.0%} of the time (never off below {NEVER_OFF:.0%}): '
+                  f'{never_off}')
+
+
+def c513_16(r: R) -> tuple[bool, str]:
+    rq = _th(r)['random']
+    p, c = rq['passive'], rq['b=2.5,z1=0,z2=0']
+    ra = c['cg_acc']['rms'] / p['cg_acc']['rms']
+    rw = c['rr_ws']['rms'] / p['rr_ws']['rms']
+    tc = _tr(r)['controllers']
+    sa = float(np.mean(_arr(tc['b=2.5,z1=0,z2=0']['acc']) / _arr(tc['passive']['acc'])))
+    sw = float(np.mean(_arr(tc['b=2.5,z1=0,z2=0']['ws']) / _arr(tc['passive']['ws'])))
+    ok = ra > sa and rw > sw
+    return ok, (f'b=2.5,z1=z2=0 over passive, pseudo-random 50 km/h: RMS acc {ra:.3f}, RMS ws '
+                f'{rw:.3f}; mean over the 1-5 Hz sines: acc {sa:.3f}, ws {sw:.3f} (the random '
+                f'test "more severe", the controller "less outstanding"); RMS jerk controlled '
+                f'{c["cg_acc"]["jerk_rms"]:.0f} vs passive {p["cg_acc"]["jerk_rms"]:.0f} m/s3')
+
+
+def c79_12(r: R) -> tuple[bool, str]:
+    fc = _th(r)['full_car']
+    rd, rl = fc['road']['semi_active'], fc['roll']['semi_active']
+    cg, disp, rr = rd['cg_acc'], rd['cg_disp'], rd['rr_acc']
+    ro, rra = rl['roll'], rl['rr_acc']
+    k1 = rr['jerk_index'] / cg['jerk_index']
+    k2 = rra['jerk_index'] / ro['jerk_index']
+    ok = (cg['hf_share'] < SMOOTH_HF and disp['hf_share'] < SMOOTH_HF and k1 >= JERKIER
+          and ro['hf_share'] < SMOOTH_HF and k2 >= SPIKIER)
+    pa = fc['road']['passive']
+    return ok, (f'1.5 Hz, semi-active, >5 Hz share / jerk index: CG acc {cg["hf_share"]:.3f}/'
+                f'{cg["jerk_index"]:.2f}, CG disp {disp["hf_share"]:.3f}/{disp["jerk_index"]:.2f}'
+                f', RR acc {rr["hf_share"]:.3f}/{rr["jerk_index"]:.2f} (RR/CG jerk {k1:.2f}, '
+                f'"by far" >= {JERKIER:g}); roll input: roll {ro["hf_share"]:.3f}/'
+                f'{ro["jerk_index"]:.2f}, RR acc {rra["hf_share"]:.3f}/{rra["jerk_index"]:.2f} '
+                f'(ratio {k2:.2f}, "spiky" >= {SPIKIER:g}); smooth = >5 Hz share < '
+                f'{SMOOTH_HF:g}; passive RR acc jerk index {pa["rr_acc"]["jerk_index"]:.2f}')
+
+
 # ============================================================================ catalogue
 _DIAG = 'diagram, photo or hardware description'
 _BENCH = 'bench measurement of the hardware (no simulated counterpart in the thesis)'
@@ -931,11 +998,20 @@ def catalogue() -> list[Finding]:
           ('thesis-power/fig5_power_underlap.png', 'thesis-power/valve_dissipation.csv'),
           c52_underlap, 'valve model (leakage law kls 1.5, ideal supply), the current sweep'),
         F(expand('Figure 5.7-5.10'), '§5.2', '"Sharp transitions in the normal force are a first '
-          'indirect ... measure of the ride quality"', reason=_TIME),
+          'indirect ... measure of the ride quality"; z2=0.2 smooths the off transition, '
+          'z1=0.2 z2=0 "probably the worst", z1=z2=0.2 "never set to zero"',
+          ('thesis-time-histories/fig5_7-10_normal_force.png',
+           'thesis-time-histories/time_histories.csv'), c57_10,
+          'z scaling (controller.z_scaling: the z2 term is small against b ks |x|), the '
+          "drive's pressure floor (Fn never reaches zero, drive.cracking_pressure) and "
+          'hydraulic lag, the 1.5 Hz 2 cm sine (caption lost)'),
         F(('Figure 5.11', 'Figure 5.12'), '§5.3', 'the pseudo-random road model (spectrum, '
           'phases)', reason='road input; calibrated to the passive results (STUDIES.md)'),
         F(expand('Figure 5.13-5.16'), '§5.3', 'working space and acceleration time responses '
-          'to the pseudo-random input', reason=_TIME + ' (Tables 5.1-5.2)'),
+          'to the pseudo-random input; "The pseudo-random test is a much more severe test than '
+          'the sinusoidal one"', ('thesis-time-histories/fig5_13-16_random.png',
+                                  'thesis-time-histories/time_histories.csv'), c513_16,
+          'road calibration (§10), ' + _MEMO),
         F(('Table 5.1',), '§5.3', '"RMS acceleration is only slightly better in two cases out '
           'of the four benchmark controllers"', ('thesis-quarter-car/quarter_car_tables.csv',),
           t51, _MEMO + ', road calibration (§10)'),
@@ -1074,7 +1150,11 @@ def catalogue() -> list[Finding]:
           'an increase when a roll input is applied"', ('thesis-full-car/fig7_5-8_roll.png',),
           _roll_increase('rr_ws', 'RR working space'), _MEMO),
         F(expand('Figure 7.9-7.12'), '§7.5', '"The local accelerations at each corner are by far '
-          'much jerkier ... than the CG acceleration"', reason=_TIME),
+          'much jerkier ... than the CG acceleration"; CG acceleration and displacement smooth; '
+          'roll "fairly smooth whereas acceleration is somewhat spiky"',
+          ('thesis-time-histories/fig7_9-12_time_histories.png',
+           'thesis-time-histories/time_histories.csv'), c79_12,
+          'the smoothness thresholds (SMOOTH_HF, JERKIER, SPIKIER), ' + _MEMO),
         F(('Figure 7.13', 'Figure 7.14', 'Table 7.1'), '§7.6', '"Controlled response is better '
           'in terms of CG displacement but not of CG acceleration"',
           ('thesis-full-car/full_car_tables.csv',), t71, 'road level (ch. 7), ' + _MEMO),

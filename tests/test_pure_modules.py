@@ -19,8 +19,9 @@ PACKAGES = ('fd_common', 'fd_road', 'fd_plant', 'fd_drive', 'fd_controller', 'fd
 PURE = {
     'fd_common': ('corners', 'ddsports', 'jit', 'lockstep', 'msgtypes', 'params', 'repo',
                   'sched', 'schema', 'startup'),
-    'fd_bringup': ('bagio', 'batch', 'batch_kernel', 'scenario', 'studies', 'studies_mc',
-                   'studies_thesis', 'studies_time', 'sweep', 'thesis_report'),
+    'fd_bringup': ('bagio', 'batch', 'batch_kernel', 'liveview', 'scenario', 'studies',
+                   'studies_mc', 'studies_thesis', 'studies_time', 'sweep', 'thesis_report',
+                   'viz_geometry'),
 }
 
 

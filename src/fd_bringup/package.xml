@@ -7,6 +7,7 @@
   <maintainer email="fd-maintainers@example.org">fd maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>fd_msgs</exec_depend>

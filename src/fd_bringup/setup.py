@@ -14,6 +14,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/foxglove', glob('foxglove/*.json')),
     ],
     package_data={package_name: ['py.typed']},
     install_requires=['setuptools'],
@@ -32,6 +33,7 @@ setup(
             'composed = fd_bringup.composed:main',
             'fdsim = fd_bringup.cli:main',
             'fault_relay = fd_bringup.relay:main',
+            'foxglove_bridge = fd_bringup.foxglove_bridge:main',
         ],
     },
 )

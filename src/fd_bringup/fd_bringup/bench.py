@@ -11,8 +11,13 @@
   (``/proc``; composed: the one process). The ``realtime_*`` keys are the per-node graph
   (``fdsim run``'s default), ``realtime_*_composed`` the same figures of the composed one,
   ``realtime_*_age_watchdog`` the per-node graph with ``qos_watchdog:=false`` (the streams
-  watched by their age alone, no QoS deadline or liveliness);
-* the batch engine's real-time factor (full car with four drives, quarter car);
+  watched by their age alone, no QoS deadline or liveliness), ``realtime_*_foxglove`` the
+  per-node graph with the Foxglove live view (``foxglove_bridge``, its CPU counted in the
+  graph's) watched by a client that shows the shipped layout (``foxglove_rx_per_s_foxglove``:
+  the messages it received per second);
+* the batch engine's real-time factor (full car with four drives, quarter car) and its
+  speed-up over the same engine with the Python controller, the same run in the same round
+  (``batch_speedup_full_car``, ``batch_speedup_quarter_car``, rounds kept);
 * the floor of the per-node lockstep exchange (``fd_bringup.ipc_floor``: processes that only
   exchange the graph's motion and friction messages in its pattern, no model work), measured
   just before each per-node 1 kHz run: ``lockstep_floor_per_node_1khz`` is the highest
@@ -93,9 +98,56 @@ def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
     return out
 
 
+#: what the shipped Foxglove layout shows (src/fd_bringup/foxglove/fd_layout.json)
+FOXGLOVE_TOPICS = ['/viz/car', '/plant/working_space', '/plant/state', '/controller/status'] + [
+    f'/{c}/{t}' for c in ('fl', 'fr', 'rl', 'rr') for t in ('friction_force', 'valve_current')]
+
+
+def foxglove_client(port: int, topics: list[str], stop: threading.Event,
+                    res: dict[str, Any]) -> None:
+    """A Foxglove WebSocket client (as the app with the shipped layout): subscribes to
+    ``topics`` and counts the messages in ``res['foxglove_rx']`` until ``stop``."""
+    import asyncio
+
+    import websockets
+
+    async def run() -> None:
+        while not stop.is_set():
+            try:
+                ws = await websockets.connect(f'ws://127.0.0.1:{port}', open_timeout=60,
+                                              subprotocols=['foxglove.websocket.v1',
+                                                            'foxglove.sdk.v1'])
+                break
+            except OSError:
+                await asyncio.sleep(0.25)
+        else:
+            return
+        subscribed: set[int] = set()
+        async with ws:
+            while not stop.is_set():
+                try:
+                    m = await asyncio.wait_for(ws.recv(), 0.5)
+                except asyncio.TimeoutError:
+                    continue
+                except websockets.ConnectionClosed:    # the run ended: its server stopped
+                    return
+                if isinstance(m, bytes):
+                    res['foxglove_rx'] = res.get('foxglove_rx', 0) + 1
+                    continue
+                m = json.loads(m)
+                if m.get('op') != 'advertise':
+                    continue
+                subs = [{'id': c['id'], 'channelId': c['id']} for c in m['channels']
+                        if c['topic'] in topics and c['id'] not in subscribed]
+                subscribed.update(s['id'] for s in subs)
+                if subs:
+                    await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+    asyncio.run(run())
+
+
 def realtime_figures(duration: float, out: Path, window: float = 8.0,
                      data_window: float = 3.0, process_model: str = 'per-node',
-                     qos_watchdog: bool = True) -> dict[str, Any]:
+                     qos_watchdog: bool = True, foxglove: bool = False) -> dict[str, Any]:
     """Realtime figures, in two windows so that the instrument does not load what it
     measures:
 
@@ -105,6 +157,10 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
     2. period error and latency: then an observer subscribes to the working spaces, the FL
        valve current and the FL drive state (a subscriber there also makes the FL drive
        build its state messages) for ``data_window`` seconds.
+
+    With ``foxglove`` the ``foxglove_bridge`` runs beside the graph (its CPU is counted in
+    the graph's) with a client subscribed to what the shipped layout shows
+    (:data:`FOXGLOVE_TOPICS`); ``foxglove_rx_per_s`` is what that client received.
     """
     from diagnostic_msgs.msg import DiagnosticArray
 
@@ -123,6 +179,21 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
     threads: list[threading.Thread] = []
 
     def measure(running):
+        if foxglove:
+            import socket
+
+            from fd_bringup.liveview import LiveViewOptions, start_bridge
+            with socket.socket() as sk:
+                sk.bind(('127.0.0.1', 0))
+                port = sk.getsockname()[1]
+            running['/foxglove_bridge'] = start_bridge(
+                LiveViewOptions(port=port), scn.nodes['/plant'], env=procs.ros_env(d),
+                log_dir=out / f'realtime-{process_model}' / 'logs')
+            cl = threading.Thread(target=foxglove_client, args=(port, FOXGLOVE_TOPICS, stop, res),
+                                  daemon=True)
+            threads.append(cl)
+            cl.start()
+
         def later():
             # every wait ends with the run: a window that cannot be completed is reported
             # as unmeasured, never as a figure
@@ -137,11 +208,14 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
             pids = {n: p.pid for n, p in running.items() if n != '/recorder'}
             c0 = {n: procs.cpu_seconds(pid) for n, pid in pids.items()}
             a = len(w.boxes['/diagnostics'])
+            rx0 = res.get('foxglove_rx', 0)
             t0 = time.monotonic()
             if stop.wait(window):
                 res['unmeasured'] = f'the run ended within the {window:g} s CPU window'
                 return
             dt = time.monotonic() - t0
+            if foxglove:
+                res['foxglove_rx_per_s'] = (res.get('foxglove_rx', 0) - rx0) / dt
             res['cpu'] = {n: (procs.cpu_seconds(pid) - c0[n]) / dt for n, pid in pids.items()}
             res['diag_window'] = (a, len(w.boxes['/diagnostics']))
             probe = BackgroundProbe(d, topics, lockstep=False, name='fd_bench_streams')
@@ -233,7 +307,9 @@ def realtime_summary(res: dict[str, Any], diagnostics: list, boxes: dict[str, li
                 lat_drive.append(ds[k][0] - t_c)
                 break
     cpu = res.get('cpu')
-    out: dict[str, Any] = {
+    out: dict[str, Any] = {'foxglove_rx_per_s': res['foxglove_rx_per_s']} \
+        if 'foxglove_rx_per_s' in res else {}
+    out.update({
         'realtime_rates_hz': rates,
         'realtime_min_rate_ratio': min(ratios.values()) if ratios and not silent else None,
         'realtime_period_error_ms': None if err is None else {
@@ -246,7 +322,7 @@ def realtime_summary(res: dict[str, Any], diagnostics: list, boxes: dict[str, li
         'realtime_cpu_per_node': cpu,
         'realtime_cpu_cores': None if cpu is None else
         float(sum(v for v in cpu.values() if v == v)),
-    }
+    })
     if why:
         out['realtime_unmeasured'] = '; '.join(why)
     return out
@@ -328,12 +404,18 @@ def main(argv: list[str]) -> int:
     rounds: dict[str, list[dict[str, Any]]] = {}
     configs = [('per-node', True, ''), ('per-node', False, '_age_watchdog')]
     for r in range(args.repeat):
-        for pm, qw, suffix in configs + ([('composed', True, '_composed')] if r == 0 else []):
+        # once: the composed graph, and the per-node graph with the Foxglove live view
+        # watched by a client showing the shipped layout (``_foxglove``)
+        for pm, qw, suffix in configs + ([('composed', True, '_composed'),
+                                          ('per-node', True, '_foxglove')] if r == 0 else []):
+            foxglove = suffix == '_foxglove'
             log(f'bench: [{r + 1}/{args.repeat}] realtime, {pm}'
-                f'{"" if qw else ", qos_watchdog:=false"} ...')
+                f'{"" if qw else ", qos_watchdog:=false"}'
+                f'{", Foxglove live view watched" if foxglove else ""} ...')
             rounds.setdefault(suffix, []).append(realtime_figures(
-                dur + 16.0, out / f'round{r + 1}' / f'qos_watchdog-{str(qw).lower()}',
-                process_model=pm, qos_watchdog=qw))
+                dur + 16.0, out / f'round{r + 1}' / (f'qos_watchdog-{str(qw).lower()}'
+                                                     + ('-foxglove' if foxglove else '')),
+                process_model=pm, qos_watchdog=qw, foxglove=foxglove))
     for suffix, rts in rounds.items():
         cpus = [rt['realtime_cpu_cores'] for rt in rts]
         measured = [i for i, c in enumerate(cpus) if c is not None]

@@ -15,7 +15,7 @@ import time
 
 from fd_common.schema import FdError
 
-from fd_bringup import bagio
+from fd_bringup import bagio, liveview
 from fd_bringup.cli import parser
 
 
@@ -38,6 +38,7 @@ def _args(argv: list[str] | None):
     ap.add_argument('--depth', type=int, default=1000,
                     help='minimum KEEP_LAST depth of the publishers (default 1000)')
     ap.add_argument('--quiet', action='store_true', help='no summary line')
+    liveview.add_options(ap)
     args, ros_args = ap.parse_known_args(argv)
     if args.rate < 0:
         raise FdError(f'--rate must be >= 0, got {args.rate:g}')
@@ -46,6 +47,7 @@ def _args(argv: list[str] | None):
 
 def main(argv: list[str] | None = None) -> int:
     args, ros_args = _args(list(sys.argv[1:] if argv is None else argv))
+    fox = liveview.options_from_args(args)         # a refused address: one line, before ROS
     counts = bagio.topic_counts(args.bag)          # BagError for a bad bag, before ROS
     if sum(n for _, n in counts.values()) == 0:
         raise bagio.BagError(f'{args.bag}: empty bag (no messages)')
@@ -59,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.clock and '/clock' in topics:
         topics.remove('/clock')                     # we drive it ourselves
     conns = bagio.topic_qos(args.bag)
+    view = liveview.LiveView.for_bag(fox, args.bag) if fox is not None else None
 
     import rclpy
     from fd_common.msgtypes import message_class
@@ -112,12 +115,16 @@ def main(argv: list[str] | None = None) -> int:
                     clock_pub.publish(m)
                 pubs[rec.topic].publish(rec.data)
                 sent += 1
+                if view is not None:
+                    view.offer_record(rec)
             if not args.loop or not rclpy.ok():
                 break
         time.sleep(0.3)     # let reliable samples reach late readers before tearing down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if view is not None:
+            view.close()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -11,7 +11,7 @@ from typing import Any
 
 from fd_common.repo import git_revision
 
-from fd_bringup import procs
+from fd_bringup import liveview, procs
 from fd_bringup.cli import parser
 from fd_bringup.graph import RunResult, run_graph
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario
@@ -123,11 +123,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--emit', metavar='DIR', default=None,
                     help='write the resolved parameter file of every node and a script of '
                     '`ros2 run` lines that starts the same graph to DIR, then exit')
+    liveview.add_options(ap)
     args = ap.parse_args(argv)
     if args.list:
         for name, desc, variants in list_scenarios():
             print(f'{name:28s} {desc}  [variants: {", ".join(variants)}]')
         return 0
+    fox = liveview.options_from_args(args)      # a refused address: one line, before anything
     scn = load_scenario(args.scenario, variant=args.variant, params_file=args.params,
                         seed=args.seed, duration=args.duration, mode=args.mode)
     if args.emit:
@@ -143,9 +145,10 @@ def main(argv: list[str]) -> int:
           f'{args.process_model} -> {out}', file=sys.stderr)
     show = tty_progress()
     try:
-        res = run_one(scn, mode=args.mode, process_model=args.process_model, out_dir=out,
-                      record=not args.no_record, storage=args.storage, domain=domain,
-                      progress=show)
+        with liveview.serving(fox, scn.nodes.get('/plant'), domain, out / 'logs') as run_domain:
+            res = run_one(scn, mode=args.mode, process_model=args.process_model, out_dir=out,
+                          record=not args.no_record, storage=args.storage, domain=run_domain,
+                          progress=show)
     finally:
         if show is not None:
             sys.stderr.write('\n')

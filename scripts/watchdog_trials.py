@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
 
-    from fd_bringup.reliability import kill_restart_trials, stale_command_trials
+    from fd_bringup.faults.reliability import kill_restart_trials, stale_command_trials
 
     from fd_bringup import procs
     if args.dds_profile:

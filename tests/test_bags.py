@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fd_bringup.bag import bagio
 
-from fd_bringup import bagio, procs
+from fd_bringup import procs
 
 pytestmark = pytest.mark.graph
 
@@ -229,14 +230,14 @@ def test_lockstep_recording_is_complete(lockstep_bag: Path) -> None:
 
 
 def test_regression_reproduces_a_lockstep_recording(lockstep_bag: Path, capsys) -> None:
-    from fd_bringup import regress
+    from fd_bringup.commands import regress
     assert regress.main([str(lockstep_bag)]) == 0
     assert 'PASS' in capsys.readouterr().out
 
 
 def test_regression_fails_when_the_controller_differs(lockstep_bag: Path, tmp_path: Path,
                                                       capsys) -> None:
-    from fd_bringup import regress
+    from fd_bringup.commands import regress
     bag = tmp_path / 'bag'
     shutil.copytree(lockstep_bag, bag)
     f = bag / bagio.RUN_METADATA_FILE

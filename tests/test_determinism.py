@@ -38,9 +38,10 @@ def _payloads(domain: int, tmp: Path, process_model: str, name: str,
     waits for the recorder at every step, so the bag holds every sample however loaded the
     machine is (an observer in another process may miss samples when a composed graph
     outruns it)."""
+    from fd_bringup.bag import bagio
     from rclpy.serialization import deserialize_message
 
-    from fd_bringup import bagio, procs
+    from fd_bringup import procs
     scn = load_scenario(scenario, duration=duration)
     # a domain of its own per run: the participants of the run before, closed but still in
     # discovery until their leases end, must not stand in this run's matching count
@@ -86,10 +87,9 @@ def test_two_lockstep_runs_identical_and_composed_equals_per_node(domain, tmp_pa
 def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
     """Same scenario through the ROS graph and through the cores directly (batch engine):
     RMS accelerations within 1 % (they are in fact bit-identical)."""
-    from fd_bringup.batch import simulate
+    from fd_bringup.bag import bagio
+    from fd_bringup.batch.engine import simulate
     from rclpy.serialization import deserialize_message
-
-    from fd_bringup import bagio
     scn = load_scenario('full_car_random_50', duration=3.0)
     # the run's own bag: every step (the master waits for the recorder), however loaded
     run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',

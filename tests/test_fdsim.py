@@ -109,7 +109,7 @@ def test_bench_smoke_exits_cleanly_and_reports_an_unmeasured_window(tmp_path):
 
 
 def test_bench_summary_of_a_window_that_was_not_measured():
-    from fd_bringup.bench import realtime_summary
+    from fd_bringup.perf.bench import realtime_summary
     targets = {'/road': 500.0, '/plant': 500.0}
     fig = realtime_summary({'unmeasured': 'the run ended before the measuring window opened'},
                            [], {'plant/working_space': [], '/fl/valve_current': [],
@@ -131,7 +131,7 @@ def test_emitted_ros2_run_script_runs_the_same_graph(tmp_path, domain):
     """`fdsim run --emit DIR`: the rcl parameter files and a `ros2 run` script (here the
     same executables from the ament prefix path: no ros2 CLI) that runs the lockstep graph
     to its end and records it."""
-    from fd_bringup.bagio import load_run_arrays
+    from fd_bringup.bag.bagio import load_run_arrays
     from fd_bringup.procs import ros_env
     out = _run('run', '--scenario', 'quarter_car_bump_20', '--duration', '0.5', '--emit',
                str(tmp_path / 'e'))

@@ -166,7 +166,7 @@ def test_a_realtime_run_is_served_live_and_decodes_with_the_advertised_schema(tm
 
 
 def _small_bag(path: Path) -> Path:
-    from fd_bringup import bagio
+    from fd_bringup.bag import bagio
     ts = bagio.typestore()
     T = ts.types
     recs = []

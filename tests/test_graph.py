@@ -250,10 +250,10 @@ def test_currents_depend_on_working_spaces(domain, tmp_path: Path):
 
 
 def test_ipc_floor_exchanges_every_step(domain):
-    """The lockstep floor of the bench (fd_bringup.ipc_floor): a hub and two echo processes
+    """The lockstep floor of the bench (fd_bringup.perf.ipc_floor): a hub and two echo processes
     exchange the graph's motion/friction messages step by step and report what they did
     (a figure, so only that it ran and counted is asserted, never its speed)."""
-    out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--corners', '2',
+    out = subprocess.run([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--corners', '2',
                           '--steps', '200', '--json'], capture_output=True, text=True,
                          timeout=180, env=procs.ros_env(domain))
     assert out.returncode == 0, out.stderr[-2000:]
@@ -266,7 +266,7 @@ def test_ipc_floor_exchanges_every_step(domain):
 def test_ipc_floor_realtime_skeleton_reports_every_role(domain):
     """The realtime skeleton of the bench runs its seven processes, reads their CPU and their
     achieved timer rates (figures: only that they were measured is asserted)."""
-    out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--realtime',
+    out = subprocess.run([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--realtime',
                           '--window', '1.0', '--json'], capture_output=True, text=True,
                          timeout=180, env=procs.ros_env(domain))
     assert out.returncode == 0, out.stderr[-2000:]

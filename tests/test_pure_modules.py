@@ -19,10 +19,10 @@ PACKAGES = ('fd_common', 'fd_road', 'fd_plant', 'fd_drive', 'fd_controller', 'fd
 PURE = {
     'fd_common': ('corners', 'ddsports', 'jit', 'lockstep', 'msgtypes', 'params', 'repo',
                   'sched', 'schema', 'startup'),
-    'fd_bringup': ('bagio', 'batch', 'batch_kernel', 'liveview', 'scenario', 'studies',
-                   'studies_mc', 'studies_thesis', 'studies_time', 'sweep', 'thesis_report',
-                   'viz_geometry'),
+    'fd_bringup': ('bag.bagio', 'live.liveview', 'live.viz_geometry', 'scenario'),
 }
+#: subpackages that are pure as a whole, besides every ``core`` and ``analysis``
+PURE_SUBPACKAGES = ('fd_bringup.batch', 'fd_bringup.studies')
 
 
 def pure_modules() -> list[str]:
@@ -31,7 +31,8 @@ def pure_modules() -> list[str]:
         mod = import_module(pkg)
         for info in pkgutil.walk_packages(mod.__path__, pkg + '.'):
             parts = info.name.split('.')
-            if 'core' in parts or 'analysis' in parts:
+            if 'core' in parts or 'analysis' in parts or \
+                    info.name.startswith(PURE_SUBPACKAGES):
                 out.append(info.name)
         out.extend(f'{pkg}.{m}' for m in PURE.get(pkg, ()))
     return sorted(set(out))
@@ -53,6 +54,7 @@ def test_every_core_subpackage_is_listed() -> None:
     for pkg in PACKAGES[1:5]:
         assert f'{pkg}.core' in mods
     assert 'fd_bringup.analysis' in mods
+    assert {'fd_bringup.batch.engine', 'fd_bringup.studies.catalog'} <= set(mods)
 
 
 def test_pure_modules_never_import_rclpy() -> None:

@@ -28,12 +28,12 @@ setup(
     entry_points={
         'console_scripts': [
             'lockstep_master = fd_bringup.master:main',
-            'recorder = fd_bringup.recorder:main',
-            'replay = fd_bringup.replay:main',
+            'recorder = fd_bringup.bag.recorder:main',
+            'replay = fd_bringup.bag.replay:main',
             'composed = fd_bringup.composed:main',
             'fdsim = fd_bringup.cli:main',
-            'fault_relay = fd_bringup.relay:main',
-            'foxglove_bridge = fd_bringup.foxglove_bridge:main',
+            'fault_relay = fd_bringup.faults.relay:main',
+            'foxglove_bridge = fd_bringup.live.foxglove_bridge:main',
         ],
     },
 )

@@ -10,20 +10,20 @@ from fd_common.schema import FdError
 
 #: command -> (module with ``main(argv) -> int``, one-line description)
 COMMANDS = {
-    'demo': ('fd_bringup.demo', 'the main job: the default scenario and its passive twin, '
+    'demo': ('fd_bringup.commands.demo', 'the main job: the default scenario and its passive twin, '
              'lockstep, recorded, with a report'),
-    'run': ('fd_bringup.run_cmd', 'bring up the node graph for one scenario (--list shows '
+    'run': ('fd_bringup.commands.run', 'bring up the node graph for one scenario (--list shows '
             'them), in your ROS domain'),
-    'replay': ('fd_bringup.replay', 'republish a recorded bag (with its /clock)'),
-    'regress': ('fd_bringup.regress', 'replay-driven regression of the controller against a '
-                'recorded bag'),
-    'report': ('fd_bringup.report_cmd', 'comfort metrics, plots and report.md for a run '
+    'replay': ('fd_bringup.bag.replay', 'republish a recorded bag (with its /clock)'),
+    'regress': ('fd_bringup.commands.regress', 'replay-driven regression of the controller '
+                'against a recorded bag'),
+    'report': ('fd_bringup.commands.report', 'comfort metrics, plots and report.md for a run '
                'directory or a bag'),
-    'study': ('fd_bringup.studies', 'reproduce a thesis study with the batch engine '
+    'study': ('fd_bringup.studies.catalog', 'reproduce a thesis study with the batch engine '
               '(--list shows them)'),
-    'bench': ('fd_bringup.bench', 'benchmarks (lockstep/realtime graph, batch engine); '
+    'bench': ('fd_bringup.perf.bench', 'benchmarks (lockstep/realtime graph, batch engine); '
               '--json for one object'),
-    'reliability': ('fd_bringup.reliability', 'watchdog, fault-injection, fuzz and '
+    'reliability': ('fd_bringup.faults.reliability', 'watchdog, fault-injection, fuzz and '
                     'bag-durability trials'),
 }
 

@@ -67,7 +67,7 @@ def build_nodes(graph: dict[str, Any], context=None, *, intra_process: bool = Tr
             from fd_bringup.master import LockstepMaster
             nodes.append(LockstepMaster(**kw))
         elif kind == 'recorder':
-            from fd_bringup.recorder import RecorderNode
+            from fd_bringup.bag.recorder import RecorderNode
             nodes.append(RecorderNode(**kw))
         else:
             nodes.append(classes[kind](**kw))

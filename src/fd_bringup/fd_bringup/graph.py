@@ -168,8 +168,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     (observers in other processes that must see the run from t_0): ``s`` subscribers on top
     of the graph's own on that topic (:func:`merge_ready`). ``extra_ros_args``
     appends ROS arguments to named per-node processes (e.g. the remaps of the fault relays,
-    ``fd_bringup.faults``). With ``ROS_SECURITY_ENABLE`` set the run fails closed before any
-    node starts when DDS-Security is unavailable (``fd_common.node.ensure_security_capable``).
+    ``fd_bringup.faults.injector``). With ``ROS_SECURITY_ENABLE`` set the run fails closed
+    before any node starts when DDS-Security is unavailable
+    (``fd_common.node.ensure_security_capable``).
     """
     from fd_common.node import ensure_security_capable
     if log is None:

@@ -75,7 +75,7 @@ SPEC_FUNCS = {
     'plant': 'fd_plant.params:node_specs',
     'drive': 'fd_drive.params:node_specs',
     'controller': 'fd_controller.params:node_specs',
-    'recorder': 'fd_bringup.recorder_params:node_specs',
+    'recorder': 'fd_bringup.bag.recorder_params:node_specs',
 }
 
 

@@ -9,10 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fd_bringup.bagio import BagError
+from fd_bringup.bag import bagio
+from fd_bringup.bag.bagio import BagError
 from fd_common.corners import CORNERS
-
-from fd_bringup import bagio
 
 TS = bagio.typestore()
 Header = TS.types['std_msgs/msg/Header']
@@ -229,7 +228,7 @@ def test_load_run_arrays_aligns_on_step(tmp_path: Path) -> None:
 
 
 def test_report_from_bag(tmp_path: Path) -> None:
-    from fd_bringup import report_cmd
+    from fd_bringup.commands import report as report_cmd
     bag = synthetic_run(tmp_path / 'run' / 'bag')
     assert report_cmd.main([str(tmp_path / 'run')]) == 0
     out = tmp_path / 'run' / 'report'

@@ -7,10 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from fd_bringup.batch import engine as batch
 from fd_common.lockstep import dt_ns
 from fd_plant.core import make_plant
-
-from fd_bringup import batch
 
 SHORT = 0.6   # s of simulated time per run: fast tests
 

@@ -5,9 +5,9 @@ that take either compiled path (many controller periods in one compiled call,
 
 import numpy as np
 import pytest
+from fd_bringup.batch import engine as batch
+from fd_bringup.batch import kernel as batch_kernel
 from fd_drive.core import friction
-
-from fd_bringup import batch, batch_kernel
 
 SHORT = 0.4   # s of simulated time per run
 

@@ -16,13 +16,12 @@ pytestmark = pytest.mark.graph
     {'drive': {'friction_memory': 'velocity_sign'}, 'controller': {'signal_chain': 'thesis'}},
 ], ids=['default', 'memory_b_thesis_chain'])
 def test_lockstep_graph_equals_batch_engine(tmp_path, overrides):
-    bagio = pytest.importorskip('fd_bringup.bagio')
+    bagio = pytest.importorskip('fd_bringup.bag.bagio')
     pytest.importorskip('rclpy')
-    pytest.importorskip('fd_bringup.recorder')
+    pytest.importorskip('fd_bringup.bag.recorder')
+    from fd_bringup.batch import engine as batch
     from fd_bringup.graph import run_graph
     from fd_bringup.scenario import load_scenario
-
-    from fd_bringup import batch
 
     scn = (load_scenario('quarter_car_random_50', duration=0.6) if overrides is None
            else batch.load('quarter_car_random_50', None, overrides, duration=0.6))

@@ -10,9 +10,8 @@ import sys
 
 import numpy as np
 import pytest
+from fd_bringup.batch import engine as batch
 from fd_drive.core import friction
-
-from fd_bringup import batch
 
 SHORT = 0.4   # s of simulated time per run
 
@@ -92,7 +91,8 @@ def test_progress_is_reported_from_the_compiled_loop():
 
 _FALLBACK_SCRIPT = r'''
 import json
-from fd_bringup import batch, batch_kernel
+from fd_bringup.batch import engine as batch
+from fd_bringup.batch import kernel as batch_kernel
 out = {}
 for name, ov in (('full_car_random_50', None),
                  ('quarter_car_random_50', {'plant': {'sensor.enabled': True,

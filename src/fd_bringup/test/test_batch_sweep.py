@@ -2,11 +2,11 @@
 
 import io
 
-from fd_bringup.sweep import Job, Progress, run_jobs
+from fd_bringup.batch.sweep import Job, Progress, run_jobs
 
 
 def _jobs():
-    return [Job('quarter_car_random_50', v, duration=0.3, reduce='fd_bringup.sweep:rms_of')
+    return [Job('quarter_car_random_50', v, duration=0.3, reduce='fd_bringup.batch.sweep:rms_of')
             for v in ('passive', None, 'z1')]
 
 

@@ -4,10 +4,9 @@ under reading (b) the friction power is positive only within tauL of a velocity 
 
 import numpy as np
 import pytest
+from fd_bringup.batch import engine as batch
 from fd_bringup.scenario import list_scenarios
 from fd_drive.core import DriveParams
-
-from fd_bringup import batch
 
 CASES = [(name, var) for name, _, variants in list_scenarios() for var in variants]
 MEMORIES = ('normal_force', 'velocity_sign')

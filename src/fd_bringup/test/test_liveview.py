@@ -19,7 +19,8 @@ import pytest
 pytest.importorskip('foxglove')
 websockets = pytest.importorskip('websockets')
 
-from fd_bringup.liveview import (  # noqa: E402
+from fd_bringup.bag import bagio  # noqa: E402
+from fd_bringup.live.liveview import (  # noqa: E402
     STATE_TOPIC,
     STATE_TYPE,
     VIZ_TOPIC,
@@ -28,8 +29,6 @@ from fd_bringup.liveview import (  # noqa: E402
     RateLimiter,
     check_bind,
 )
-
-from fd_bringup import bagio  # noqa: E402
 
 #: the subprotocol the app speaks; foxglove-sdk 0.30 servers accept only foxglove.sdk.v1
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
@@ -186,7 +185,7 @@ def _layout_paths() -> list[str]:
 
 def test_the_layout_names_real_topics_and_fields():
     """Every plotted path of the shipped layout is a graph topic and a field of its type."""
-    from fd_bringup.recorder import known_type
+    from fd_bringup.bag.recorder import known_type
     doc = json.loads(LAYOUT.read_text())
     panels = set(doc['configById'])
     assert {p.split('!')[0] for p in panels} >= {'3D', 'Plot', 'StateTransitions'}
@@ -222,14 +221,14 @@ def test_the_layout_names_real_topics_and_fields():
 def _parse(*argv: str):
     import argparse
 
-    from fd_bringup.liveview import add_options
+    from fd_bringup.live.liveview import add_options
     ap = argparse.ArgumentParser()
     add_options(ap)
     return ap.parse_args(list(argv))
 
 
 def test_options_are_validated_before_anything_starts():
-    from fd_bringup.liveview import options_from_args
+    from fd_bringup.live.liveview import options_from_args
     assert options_from_args(_parse()) is None
     assert options_from_args(_parse('--foxglove', '--foxglove-port', '0')).host == '127.0.0.1'
     with pytest.raises(LiveViewError, match='loopback'):
@@ -250,7 +249,7 @@ def test_options_are_validated_before_anything_starts():
 
 
 def test_bridge_arguments_carry_the_options_and_the_plant_geometry():
-    from fd_bringup.liveview import LiveViewOptions, bridge_ros_args
+    from fd_bringup.live.liveview import LiveViewOptions, bridge_ros_args
     args = bridge_ros_args(LiveViewOptions(port=9001, max_rate=20.0),
                            {'model': 'quarter_car', 'full_car.a': 1.3})
     pairs = dict(a.split(':=') for a in args[1::2])
@@ -261,7 +260,7 @@ def test_bridge_arguments_carry_the_options_and_the_plant_geometry():
 
 
 def test_frames_follow_the_state():
-    from fd_bringup.viz_geometry import CarState
+    from fd_bringup.live.viz_geometry import CarState
     view = LiveView('127.0.0.1', 0)
     try:
         g = view.geometry

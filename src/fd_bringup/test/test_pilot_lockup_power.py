@@ -8,10 +8,9 @@ import math
 
 import numpy as np
 import pytest
-
-from fd_bringup import studies
-from fd_bringup import studies_thesis as st
-from fd_bringup import thesis_report as tr
+from fd_bringup.studies import catalog as studies
+from fd_bringup.studies import thesis as st
+from fd_bringup.studies import thesis_report as tr
 
 
 # ============================================================================ lock-up measure
@@ -97,7 +96,7 @@ def test_no_lockup_without_control(tmp_path):
     """b = 0: no demand, no normal force, no friction, so nothing can hold the mass to the
     table, with or without stiction (the limit of the sweep)."""
     job = st._lockup_job(1.5, 0.0, 0.8, 0.5, 2, 1.0)
-    from fd_bringup.sweep import run_jobs
+    from fd_bringup.batch.sweep import run_jobs
     r = run_jobs([job], 1, progress=False)[0]
     assert r['lockup_fraction'] == 0.0 and r['on_fraction'] == 0.0
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fd_bringup.commands.run import stop_status
 from fd_bringup.graph import RunResult
-from fd_bringup.run_cmd import stop_status
 
 
 def _result(failures: list[str]) -> RunResult:

@@ -5,8 +5,7 @@ import json
 import math
 
 import pytest
-
-from fd_bringup import studies
+from fd_bringup.studies import catalog as studies
 
 QC_KEYS = ('passive', 'b=2.5,z1=0,z2=0', 'b=2.5,z1=0.2,z2=0', 'b=2.5,z1=0,z2=0.2',
            'b=2.5,z1=0.2,z2=0.2')

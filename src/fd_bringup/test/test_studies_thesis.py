@@ -9,10 +9,10 @@ import os
 
 import numpy as np
 import pytest
-
-from fd_bringup import batch, studies
-from fd_bringup import studies_thesis as st
-from fd_bringup import thesis_report as tr
+from fd_bringup.batch import engine as batch
+from fd_bringup.studies import catalog as studies
+from fd_bringup.studies import thesis as st
+from fd_bringup.studies import thesis_report as tr
 
 THESIS = '/work/shared/thesis/friction-damper-thesis.txt'
 

@@ -13,9 +13,10 @@ import os
 
 import numpy as np
 import pytest
-from fd_bringup.sweep import Job, run_jobs
-
-from fd_bringup import studies, studies_mc, sweep
+from fd_bringup.batch import sweep
+from fd_bringup.batch.sweep import Job, run_jobs
+from fd_bringup.studies import catalog as studies
+from fd_bringup.studies import monte_carlo as studies_mc
 
 
 @pytest.fixture(scope='module')
@@ -27,7 +28,7 @@ def cluster():
 
 
 def _jobs():
-    return [Job('quarter_car_random_50', v, duration=0.3, reduce='fd_bringup.sweep:rms_of')
+    return [Job('quarter_car_random_50', v, duration=0.3, reduce='fd_bringup.batch.sweep:rms_of')
             for v in ('passive', None, 'z1')]
 
 

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from fd_bringup.batch import engine as batch
 from fd_plant.core.models import linear_model
 from fd_plant.core.params import (
     FULL_C_PASSIVE,
@@ -20,8 +21,6 @@ from fd_plant.core.params import (
     QUARTER_ZETA_RESIDUAL,
     RESIDUAL_DAMPING_FRACTION,
 )
-
-from fd_bringup import batch
 
 RL, RR = 2, 3
 PERIOD = 4.0          # s, one period 1/df of the pseudo-random road

@@ -8,10 +8,9 @@ import math
 
 import numpy as np
 import pytest
-
-from fd_bringup import studies
-from fd_bringup import studies_time as sth
-from fd_bringup import thesis_report as tr
+from fd_bringup.studies import catalog as studies
+from fd_bringup.studies import thesis_report as tr
+from fd_bringup.studies import time_histories as sth
 
 F = 1.5
 

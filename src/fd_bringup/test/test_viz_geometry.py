@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from fd_bringup.viz_geometry import (
+from fd_bringup.live.viz_geometry import (
     CarGeometry,
     body_corner_heights,
     corner_heights,

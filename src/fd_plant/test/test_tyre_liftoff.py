@@ -79,7 +79,7 @@ def test_unilateral_equals_linear_while_the_wheels_stay_on_the_road():
 
 
 def test_batch_engine_steps_the_unilateral_plant_and_reports_liftoff():
-    batch = pytest.importorskip('fd_bringup.batch')
+    batch = pytest.importorskip('fd_bringup.batch.engine')
     from fd_bringup.analysis import metrics as mt
     ov = {'plant': {'quarter_car.tyre_model': 'unilateral'}}
     run = batch.simulate(batch.load('quarter_car_bump_20', overrides=ov, duration=1.0))

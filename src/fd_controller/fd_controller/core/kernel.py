@@ -5,7 +5,7 @@ step by step: validity, backward difference and low-pass, the law, mask, dead-ba
 demand -> current through the drive's inverse static map or the linear maps, dither and
 saturation) on floats and float64 arrays, so that numba compiles it
 (:func:`fd_common.jit.compile_kernel`; plain Python without numba, the same source) and the
-batch engine's compiled loop (:func:`fd_bringup.batch_kernel.run_periods`) calls it between
+batch engine's compiled loop (:func:`fd_bringup.batch.kernel.run_periods`) calls it between
 the plant and drive steps of many controller periods in one compiled call.
 
 The laws are the functions of :mod:`.laws` themselves, compiled from the same source; the

@@ -1,7 +1,7 @@
 """ROS node ``fault_relay``: a message-drop and latency proxy for one topic.
 
-The fault injector (:mod:`fd_bringup.faults`) remaps the subscriber of a topic to the relay's
-output and starts one relay per faulted topic::
+The fault injector (:mod:`fd_bringup.faults.injector`) remaps the subscriber of a topic to
+the relay's output and starts one relay per faulted topic::
 
     publisher --/rr/valve_current--> fault_relay --/fault/rr/valve_current--> /rr/drive
                                                   (drive: -r /rr/valve_current:=/fault/rr/...)

@@ -1,7 +1,7 @@
 """``ros2_ws/fdsim study NAME``: the thesis studies, reproduced with the batch engine.
 
 Each study builds on the shipped scenarios (with parameter overrides), runs its jobs in
-parallel (:mod:`fd_bringup.sweep`), prints its table(s) laid out like the thesis tables,
+parallel (:mod:`fd_bringup.batch.sweep`), prints its table(s) laid out like the thesis tables,
 writes CSV and PNG files into ``--out`` (default ``runs/study-<name>``) and with ``--json``
 prints one JSON object on stdout (everything else goes to stderr). ``--quick`` runs a short
 variant (for tests). ``--list`` lists the studies. Which of the thesis ambiguities each
@@ -25,8 +25,8 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from fd_bringup import batch
-from fd_bringup.sweep import Job, map_parallel, run_jobs
+from fd_bringup.batch import engine as batch
+from fd_bringup.batch.sweep import Job, map_parallel, run_jobs
 
 __all__ = ['STUDIES', 'main', 'run_study', 'SWEEP_AMPLITUDE', 'PILOT_AMPLITUDE']
 
@@ -59,7 +59,7 @@ class Ctx:
     #: own value of the same parameter wins
     overrides: Mapping[str, Mapping[str, Any]] | None = None
     #: address of an existing Dask scheduler (``--scheduler tcp://HOST:8786``); None: a
-    #: local cluster of ``jobs`` processes (see :mod:`fd_bringup.sweep`)
+    #: local cluster of ``jobs`` processes (see :mod:`fd_bringup.batch.sweep`)
     scheduler: str | None = None
     #: study-specific settings (``monte-carlo``: ``n``, ``seed``, ``duration``)
     options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
@@ -179,7 +179,7 @@ def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
 
 
 # ============================================================================ reductions
-# Module-level so that spawn workers can import them ('fd_bringup.studies:<name>').
+# Module-level so that spawn workers can import them ('fd_bringup.studies.catalog:<name>').
 def red_quarter(run: Mapping[str, Any], t_start: float = 0.0, corner: int = RR
                 ) -> dict[str, Any]:
     """Quarter-car table entry: body acceleration and working space (and the road input)."""
@@ -730,31 +730,31 @@ def _lazy(module: str, name: str) -> Callable[[Ctx], dict[str, Any]]:
 
 
 STUDIES.update({
-    'thesis-four-poster': (_lazy('fd_bringup.studies_thesis', 'study_four_poster'),
+    'thesis-four-poster': (_lazy('fd_bringup.studies.thesis', 'study_four_poster'),
                            'Chapter 3, figs 3.4-3.16: passive four-poster tests of the 7-DOF '
                            'car (single wheel 1-22 Hz, bounce, pitch, roll, 3/5/7 mm, c)'),
-    'thesis-sliding-mode': (_lazy('fd_bringup.studies_thesis', 'study_sliding_mode'),
+    'thesis-sliding-mode': (_lazy('fd_bringup.studies.thesis', 'study_sliding_mode'),
                             'Chapter 4, figs 4.11-4.30: sliding-mode control, 1-DOF and 2-DOF, '
                             'force tracking, Lyapunov switching'),
-    'thesis-car-tests': (_lazy('fd_bringup.studies_thesis', 'study_car_tests'),
+    'thesis-car-tests': (_lazy('fd_bringup.studies.thesis', 'study_car_tests'),
                          'Chapter 6, figs 6.13-6.45: RR wheel 7 mm car tests, controllers, dry '
                          'vs lubricated, sensitivities, white noise, offset bump'),
-    'pilot-rig-lockup': (_lazy('fd_bringup.studies_thesis', 'study_pilot_lockup'),
+    'pilot-rig-lockup': (_lazy('fd_bringup.studies.thesis', 'study_pilot_lockup'),
                          '§5.4: lock-up of the pilot-rig mass by stiction, b sweep with and '
                          'without stiction (seven-parameter law)'),
-    'pilot-rig-transient': (_lazy('fd_bringup.studies_thesis', 'study_pilot_transient'),
+    'pilot-rig-transient': (_lazy('fd_bringup.studies.thesis', 'study_pilot_transient'),
                             'Figure 5.22: controlled transient of the pilot rig against the '
                             'passive one'),
-    'thesis-power': (_lazy('fd_bringup.studies_thesis', 'study_power'),
+    'thesis-power': (_lazy('fd_bringup.studies.thesis', 'study_power'),
                      '§5.2, eqs 5.10-5.11: pump power per damper and the valve dissipation '
                      'against the underlap (drive core)'),
-    'thesis-time-histories': (_lazy('fd_bringup.studies_time', 'study_time_histories'),
+    'thesis-time-histories': (_lazy('fd_bringup.studies.time_histories', 'study_time_histories'),
                               'Figures 5.7-5.10, 5.13-5.16, 7.9-7.12: time trends and their '
                               'smoothness (Fn rate, jerk index, >5 Hz share)'),
-    'thesis': (_lazy('fd_bringup.thesis_report', 'study_thesis'),
+    'thesis': (_lazy('fd_bringup.studies.thesis_report', 'study_thesis'),
                'every thesis study (chapters 3-7) and thesis-report.md: each table and figure '
                'of chapters 3-7 with the thesis finding and whether it holds'),
-    'monte-carlo': (_lazy('fd_bringup.studies_mc', 'study_monte_carlo'),
+    'monte-carlo': (_lazy('fd_bringup.studies.monte_carlo', 'study_monte_carlo'),
                     'rank passive, the four benchmarks, skyhook, groundhook and the '
                     'multivariable law over N random ISO 8608 roads, speeds, mu and seeds '
                     '(mean, 95 % CI, share of wins); --n --seed --duration'),

@@ -20,7 +20,7 @@ from typing import Any
 from fd_common.corners import CORNERS
 from fd_common.schema import FdError
 
-from fd_bringup import bagio
+from fd_bringup.bag import bagio
 from fd_bringup.cli import parser
 
 

@@ -10,7 +10,7 @@ Trials (each prints its counts and a PASS/FAIL outcome; ``--json`` prints one ob
     ``recover_count`` fresh commands. N trials.
 ``kill``
     the whole graph in realtime; ``/rr/drive`` is SIGKILLed mid-run and restarted after 1 s
-    (:mod:`fd_bringup.faults`): the plant must report the stale corner and apply 0 N there,
+    (:mod:`fd_bringup.faults.injector`): the plant must report the stale corner and apply 0 N there,
     and the restarted drive must rejoin (plant sees fresh friction forces) within 2 s.
 ``fuzz``
     every parameter of every node (road, plant, four drives, controller, recorder, lockstep
@@ -200,7 +200,7 @@ def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 8.0, kill_at
                         restart_after: float = 1.0, rejoin_bound: float = 2.0,
                         log: Callable[[str], None] = print) -> dict[str, Any]:
     """``n`` runs of the realtime graph with ``/rr/drive`` killed and restarted."""
-    from fd_bringup.faults import run_with_faults
+    from fd_bringup.faults.injector import run_with_faults
     from fd_bringup.scenario import load_scenario
 
     runs = []
@@ -406,10 +406,10 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     its own process."""
     from fd_common.params import common_specs
 
+    from fd_bringup.faults.relay import RELAY_SPECS
     from fd_bringup.graph import describe
     from fd_bringup.master import master_specs
     from fd_bringup.probe import Probe
-    from fd_bringup.relay import RELAY_SPECS
     from fd_bringup.scenario import NODES, load_scenario, node_specs
 
     own = domain is None
@@ -466,7 +466,7 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
 def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
               ) -> dict[str, Any]:
     """Every bad value of every node's schema through a parameters YAML → ScenarioError."""
-    from fd_bringup.batch import KIND_KEYS
+    from fd_bringup.batch.engine import KIND_KEYS
     from fd_bringup.scenario import NODES, ScenarioError, load_scenario, node_specs
     work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_yaml_'))
     work.mkdir(parents=True, exist_ok=True)

@@ -1,7 +1,7 @@
 """The one conversion between rclpy QoS profiles and the QoS records a bag stores.
 
 A bag keeps, per topic, the QoS its publishers offered (rosbags ``Qos``, written with
-:func:`fd_bringup.bagio.qos`). The recorder converts what it subscribed with into that
+:func:`fd_bringup.bag.bagio.qos`). The recorder converts what it subscribed with into that
 record (:func:`to_bag`); replay and the live view convert it back into the profile they
 publish or subscribe with (:func:`from_bag`). Only reliability, durability and depth carry
 over: deadlines, lifespans and liveliness are left at the RMW defaults on both sides.
@@ -14,7 +14,7 @@ from typing import Any
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from fd_bringup import bagio
+from fd_bringup.bag import bagio
 
 __all__ = ['profile', 'to_bag', 'from_bag']
 

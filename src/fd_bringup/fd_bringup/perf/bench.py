@@ -18,7 +18,7 @@
 * the batch engine's real-time factor (full car with four drives, quarter car) and its
   speed-up over the same engine with the Python controller, the same run in the same round
   (``batch_speedup_full_car``, ``batch_speedup_quarter_car``, rounds kept);
-* the floor of the per-node lockstep exchange (``fd_bringup.ipc_floor``: processes that only
+* the floor of the per-node lockstep exchange (``fd_bringup.perf.ipc_floor``: processes that only
   exchange the graph's motion and friction messages in its pattern, no model work), measured
   just before each per-node 1 kHz run: ``lockstep_floor_per_node_1khz`` is the highest
   real-time factor at 1 kHz that rclpy processes reach here, the ceiling of
@@ -60,13 +60,13 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) ->
 
 
 def ipc_floor(realtime: bool = False, steps: int = 3000) -> dict[str, Any]:
-    """:mod:`fd_bringup.ipc_floor` (lockstep exchange, or ``realtime`` skeleton) in its own
+    """:mod:`fd_bringup.perf.ipc_floor` (lockstep exchange, or ``realtime`` skeleton) in its own
     processes and DDS domain."""
     import subprocess
     d = procs.allocate_domain()
     args = ['--realtime'] if realtime else ['--steps', str(steps)]
     try:
-        out = subprocess.run([sys.executable, '-m', 'fd_bringup.ipc_floor', '--json', *args],
+        out = subprocess.run([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--json', *args],
                              env=procs.ros_env(d), capture_output=True, text=True, timeout=300)
         res = json.loads(out.stdout.strip().splitlines()[-1])
     except (subprocess.SubprocessError, ValueError, IndexError) as e:
@@ -182,7 +182,7 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
         if foxglove:
             import socket
 
-            from fd_bringup.liveview import LiveViewOptions, start_bridge
+            from fd_bringup.live.liveview import LiveViewOptions, start_bridge
             with socket.socket() as sk:
                 sk.bind(('127.0.0.1', 0))
                 port = sk.getsockname()[1]
@@ -356,7 +356,7 @@ def main(argv: list[str]) -> int:
         fig['smoke'] = True
         fig['lockstep_rtf_composed_500hz'] = lockstep_rtf('composed', 500.0, 1.0, out)
         fig.update(realtime_figures(2.0, out, window=8.0))
-        from fd_bringup.batch import bench_batch
+        from fd_bringup.batch.engine import bench_batch
         fig.update(bench_batch(seconds=0.2, repeats=1))
         return _report(fig, out, args.json, log)
     # the lockstep figures: ``repeat`` rounds, each running every configuration once (so a
@@ -427,7 +427,7 @@ def main(argv: list[str]) -> int:
         fig[f'realtime_cpu_cores{suffix}_rounds'] = cpus
     log('bench: batch engine ...')
     try:
-        from fd_bringup.batch import bench_batch
+        from fd_bringup.batch.engine import bench_batch
         fig.update(bench_batch())
     except ImportError as e:  # pragma: no cover
         log(f'bench: batch engine not available ({e})')

@@ -1,7 +1,7 @@
 """ROS node ``foxglove_bridge``: the graph's topics and the car in 3D, live in Foxglove.
 
 Serves every topic of the ROS graph (found by discovery every ``discovery_period``) on a
-Foxglove WebSocket server (:class:`fd_bringup.liveview.LiveView`: ``ros2msg`` schemas, CDR
+Foxglove WebSocket server (:class:`fd_bringup.live.liveview.LiveView`: ``ros2msg`` schemas, CDR
 payloads, at most ``max_rate`` messages per second and topic). A topic is subscribed to,
 serialised (``raw=True``, as the recorder does) and best-effort (no acknowledgements, no
 back-pressure on the graph's writers), only while a Foxglove client subscribes to it, so an
@@ -39,15 +39,15 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from fd_bringup import bagio
-from fd_bringup.liveview import (
+from fd_bringup.bag import bagio
+from fd_bringup.live.liveview import (
     STATE_TOPIC,
     VIZ_TOPIC,
     VIZ_TYPE,
     LiveView,
     check_bind,
 )
-from fd_bringup.viz_geometry import CarGeometry
+from fd_bringup.live.viz_geometry import CarGeometry
 
 #: display subscriptions: never slow a writer down, never hold a history
 QOS_VIEW = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

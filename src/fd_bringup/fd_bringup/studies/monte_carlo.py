@@ -44,9 +44,9 @@ from typing import Any
 
 import numpy as np
 
-from fd_bringup import batch
-from fd_bringup.studies import Ctx, _f, _figure, _jobs, _table, _write_csv
-from fd_bringup.sweep import Job
+from fd_bringup.batch import engine as batch
+from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.catalog import Ctx, _f, _figure, _jobs, _table, _write_csv
 
 __all__ = ['CONTROLLERS', 'FIGURES', 'ISO_CLASSES', 'SPEED_RANGE', 'MU_NOMINAL', 'MU_SPREAD',
            'DEFAULT_N', 'DEFAULT_DURATION', 'DEFAULT_SEED', 'Case', 'draw_cases',

@@ -9,7 +9,7 @@ and executor (EventsExecutor), and no model work at all. The steps per second it
 the highest exchange rate a per-node lockstep graph of rclpy processes can run at here;
 ``fdsim bench``'s ``lockstep_rtf_per_node_1khz`` is to be read against it (floor / 1000).
 
-    python -m fd_bringup.ipc_floor [--corners 4] [--steps 3000] [--json]
+    python -m fd_bringup.perf.ipc_floor [--corners 4] [--steps 3000] [--json]
                                    [--best-effort] [--volatile]
 
 ``fdsim bench`` runs it (``lockstep_floor_per_node_1khz``). ``--best-effort`` and
@@ -165,7 +165,7 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
     roles = ['road', 'plant', *[f'drive:{c}' for c in CORNERS], 'controller']
     ready = Path(tempfile.mkdtemp(prefix='fd_floor_ready_'))
     env = {**os.environ, READY_DIR_ENV: str(ready)}
-    kids = {r: subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--role', r],
+    kids = {r: subprocess.Popen([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--role', r],
                                 env=env, stdout=subprocess.PIPE, text=True)
             for r in roles}
     try:
@@ -303,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
     variant = [n for n, on in (('best_effort', a.best_effort), ('volatile', a.volatile)) if on]
     os.environ['FD_FLOOR_QOS'] = ','.join(variant)
     corners = CORNERS[:a.corners]
-    kids = [subprocess.Popen([sys.executable, '-m', 'fd_bringup.ipc_floor', '--echo', c],
+    kids = [subprocess.Popen([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--echo', c],
                              env=os.environ) for c in corners]
     try:
         res = _hub(corners, a.steps, [k.pid for k in kids])

@@ -11,9 +11,10 @@ from typing import Any
 
 from fd_common.repo import git_revision
 
-from fd_bringup import liveview, procs
+from fd_bringup import procs
 from fd_bringup.cli import parser
 from fd_bringup.graph import RunResult, run_graph
+from fd_bringup.live import liveview
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario
 
 DEFAULT_SCENARIO = 'full_car_random_50'
@@ -44,7 +45,7 @@ def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, reco
     (out_dir / 'scenario.json').write_text(json.dumps(meta, indent=1, default=list))
     if scn.meta.get('faults'):
         # the scenario schedules faults: inject them and write the fault report
-        from fd_bringup.faults import run_with_faults
+        from fd_bringup.faults.injector import run_with_faults
         res, _report = run_with_faults(scn, mode=mode, process_model=process_model,
                                        out_dir=out_dir, record=rec, log=log, domain=domain)
         return res

@@ -2,7 +2,7 @@
 
 :func:`run_steps` advances the coupled plant and drives over the exchange steps
 ``k0 <= k < k1`` with the valve currents held (one controller period), in exactly the order of
-the lockstep graph (:mod:`fd_bringup.batch`, steps 2, 4 and 5; the road (step 1) is sampled
+the lockstep graph (:mod:`fd_bringup.batch.engine`, steps 2, 4 and 5; the road (step 1) is sampled
 beforehand with :meth:`~fd_road.core.RoadModel.sample_each` and the controller (step 3) runs
 in Python between two calls). For each step ``k``:
 
@@ -18,7 +18,7 @@ These are the very kernels that :class:`~fd_drive.core.Drive` and
 :class:`~fd_plant.core.Plant` call in the drive and plant nodes, so a batch run stays
 bit-identical to the lockstep graph. Every exchange step whose index is a multiple of
 ``record_every`` is written to the record arrays (row ``k // record_every``), with the same
-meaning as in :func:`fd_bringup.batch.simulate`.
+meaning as in :func:`fd_bringup.batch.engine.simulate`.
 
 :func:`run_periods` is the same loop with the controller inside: on the controller steps
 the compiled controller sample (:func:`fd_controller.core.kernel.sample`, bit for bit

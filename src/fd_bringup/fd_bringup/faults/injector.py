@@ -24,7 +24,7 @@ Kinds of fault
     seconds when given. Realtime only: the lockstep barrier would wait for the dead node.
 ``topic``
     message ``drop_rate`` (0..1) and added ``latency`` (s) on one graph topic: a
-    :mod:`fd_bringup.relay` process sits between the publisher and the subscriber (the
+    :mod:`fd_bringup.faults.relay` process sits between the publisher and the subscriber (the
     subscriber is remapped to ``/fault<topic>``; pass-through until ``at``). Realtime and
     per-node only (a dropped sample would stall the lockstep barrier).
 
@@ -956,12 +956,12 @@ def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: st
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m fd_bringup.faults --scenario S [--faults F.yaml] [--mode realtime]``."""
+    """``python -m fd_bringup.faults.injector --scenario S [--faults F.yaml] [--mode realtime]``."""
     import argparse
     import sys
 
     from fd_bringup.scenario import load_scenario
-    ap = argparse.ArgumentParser(prog='fd_bringup.faults', description=__doc__,
+    ap = argparse.ArgumentParser(prog='fd_bringup.faults.injector', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--scenario', required=True)
     ap.add_argument('--variant', default=None)

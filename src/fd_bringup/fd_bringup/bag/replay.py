@@ -15,8 +15,9 @@ import time
 
 from fd_common.schema import FdError
 
-from fd_bringup import bagio, liveview
+from fd_bringup.bag import bagio
 from fd_bringup.cli import parser
+from fd_bringup.live import liveview
 
 
 def _args(argv: list[str] | None):
@@ -69,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
     from rosgraph_msgs.msg import Clock
 
-    from fd_bringup import bagqos
+    from fd_bringup.bag import bagqos
     rclpy.init(args=[sys.argv[0]] + ros_args)
     node = None
     sent = 0

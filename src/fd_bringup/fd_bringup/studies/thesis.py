@@ -4,8 +4,8 @@
 ``thesis-sliding-mode`` (ch. 4: sliding-mode control of the 1-DOF and 2-DOF systems, force
 tracking, Lyapunov switching) and ``thesis-car-tests`` (ch. 6: the single-wheel car tests,
 their controllers, friction states and model sensitivities, the rig's filtered white noise
-and offset bump). They use the machinery of :mod:`fd_bringup.studies` (registered there in
-``STUDIES``). ``fdsim study thesis`` (:mod:`fd_bringup.thesis_report`) runs them with the
+and offset bump). They use the machinery of :mod:`fd_bringup.studies.catalog` (registered there in
+``STUDIES``). ``fdsim study thesis`` (:mod:`fd_bringup.studies.thesis_report`) runs them with the
 chapter 5 and 7 studies and writes ``thesis-report.md``.
 
 No rclpy here; SI units in every JSON value and CSV column.
@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from fd_bringup.studies import (
+from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.catalog import (
     RL,
     RR,
     Ctx,
@@ -34,7 +35,6 @@ from fd_bringup.studies import (
     _write_csv,
     sine_timing,
 )
-from fd_bringup.sweep import Job
 
 CORNER_INDEX = {'fl': 0, 'fr': 1, 'rl': RL, 'rr': RR}
 #: The car-test scenario of chapter 6 (rear-right friction damper, balance logic b = 2.5);
@@ -130,7 +130,7 @@ def model_frequencies(scenario: str = CAR, variant: str | None = 'passive') -> d
     from fd_plant.core.models import modal_analysis
     from fd_plant.core.params import params_from_flat
 
-    from fd_bringup import batch
+    from fd_bringup.batch import engine as batch
     flat = batch.load(scenario, variant).nodes['/plant']
     model = str(flat['model'])
     p = params_from_flat(model, flat)
@@ -691,7 +691,7 @@ def _dyn_mu(ctx: Ctx) -> float:
 def _lockup_job(f: float, b: float, mu_static: float, settle: float, periods: int,
                 win: float, drive: Mapping[str, Any] | None = None,
                 k_tang: float | None = None) -> Job:
-    from fd_bringup.studies import PILOT_AMPLITUDE, _pilot_overrides
+    from fd_bringup.studies.catalog import PILOT_AMPLITUDE, _pilot_overrides
     dur, t0 = sine_timing(f, settle, periods, win)
     ov = _pilot_overrides(PILOT_AMPLITUDE, f, b)
     ov['drive'] = {**ov['drive'], 'friction_model': 'seven_parameter', 'mu_static': mu_static,
@@ -714,7 +714,7 @@ def study_pilot_lockup(ctx: Ctx) -> dict[str, Any]:
     drive do not change); ``stiction_fast`` is the same stiction rising in
     PILOT_FAST_DWELL instead of the default 0.1 s (sensitivity).
     """
-    from fd_bringup.studies import PILOT_AMPLITUDE
+    from fd_bringup.studies.catalog import PILOT_AMPLITUDE
     if ctx.quick:
         freqs, bs, settle, periods, win = (1.0,), (1.0, 4.0), 1.0, 2, 2.0
     else:
@@ -833,7 +833,7 @@ def red_transient(run: Mapping[str, Any], t_start: float = 0.0, corner: int = RR
 
 def study_pilot_transient(ctx: Ctx) -> dict[str, Any]:
     """§5.4, figure 5.22: controlled transient of the pilot rig against the passive one."""
-    from fd_bringup.studies import _pilot_overrides
+    from fd_bringup.studies.catalog import _pilot_overrides
     dur = 2.5 if ctx.quick else 5.0
     path = _pulse_csv(os.path.join(ctx.out, 'table_pulse.csv'))
     road = {'mode': 'csv', 'csv_path': os.path.abspath(path), 'csv_kind': 'time',

@@ -21,8 +21,8 @@ results in input order. Backends (``backend=``, or the environment variable
 Every backend runs :func:`run_job` on the same picklable :class:`Job`, so the results are
 the same bit for bit (``test_sweep_dask.py``).
 
->>> from fd_bringup.sweep import Job, run_jobs
->>> jobs = [Job('quarter_car_random_50', v, duration=4.0, reduce='fd_bringup.sweep:rms_of')
+>>> from fd_bringup.batch.sweep import Job, run_jobs
+>>> jobs = [Job('quarter_car_random_50', v, duration=4.0, reduce='fd_bringup.batch.sweep:rms_of')
 ...         for v in ('passive', 'default')]
 >>> results = run_jobs(jobs, jobs_n=2)          # doctest: +SKIP
 
@@ -56,7 +56,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-from fd_bringup import batch
+from fd_bringup.batch import engine as batch
 
 __all__ = ['Job', 'run_job', 'run_jobs', 'map_parallel', 'Progress', 'default_jobs', 'rms_of',
            'BACKENDS', 'DASK_TIMEOUT', 'dask_client', 'close_clusters']
@@ -80,12 +80,12 @@ class Job:
         ``overrides``, ``duration`` and ``seed`` must be left empty).
     variant : str, optional
     overrides : mapping, optional
-        ``{section: {param: value}}`` as :func:`fd_bringup.batch.load`.
+        ``{section: {param: value}}`` as :func:`fd_bringup.batch.engine.load`.
     duration : float, optional
         Simulated time [s].
     seed : int, optional
     sim : mapping
-        Keyword arguments of :func:`fd_bringup.batch.simulate` (``record_every``,
+        Keyword arguments of :func:`fd_bringup.batch.engine.simulate` (``record_every``,
         ``faults``, ``all_drives``, ``supply``).
     reduce : str or callable, optional
         ``'module:function'`` (or a module-level function) called in the worker as
@@ -138,7 +138,7 @@ def run_job(job: Job) -> Any:
 
 
 def rms_of(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, float]:
-    """A ready-made reduction: :func:`fd_bringup.batch.rms_summary`."""
+    """A ready-made reduction: :func:`fd_bringup.batch.engine.rms_summary`."""
     return batch.rms_summary(run, t_start)
 
 

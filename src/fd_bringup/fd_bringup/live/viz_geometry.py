@@ -4,7 +4,7 @@ From the plant state (``fd_msgs/VehicleState``: heave, pitch, roll, the four uns
 displacements, the road under each wheel and the corner friction forces) this module
 computes where the body corners, the wheels and the four-poster pads are, and describes the
 scene as a list of plain marker dicts (``ns``, ``id``, ``type``, ``pose``, ``scale``,
-``color``) that :mod:`fd_bringup.liveview` turns into ``visualization_msgs/MarkerArray``.
+``color``) that :mod:`fd_bringup.live.liveview` turns into ``visualization_msgs/MarkerArray``.
 
 Frames and signs (REP 103): ``map`` is fixed to the rig, x forward, y left, z up; the body
 frame ``base_link`` has its origin at the centre of gravity. A corner ``c`` of the body sits

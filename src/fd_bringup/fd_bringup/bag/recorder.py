@@ -2,8 +2,8 @@
 
 Subscribes serialised (``raw=True``: no deserialisation) to the ``topics`` list (default:
 every topic of the graph; fnmatch patterns are matched against the live graph) and writes
-them with ``rosbags`` through :class:`fd_bringup.bagio.SegmentedWriter` (layout and SIGKILL
-bound in :mod:`fd_bringup.bagio`). Stored with the bag: the run metadata (``metadata_json``
+them with ``rosbags`` through :class:`fd_bringup.bag.bagio.SegmentedWriter` (layout and SIGKILL
+bound in :mod:`fd_bringup.bag.bagio`). Stored with the bag: the run metadata (``metadata_json``
 / ``metadata_file``: scenario, seed, parameters of every node) plus the git revision and the
 recorder's own parameters, as ``run_metadata.json``, in every segment's metadata.yaml
 ``custom_data`` and as the latched ``/fd/run_metadata`` message.
@@ -42,8 +42,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String, UInt64
 
-from fd_bringup import bagio, bagqos
-from fd_bringup.recorder_params import is_pattern, recorder_specs, topic_list
+from fd_bringup.bag import bagio, bagqos
+from fd_bringup.bag.recorder_params import is_pattern, recorder_specs, topic_list
 
 #: last name component(s) of a graph topic -> its type
 KNOWN_TYPES = {

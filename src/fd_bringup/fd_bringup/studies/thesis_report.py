@@ -94,7 +94,7 @@ def _at(freqs: Sequence[float], y: Sequence[float], f: float) -> float:
 
 
 def _peaks_in(freqs: Sequence[float], y: Sequence[float], lo: float, hi: float) -> list[float]:
-    from fd_bringup.studies_thesis import local_maxima
+    from fd_bringup.studies.thesis import local_maxima
     return [f for f in local_maxima(freqs, y) if lo <= f <= hi]
 
 
@@ -422,7 +422,7 @@ def c524_lockup(r: R) -> tuple[bool, str]:
     """§5.4 lock-up: with stiction, lock-up near full cancellation (0.8 <= b*mu <= 1.25) at
     some frequency, where the same law without the static excess locks less than half as
     often; no lock-up of either at low gains (b*mu <= 0.5)."""
-    from fd_bringup.studies_thesis import LOCK_MIN
+    from fd_bringup.studies.thesis import LOCK_MIN
     d = r['pilot-rig-lockup']
     mu, bs, freqs = float(d['mu']), list(d['b']), list(d['stiction'])
 
@@ -559,7 +559,7 @@ def c622(r: R) -> tuple[bool, str]:
 def _resonance(f: Sequence[float], y: np.ndarray) -> tuple[float, float]:
     """(frequency, value) of the largest interior local maximum (a resonance peak, not the
     end of the range), or of the largest value when the curve has none."""
-    from fd_bringup.studies_thesis import local_maxima
+    from fd_bringup.studies.thesis import local_maxima
     pk = local_maxima(f, y)
     if not pk:
         i = int(np.argmax(y))
@@ -1209,7 +1209,7 @@ def _read_sweeps(path: str) -> dict[str, dict[str, Any]]:
 def studies_md_path() -> str | None:
     """``src/fd_bringup/STUDIES.md`` beside the (symlinked) package sources, if present."""
     here = os.path.dirname(os.path.realpath(__file__))
-    for cand in (os.path.join(os.path.dirname(here), 'STUDIES.md'),
+    for cand in (os.path.join(os.path.dirname(os.path.dirname(here)), 'STUDIES.md'),
                  os.path.join(os.getcwd(), 'src', 'fd_bringup', 'STUDIES.md')):
         if os.path.exists(cand):
             return cand
@@ -1297,7 +1297,7 @@ def rebuild(out: str, timing: Mapping[str, float] | None = None, quick: bool = F
 def study_thesis(ctx: Any) -> dict[str, Any]:
     """Run every thesis study (each in parallel) into sub-folders and write the report."""
     from fd_bringup.analysis.report import _jsonable
-    from fd_bringup.studies import STUDIES
+    from fd_bringup.studies.catalog import STUDIES
     results: dict[str, Any] = {}
     timing: dict[str, float] = {}
     for name in SUBSTUDIES:

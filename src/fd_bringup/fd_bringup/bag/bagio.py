@@ -2,7 +2,7 @@
 
 Everything here uses ``rosbags`` only, so the analysis and the tests read bags without ROS.
 
-Layout of a recorded run (``fd_bringup.recorder`` writes it through
+Layout of a recorded run (``fd_bringup.bag.recorder`` writes it through
 :class:`SegmentedWriter`)::
 
     RUN_BAG/                      a rosbag2 bag (ros2 bag info / play RUN_BAG)

@@ -6,12 +6,12 @@ channel per topic. Messages are offered to it serialised, exactly as DDS deliver
 (:meth:`LiveView.offer`): a channel nobody watches costs one dictionary look-up, and a
 watched one passes at most ``max_rate`` messages per second (wall time) on to the server.
 From the latest ``plant/state`` (``fd_msgs/VehicleState``) :meth:`LiveView.tick` builds the
-car (:mod:`fd_bringup.viz_geometry`) at ``marker_rate`` as a ``visualization_msgs/
+car (:mod:`fd_bringup.live.viz_geometry`) at ``marker_rate`` as a ``visualization_msgs/
 MarkerArray`` on ``/viz/car`` and the frames ``map`` -> ``base_link`` and ``map`` ->
 ``wheel_<c>`` as ``tf2_msgs/TFMessage`` on ``/tf``; it returns the MarkerArray's CDR bytes
 so that a ROS node can publish the same message.
 
-The schemas come from the recorder's typestore (:func:`fd_bringup.bagio.ensure_type`:
+The schemas come from the recorder's typestore (:func:`fd_bringup.bag.bagio.ensure_type`:
 ROS 2 Jazzy plus ``fd_msgs`` from their ``.msg`` files) or, for a bag, from the definitions
 the bag stores. Used by the ``foxglove_bridge`` node (``fdsim run --foxglove``) and by
 ``fdsim replay --foxglove``.
@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 from fd_common.schema import FdError
 
-from fd_bringup import bagio
-from fd_bringup.viz_geometry import (
+from fd_bringup.bag import bagio
+from fd_bringup.live.viz_geometry import (
     CORNERS,
     MARKER_TYPES,
     CarGeometry,
@@ -325,7 +325,7 @@ class LiveView:
 
     def marker_cdr(self, markers: list[dict[str, Any]], stamp: int) -> bytes:
         """CDR bytes of a ``visualization_msgs/MarkerArray`` of the marker dicts of
-        :func:`fd_bringup.viz_geometry.scene` (frame ``map``, stamp [ns])."""
+        :func:`fd_bringup.live.viz_geometry.scene` (frame ``map``, stamp [ns])."""
         T = self._store.types
         g = 'geometry_msgs/msg/'
         empty = np.zeros(0, np.uint8)

@@ -52,7 +52,7 @@ matrices are exactly zero) are not integrated unless ``all_drives`` is set or th
 uses the actuator pressure; their drive signals read NaN. The plant, sensor and
 controller results are identical either way.
 
-Loops. The default is a compiled step loop (:mod:`fd_bringup.batch_kernel`, numba when it
+Loops. The default is a compiled step loop (:mod:`fd_bringup.batch.kernel`, numba when it
 is installed, plain Python otherwise): the road of a block of steps is sampled at once with
 :meth:`~fd_road.core.RoadModel.sample_each` (``sample`` bit for bit), and the plant and the
 drives advance through the very kernels that :class:`~fd_drive.core.Drive`
@@ -64,10 +64,10 @@ compiled too (:mod:`fd_controller.core.kernel`, the signal chain of
 :mod:`fd_controller.core.laws` compiled from their own source, bit for bit the Python
 controller): with an ideal sensor and a law that reads no plant state (every law but
 skyhook, groundhook, spring x friction switching and the thesis chain) one call of
-:func:`~fd_bringup.batch_kernel.run_periods` advances the plant, the drives and the
+:func:`~fd_bringup.batch.kernel.run_periods` advances the plant, the drives and the
 controller over a whole road block (4095 steps, or up to the next progress report);
 otherwise the sensor and the extras run in Python and one call of
-:func:`~fd_bringup.batch_kernel.run_steps` advances the plant and the drives over the
+:func:`~fd_bringup.batch.kernel.run_steps` advances the plant and the drives over the
 exchange steps of one controller period (5 at 500 Hz / 100 Hz), after one compiled
 controller sample. ``controller='python'`` takes the Python controller once per period
 instead (the engine as it was before the controller was compiled; the default without
@@ -121,7 +121,7 @@ from fd_plant.params import (
 )
 from fd_road.params import build_road
 
-from fd_bringup import batch_kernel
+from fd_bringup.batch import kernel as batch_kernel
 from fd_bringup.scenario import CORNER_NS, Scenario, flatten, load_scenario, nest
 
 __all__ = [
@@ -288,13 +288,13 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
     progress : callable, optional
         Called with the fraction done about every 0.5 s of simulated time.
     fast : bool, optional
-        Step loop: None (default) the compiled loop (:mod:`fd_bringup.batch_kernel`) where it
+        Step loop: None (default) the compiled loop (:mod:`fd_bringup.batch.kernel`) where it
         applies, else the Python loop; True requires the compiled loop (:class:`BatchError`
         where it does not apply); False forces the Python loop. Both give the same bits.
     controller : {None, 'compiled', 'python'}, optional
         Controller of the compiled loop: ``compiled`` (the default None where numba is
         installed) the compiled sample (:mod:`fd_controller.core.kernel`), inside the
-        compiled loop over many controller periods (:func:`~fd_bringup.batch_kernel.
+        compiled loop over many controller periods (:func:`~fd_bringup.batch.kernel.
         run_periods`) when the sensor is ideal and the law reads no plant state, else one
         compiled call per period; ``python`` the Python :class:`~fd_controller.core.
         Controller` once per period (the default without numba). The Python loop always

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from fd_bringup import bagio
+from fd_bringup.bag import bagio
 from fd_bringup.cli import parser
 
 

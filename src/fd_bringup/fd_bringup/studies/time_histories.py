@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from fd_bringup.studies import (
+from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.catalog import (
     QC_CONTROLLERS,
     RR,
     SWEEP_AMPLITUDE,
@@ -39,7 +40,6 @@ from fd_bringup.studies import (
     _write_csv,
     sine_timing,
 )
-from fd_bringup.sweep import Job
 
 #: Frequency of the sine time trends [Hz]: §7.5 states 1.5 Hz for figs 7.9-7.12; the
 #: captions of figs 5.7-5.10 with theirs are lost, the same 1.5 Hz is used (team choice).

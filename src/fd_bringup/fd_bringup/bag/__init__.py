@@ -1,0 +1,2 @@
+"""Bags: the segmented rosbag2 writer and reader, QoS records, the recorder and replay nodes.
+"""

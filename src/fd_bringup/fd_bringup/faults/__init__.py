@@ -1,0 +1,3 @@
+"""Fault injection (schedule, expectations, injector, relay node, report) and the reliability
+trials.
+"""

@@ -1,0 +1,3 @@
+"""The thesis studies and their report, and the Monte Carlo ranking of controllers, on the batch
+engine.
+"""

@@ -220,3 +220,25 @@ def test_report_draws_spectra_transmissibility_and_force_loops(tmp_path):
         assert _is_png(out['plots'][key]), key
     with pytest.raises(report.AnalysisError):
         plots.plot_psd_loglog(tmp_path / 'x.png', {}, fmin=30.0, fmax=0.5)
+
+
+def test_transmissibility_is_left_out_where_the_road_carries_no_power():
+    from scipy import signal as sps
+    fs, n = 200.0, 8000
+    rng = np.random.default_rng(5)
+    b, a = sps.butter(8, 25.0, fs=fs)                 # a road band-limited to 25 Hz
+    road = sps.lfilter(b, a, rng.standard_normal(n))
+    run = {'t': np.arange(n) / fs, 'road': road, 'tyre_force': 3.0 * road}
+    (f, g), = report.road_gains(run, 'tyre_force')
+    assert np.allclose(g[(f > 0.5) & (f < 20.0)], 3.0, rtol=1e-6)
+    assert np.all(np.isnan(g[f > 60.0]))
+
+
+def test_an_angle_that_stays_zero_is_not_plotted(tmp_path):
+    run = _run(1.0)
+    run['roll'] = np.full_like(run['t'], 1e-17)
+    out = report.write_report(tmp_path, {'r': run})
+    assert 'roll' not in out['plots'] and 'pitch' in out['plots']
+    assert any('roll stays below' in n for n in out['notes'])
+    md = open(out['report_md'], encoding='utf-8').read()
+    assert '|working space|' not in md

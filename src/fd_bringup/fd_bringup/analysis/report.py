@@ -316,8 +316,14 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
         paths['damper_force'] = plots.plot_time_traces(
             os.path.join(out_dir, 'damper_force.png'), None, forces,
             ylabel='force on the body [N]', title='Damper force: friction and viscous (c·ẋ)')
-    overlay('pitch', 'pitch [rad]', 'Pitch')
-    overlay('roll', 'roll [rad]', 'Roll')
+    for key, label in (('pitch', 'Pitch'), ('roll', 'Roll')):
+        # an angle that stays numerically zero in every run (a symmetric road) is not drawn
+        peak = max((float(np.max(np.abs(np.asarray(r[key])))) for r in timed.values()
+                    if r.get(key) is not None and np.size(r[key])), default=0.0)
+        if peak >= ANGLE_NOISE:
+            overlay(key, f'{key} [rad]', label)
+        elif any(r.get(key) is not None for r in timed.values()):
+            notes.append(f'{key} stays below {ANGLE_NOISE:g} rad in every run: not plotted')
 
     raw, weighted = {}, {}
     for n, r in timed.items():
@@ -397,6 +403,8 @@ def _write_plots(out_dir: str, runs: Mapping[str, Mapping[str, Any]],
 PSD_BAND = (0.5, 30.0)
 #: Welch resolution of those plots [Hz] (4 s segments)
 PSD_RESOLUTION = 0.25
+#: a transmissibility is drawn only where the road's PSD is above this share of its peak
+INPUT_POWER_FLOOR = 1e-6
 
 
 def _viscous_force(run: Mapping[str, Any]) -> np.ndarray | None:
@@ -435,6 +443,10 @@ def road_gains(run: Mapping[str, Any], key: str) -> list[tuple[np.ndarray, np.nd
             out.append(None)
             continue
         f, g, _, _ = mt.transmissibility_h1(u[:, j], yy[:, j], fs, resolution=PSD_RESOLUTION)
+        # where the road carries no power (above a band-limited input's last line) the
+        # ratio is noise over nothing: left out
+        _, suu = mt.psd(u[:, j], fs, resolution=PSD_RESOLUTION)
+        g = np.where(suu > INPUT_POWER_FLOOR * float(np.max(suu)), g, np.nan)
         out.append((f, g))
     if all(c is None for c in out):
         return []
@@ -488,7 +500,7 @@ _VERDICT_ROWS = (('comfort', 'wk_rms_cg_acc', 'Wk-weighted RMS body acceleration
                   'largest dynamic / static tyre load', '1'),
                  ('road holding', 'max_liftoff_fraction', 'largest lift-off share', '1'),
                  ('working space', 'max_rms_ws', 'largest RMS working space', 'm'),
-                 ('working space', 'max_abs_ws', 'largest peak |working space|', 'm'))
+                 ('working space', 'max_abs_ws', 'largest peak working-space magnitude', 'm'))
 
 
 def _verdict_lines(runs: Mapping[str, Mapping[str, Any]],

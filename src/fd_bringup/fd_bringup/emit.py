@@ -34,7 +34,18 @@ run() {{   # ros2 run PKG EXE ARGS...; the same executable from AMENT_PREFIX_PAT
   done
   echo "run_graph.sh: $pkg/$exe not found (is the workspace sourced?)" >&2; stop; exit 1
 }}
-stop() {{ for p in "${{pids[@]}}"; do kill -INT "$p" 2>/dev/null; done; wait; }}
+stop() {{   # SIGINT to every node; a node still running after 10 s gets SIGTERM, then SIGKILL
+  local p t
+  for p in "${{pids[@]}}"; do kill -INT "$p" 2>/dev/null; done
+  for sig in TERM KILL; do
+    for t in $(seq 100); do [ -z "$(jobs -pr)" ] && break; sleep 0.1; done
+    [ -z "$(jobs -pr)" ] && break
+    for p in $(jobs -pr); do
+      echo "run_graph.sh: process $p did not stop; sending SIG$sig" >&2; kill -$sig "$p" 2>/dev/null
+    done
+  done
+  wait
+}}
 trap 'stop; exit 130' INT TERM
 '''
 

@@ -52,8 +52,9 @@ RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('drain_time', 'float', 0.1, 'after SIGINT/SIGTERM keep taking messages until none '
               'arrived for this long (own process only), then close', unit='s', lo=0.0,
               hi=10.0, read_only=True),
-    ParamSpec('drain_max', 'float', 1.0, 'longest drain after SIGINT/SIGTERM', unit='s',
-              lo=0.0, hi=60.0, read_only=True),
+    ParamSpec('drain_max', 'float', 10.0, 'longest drain after SIGINT/SIGTERM (the drain '
+              'goes on while messages keep arriving: a recorder that fell behind on a loaded '
+              'machine takes its backlog)', unit='s', lo=0.0, hi=60.0, read_only=True),
     ParamSpec('discovery_period', 'float', 0.5, 'period of matching topic patterns against the '
               'graph (wall clock)', unit='s', lo=0.05, hi=60.0, read_only=True),
 ]

@@ -41,13 +41,18 @@ def write_progress(sim_time: float, duration: float) -> None:
     d = os.environ.get(READY_DIR_ENV)
     if not d:
         return
-    tmp = os.path.join(d, PROGRESS_FILE + '.tmp')
     try:
-        with open(tmp, 'w') as f:
-            f.write(f'{sim_time:.6f} {duration:.6f}\n')
-        os.replace(tmp, os.path.join(d, PROGRESS_FILE))
+        _replace(d, PROGRESS_FILE, f'{sim_time:.6f} {duration:.6f}\n')
     except OSError:  # pragma: no cover - progress is a courtesy
         pass
+
+
+def _replace(d: str, name: str, text: str) -> None:
+    """Write ``d/name`` atomically (a reader sees the old or the new file, never half)."""
+    tmp = os.path.join(d, name + '.tmp')
+    with open(tmp, 'w') as f:
+        f.write(text)
+    os.replace(tmp, os.path.join(d, name))
 
 
 def read_progress(ready_dir: str | os.PathLike) -> tuple[float, float] | None:
@@ -70,11 +75,8 @@ def write_result(result: dict) -> None:
     d = os.environ.get(READY_DIR_ENV)
     if not d:
         return
-    tmp = os.path.join(d, RESULT_FILE + '.tmp')
     try:
-        with open(tmp, 'w') as f:
-            json.dump(result, f)
-        os.replace(tmp, os.path.join(d, RESULT_FILE))
+        _replace(d, RESULT_FILE, json.dumps(result))
     except OSError as e:  # pragma: no cover - the run itself is complete
         print(f'warning: cannot write the run summary in {d}: {e}', file=sys.stderr)
 

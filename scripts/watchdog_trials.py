@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'{t["trial"]:>5} FAILED: {t["why"]}')
                 continue
             print(f'{t["trial"]:>5} {1000 * t["latency"]:7.2f}ms {1000 * t["bound"]:5.1f}ms '
-                  f'{1000 * (t["age_at_detection"] or 0):6.2f}ms {t["recovery_commands"]:>5}  '
+                  f'{1000 * (t["age_at_detection"] or 0):6.2f}ms {str(t["recovery_commands"]):>5}  '
                   f'{t["detected_by"]}{"" if t["ok"] else "  <- over the bound"}')
         print(f'stale commands: {r["passed"]}/{r["trials"]} within the deadline + one period '
               f'({1000 * r["bound"]:.1f} ms); latency min/median/max '

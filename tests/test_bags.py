@@ -279,16 +279,18 @@ def test_replay_keeps_recorded_timing(launch, probe, tmp_path: Path) -> None:
     bag, stamps = _synthetic_bag(tmp_path / 'bag')
     q = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                    reliability=ReliabilityPolicy.RELIABLE)
-    ws = probe.subscribe(WorkingSpace, '/plant/working_space', q, raw=True)
-    vc = probe.subscribe(ValveCommand, '/fl/valve_current', q, raw=True)
+    # the replay's own schedule: DDS's source timestamps (when the replay wrote each
+    # sample), not this process's receive times, which its own lateness bunches up
+    ws = probe.subscribe(WorkingSpace, '/plant/working_space', q, raw=True, source_times=True)
+    vc = probe.subscribe(ValveCommand, '/fl/valve_current', q, raw=True, source_times=True)
     launch('replay', 'fd_bringup', 'replay',
            extra_args=[str(bag), '--rate', '1', '--wait-subscribers', '2', '--delay', '0.3'])
     # waits end on the condition (the caps only bound a hang)
     assert probe.spin_until(lambda: len(ws) == 200 and len(vc) == 50, 120.0), (len(ws), len(vc))
     assert [d for _, d in vc] == [r.data for r in bagio.iterate(bag, ['/fl/valve_current'])]
-    for box, topic in ((ws, '/plant/working_space'), (vc, '/fl/valve_current')):
+    for topic in ('/plant/working_space', '/fl/valve_current'):
         rec_dt = np.median(np.diff(np.array(stamps[topic]) * 1e-9))
-        got_dt = np.median(np.diff([t for t, _ in box]))
+        got_dt = np.median(np.diff(probe.source_times[topic]))
         assert abs(got_dt / rec_dt - 1.0) <= 0.05, (topic, rec_dt, got_dt)
     # as fast as possible while driving /clock: every message, clock = bag time, monotonic
     ws.clear()

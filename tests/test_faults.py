@@ -46,13 +46,9 @@ def test_stale_commands_give_the_safe_state_then_recover(domain, tmp_path: Path)
         assert t['latency'] < r['stale_timeout'] + 0.5, t     # loose: see the script
         assert t['detected_by'] in ('QoS deadline missed', 'publisher liveliness lost') or \
             t['detected_by'].startswith('older than'), t
-        # the count of fresh commands before the drive left the safe state is a timing
-        # figure of this process's clock: it holds where the drive kept pace with the
-        # trial (vented within its bound); a drive that was itself late has taken more
-        if t['ok']:
-            assert 5 <= t['recovery_commands'] <= 6, t
-        else:
-            assert t['recovery_commands'] >= 5, t
+        # the drive names the command that ended its stale spell: exactly recover_count
+        # fresh commands, however late the machine delivered them
+        assert t['recovery_commands'] == 5, t
 
 
 def test_stale_commands_with_the_age_check_only(domain, tmp_path: Path):
@@ -62,15 +58,15 @@ def test_stale_commands_with_the_age_check_only(domain, tmp_path: Path):
     assert r['trials'] == 2
     for t in r['per_trial']:
         assert 'latency' in t, t
-        assert r['stale_timeout'] * 0.99 <= t['latency'] < r['stale_timeout'] + 0.5, t
+        # never before the timeout by the drive's own clock (see the test above)
+        age = t.get('age_at_detection')
+        assert t['latency'] >= 0.99 * r['stale_timeout'] or (
+            age is not None and age == age and age >= 0.95 * r['stale_timeout']), t
+        assert t['latency'] < r['stale_timeout'] + 0.5, t
         assert t['detected_by'].startswith('older than'), t
-        # the count of fresh commands before the drive left the safe state is a timing
-        # figure of this process's clock: it holds where the drive kept pace with the
-        # trial (vented within its bound); a drive that was itself late has taken more
-        if t['ok']:
-            assert 5 <= t['recovery_commands'] <= 6, t
-        else:
-            assert t['recovery_commands'] >= 5, t
+        # the drive names the command that ended its stale spell: exactly recover_count
+        # fresh commands, however late the machine delivered them
+        assert t['recovery_commands'] == 5, t
 
 
 def test_qos_watchdog_decides_which_publishers_a_drive_accepts(launch, probe):

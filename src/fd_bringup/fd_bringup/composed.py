@@ -88,13 +88,15 @@ def main(argv: list[str] | None = None) -> int:
         check_discoverable,
         check_security_env,
         ensure_security_capable,
+        init_rclpy,
         one_line,
+        stop_signals,
     )
     from fd_common.startup import mark_ready
     try:
         check_security_env()        # fail closed: never run insecure when security is asked
         ensure_security_capable()
-        rclpy.init(args=[sys.argv[0]] + ros_args)
+        init_rclpy([sys.argv[0]] + ros_args)
     except FdError as e:
         print(f'error: composed: {e}', file=sys.stderr)
         return 2
@@ -103,26 +105,27 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     nodes: list[Any] = []
     code = 0
-    try:
-        nodes = build_nodes(graph, intra_process=not args.no_intra_process)
-        check_discoverable()
-        mark_ready('composed')
-        ex = make_executor(args.executor)
-        for n in nodes:
-            ex.add_node(n)
-        if any(not getattr(n, 'lockstep', True) for n in nodes):
-            sched.realtime_priority()   # realtime: hold the rates against other work
-        sched.freeze_startup_heap()
-        spin(ex, *nodes)
-        code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except FdError as e:
-        print(f'error: composed: {e}', file=sys.stderr)
-        code = 2
-    finally:
-        close_nodes(nodes)
-        rclpy.try_shutdown()
+    with stop_signals() as signals:
+        try:
+            nodes = build_nodes(graph, intra_process=not args.no_intra_process)
+            check_discoverable()
+            mark_ready('composed')
+            ex = make_executor(args.executor)
+            for n in nodes:
+                ex.add_node(n)
+            if any(not getattr(n, 'lockstep', True) for n in nodes):
+                sched.realtime_priority()   # realtime: hold the rates against other work
+            sched.freeze_startup_heap()
+            spin(ex, *nodes, signals=signals)
+            code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except FdError as e:
+            print(f'error: composed: {e}', file=sys.stderr)
+            code = 2
+        finally:
+            close_nodes(nodes)
+            rclpy.try_shutdown()
     return code
 
 

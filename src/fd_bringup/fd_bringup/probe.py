@@ -27,15 +27,27 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.received: dict[str, list[tuple[float, Any]]] = {}
+        self.source_times: dict[str, list[float]] = {}
         self.subs: dict[str, Any] = {}
 
     def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile = QOS_STREAM,
-                  raw: bool = False) -> list[tuple[float, Any]]:
-        """Collect (monotonic receive time, message) of ``topic``; returns the live list."""
-        box: list[tuple[float, Any]] = self.received.setdefault(topic, [])
+                  raw: bool = False, source_times: bool = False) -> list[tuple[float, Any]]:
+        """Collect (monotonic receive time, message) of ``topic``; returns the live list.
 
-        def cb(msg: Any) -> None:
-            box.append((time.monotonic(), msg))
+        With ``source_times`` the time each sample was written, by the publisher's clock
+        (DDS's source timestamp, seconds), is kept in ``self.source_times[topic]``: the
+        publisher's schedule, which a receiver that is itself late does not change."""
+        box: list[tuple[float, Any]] = self.received.setdefault(topic, [])
+        if source_times:
+            src: list[float] = self.source_times.setdefault(topic, [])
+
+            def cb_info(msg: Any, info: Any) -> None:
+                box.append((time.monotonic(), msg))
+                src.append(info['source_timestamp'] * 1e-9)
+            cb: Callable[..., None] = cb_info
+        else:
+            def cb(msg: Any) -> None:
+                box.append((time.monotonic(), msg))
 
         self.subs[topic] = self.node.create_subscription(msg_type, topic, cb, qos, raw=raw)
         return box

@@ -6,13 +6,15 @@ Cores never import this module; nodes do.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
 import re
+import signal
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -501,6 +503,7 @@ class FdNode(Node):
         elif change is False:
             self.set_status(key, DiagnosticStatus.OK, f'{watch.name} fresh: {fresh_text}',
                             recovered_after=watch.recover_count,
+                            recovered_at_step=watch.recovered_step,
                             stale_count=watch.stale_count, rejected=watch.rejected)
         return stale
 
@@ -572,7 +575,9 @@ class InputWatch:
 
     Sequence: a sample whose step is below the last one is refused (out of order or replayed)
     while the input is fresh; while it is stale a lower step is taken as a restarted publisher
-    (its counter starts again at 0) and begins a new sequence.
+    (its counter starts again at 0) and begins a new sequence. ``recovered_step`` is the step
+    of the sample that ended the last stale spell (reported on /diagnostics, so an observer
+    can count the fresh samples the recovery took without timing them).
     """
 
     name: str
@@ -587,6 +592,7 @@ class InputWatch:
     deadline_missed: int = 0
     liveliness_lost: int = 0
     stale_count: int = 0
+    recovered_step: int = -1
     events: list[tuple[float, str]] = field(default_factory=list)
     _reported: bool | None = None
 
@@ -606,6 +612,7 @@ class InputWatch:
                 self.stale = False
                 self.fresh_run = 0
                 self.reason = ''
+                self.recovered_step = self.last_step
                 self.events.append((now, 'recovered'))
         return True
 
@@ -747,12 +754,54 @@ def make_executor(kind: str, context=None):
     return SingleThreadedExecutor(context=context)
 
 
-def spin(executor, *nodes: Node, context=None) -> None:
-    """Spin until shutdown or until a node calls :meth:`FdNode.finish`.
+def init_rclpy(args: list[str] | None = None, **kw: Any) -> None:
+    """``rclpy.init`` without rclpy's own SIGINT/SIGTERM handlers: the process handles them
+    itself (:func:`stop_signals`) and ends its spin loop, then closes in order.
+
+    rclpy's handler shuts the context down under a spinning EventsExecutor; on these wheels
+    that left a node busy at a full core and deaf to further SIGINTs after some lockstep
+    runs, so a process that must stop cleanly never lets it run."""
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO, **kw)
+
+
+class Signals(list):
+    """The SIGINT/SIGTERM numbers a process received (:func:`stop_signals`); once
+    ``deferred`` (set by :func:`spin` when the node spins) they only end the spin loop,
+    before that they interrupt (a start-up stops at once) as Python's default does."""
+    deferred: bool = False
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[Signals]:
+    """While the block runs SIGINT and SIGTERM are recorded in the yielded :class:`Signals`
+    (raising KeyboardInterrupt until it is deferred); the handlers before it are restored
+    after. A signal during the close that follows the spin is recorded, not raised: the
+    close (a bag's flush, a drive's last state) completes."""
+    got = Signals()
+
+    def on_signal(signum: int, frame: Any) -> None:  # noqa: ARG001
+        got.append(signum)
+        if not got.deferred:
+            raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield got
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def spin(executor, *nodes: Node, context=None, signals: Sequence[int] = ()) -> None:
+    """Spin until shutdown, until a node calls :meth:`FdNode.finish` or until ``signals``
+    (the list of :func:`stop_signals`) is not empty.
 
     ``executor.spin()`` of the EventsExecutor busy-waits a core and ignores SIGINT on these
     wheels (measured: 100 % CPU, no exit); ``spin_until_future_complete`` with a timeout does
-    neither and, unlike ``spin_once``, serves many events per call.
+    neither and, unlike ``spin_once``, serves many events per call. The timeout (0.2 s)
+    bounds the time from a signal to the end of the loop: Python runs the handler when the
+    call returns.
     """
     from rclpy.task import Future
     stop = Future()
@@ -760,8 +809,10 @@ def spin(executor, *nodes: Node, context=None) -> None:
         n._fd_stop = stop
         if getattr(n, 'finished', False):
             stop.set_result(True)
-    while rclpy.ok(context=context) and not stop.done():
-        executor.spin_until_future_complete(stop, timeout_sec=0.5)
+    if isinstance(signals, Signals):
+        signals.deferred = True
+    while rclpy.ok(context=context) and not stop.done() and not signals:
+        executor.spin_until_future_complete(stop, timeout_sec=0.2)
 
 
 def check_discoverable() -> None:
@@ -798,40 +849,42 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
     """
     node = None
     code = 0
-    try:
+    with stop_signals() as signals:
         try:
-            check_security_env()
-            rclpy.init(args=args)
-        except FdError:
-            raise
+            try:
+                check_security_env()
+                init_rclpy(args)
+            except FdError:
+                raise
+            except Exception as e:
+                if security_requested():
+                    raise security_failure(e) from None
+                raise FdError(f'cannot start: {one_line(e)}') from None
+            node = factory()
+            check_discoverable()
+            mark_ready(node.get_fully_qualified_name())
+            kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
+            executor = make_executor(kind)
+            executor.add_node(node)
+            sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
+            if not getattr(node, 'lockstep', True):
+                sched.realtime_priority()   # realtime: hold the rate against other work
+            sched.freeze_startup_heap()
+            spin(executor, node, signals=signals)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except FdError as e:
+            print(f'error: {node.get_name() if node is not None else name}: {e}',
+                  file=sys.stderr)
+            code = 2
         except Exception as e:
-            if security_requested():
-                raise security_failure(e) from None
-            raise FdError(f'cannot start: {one_line(e)}') from None
-        node = factory()
-        check_discoverable()
-        mark_ready(node.get_fully_qualified_name())
-        kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
-        executor = make_executor(kind)
-        executor.add_node(node)
-        sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
-        if not getattr(node, 'lockstep', True):
-            sched.realtime_priority()   # realtime: hold the rate against other work
-        sched.freeze_startup_heap()
-        spin(executor, node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except FdError as e:
-        print(f'error: {node.get_name() if node is not None else name}: {e}', file=sys.stderr)
-        code = 2
-    except Exception as e:
-        if not security_requested() or node is not None:
-            raise
-        print(f'error: {name}: {security_failure(e)}', file=sys.stderr)
-        code = 2
-    else:
-        code = int(getattr(node, 'exit_code', 0) or 0)
-    finally:
-        close_nodes([node] if node is not None else [])
-        rclpy.try_shutdown()
+            if not security_requested() or node is not None:
+                raise
+            print(f'error: {name}: {security_failure(e)}', file=sys.stderr)
+            code = 2
+        else:
+            code = int(getattr(node, 'exit_code', 0) or 0)
+        finally:
+            close_nodes([node] if node is not None else [])
+            rclpy.try_shutdown()
     return code

@@ -48,6 +48,10 @@ from fd_bringup import procs
 # Stale command -> safe state
 # --------------------------------------------------------------------------------------------
 
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
 def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
                          stale_timeout: float = 0.05, command_rate: float = 100.0,
                          on_time: float = 0.2, log: Callable[[str], None] = print,
@@ -98,7 +102,9 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
         while k < n:
             # fresh commands until the drive has left the safe state
             sent: list[float] = []
+            steps: list[int] = []
             n0 = len(states)
+            nd0 = len(diags)
             t_end = time.monotonic() + max(on_time, 2.0 * recover * period) + 2.0
             next_pub = time.monotonic()
             recovered_at = None
@@ -113,12 +119,13 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                     # the command's own stamp (what the drive's age check reads), not the
                     # time after publish() returned, which a loaded machine can delay
                     sent.append(stamp.nanoseconds * 1e-9)
+                    steps.append(step)
                     next_pub += period
                 probe.executor.spin_once(timeout_sec=max(0.0, min(0.002, next_pub - now)))
                 if recovered_at is None:
                     for _, s in states[n0:]:
                         if not s.safe_state:
-                            recovered_at = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+                            recovered_at = _stamp(s)
                             break
                 if recovered_at is not None and len(sent) * period >= on_time:
                     break
@@ -130,39 +137,61 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             # by more than the deadline, and then the drive rightly vents during the
             # on-phase; such a trial says nothing about the drive and is repeated
             late = max((b - a for a, b in zip(sent, sent[1:])), default=0.0)
-            if late > 0.5 * stale_timeout and disturbed < 3 * n:
+            # the same when the commands reached the drive later than its timeout although
+            # they were sent in time (a loaded machine delays the delivery): the drive vented
+            # while commands were still flowing
+            early = [_stamp(s) for _, s in states[n0:]
+                     if s.safe_state and recovered_at < _stamp(s) < sent[-1]]
+            if (late > 0.5 * stale_timeout or early) and disturbed < 3 * n:
                 disturbed += 1
-                log(f'trial {k}: the command source was {late * 1e3:.0f} ms late; repeated')
+                log(f'trial {k}: the command source was {late * 1e3:.0f} ms late; repeated'
+                    if not early else
+                    f'trial {k}: the commands reached the drive too late (it vented '
+                    f'{sent[-1] - early[0]:.3f} s before the last one); repeated')
                 n1 = len(states)    # back to the safe state first: the trial starts from it
                 probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]),
                                  2.0 + stale_timeout)
                 probe.spin_for(0.05)
                 continue
-            recovery_cmds = sum(1 for t in sent if t <= recovered_at)
             t_last = sent[-1]
-            n1 = len(states)
-            nd = len(diags)
-            got = probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]), 2.0)
-            if not got:
+            # the first safe state after the recovery: the drive's reaction to the stop
+            def vented(n0=n0, recovered_at=recovered_at):
+                return next((s for _, s in states[n0:]
+                             if s.safe_state and _stamp(s) > recovered_at), None)
+            if not probe.spin_until(lambda: vented() is not None, 2.0 + stale_timeout):
                 trials.append({'trial': k, 'ok': False, 'why': 'no safe state after the stop'})
                 k += 1
                 continue
-            first = next(s for _, s in states[n1:] if s.safe_state)
-            t_safe = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
-            def stale_report(nd=nd):
-                """The drive's report of the stale command (its reason and its own age
-                of the newest command it had), once it has arrived."""
-                for _, arr in diags[nd:]:
+            first = vented()
+            t_safe = _stamp(first)
+
+            def reports(nd0=nd0):
+                """From the drive's command reports since the trial began (the periodic
+                ones repeat the status of the moment): the step of the command that ended
+                the stale spell (the number of fresh commands the recovery took, counted
+                without timing them), then the reason and the drive's own age of its newest
+                command when it went stale again."""
+                rstep = None
+                for _, arr in diags[nd0:]:
                     for st in arr.status:
-                        if st.name.endswith(': command') and st.level != b'\x00':
-                            kv = {v.key: v.value for v in st.values}
-                            return kv.get('reason', ''), float(kv.get('age', 'nan'))
-                return None
-            probe.spin_until(lambda: stale_report() is not None, 2.0)
-            reason, age = stale_report() or ('', None)
+                        if not st.name.endswith(': command'):
+                            continue
+                        kv = {v.key: v.value for v in st.values}
+                        if rstep is None:
+                            if st.level == b'\x00' and 'recovered_at_step' in kv:
+                                rstep = int(kv['recovered_at_step'])
+                        elif st.level != b'\x00':
+                            return rstep, (kv.get('reason', ''), float(kv.get('age', 'nan')))
+                return rstep, None
+            probe.spin_until(lambda: reports()[1] is not None, 2.0)
+            rstep, stale = reports()
+            reason, age = stale or ('', None)
+            recovery_cmds = (sum(1 for st in steps if st <= rstep) if rstep is not None
+                             else None)
             lat = t_safe - t_last
             bound = stale_timeout + 1.0 / rate
-            trials.append({'trial': k, 'ok': lat <= bound and first.current < 0,
+            trials.append({'trial': k, 'ok': (lat <= bound and first.current < 0
+                                              and recovery_cmds == recover),
                            'latency': lat, 'bound': bound, 'detected_by': reason,
                            'age_at_detection': age, 'recovery_commands': recovery_cmds,
                            'safe_current': first.current})
@@ -187,7 +216,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
         out.update(latency_min=min(lats), latency_median=statistics.median(lats),
                    latency_max=max(lats),
                    recovery_commands=sorted({t['recovery_commands'] for t in trials
-                                             if 'recovery_commands' in t}),
+                                             if t.get('recovery_commands') is not None}),
                    detected_by=sorted({t['detected_by'] for t in trials if t.get('detected_by')}))
     return out
 

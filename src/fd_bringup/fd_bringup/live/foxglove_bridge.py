@@ -26,7 +26,6 @@ Parameters (read-only): ``host`` (127.0.0.1; a non-loopback address needs
 
 from __future__ import annotations
 
-import signal
 import sys
 from typing import Any
 
@@ -177,41 +176,30 @@ class FoxgloveBridge(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run fd_bringup foxglove_bridge``; SIGINT/SIGTERM stop it."""
-    from fd_common.node import check_discoverable, make_executor
-    from rclpy.signals import SignalHandlerOptions
-    from rclpy.task import Future
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop: list[int] = []
-
-    def on_signal(signum, frame):  # noqa: ARG001
-        stop.append(signum)
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    from fd_common.node import check_discoverable, init_rclpy, make_executor, spin, stop_signals
+    init_rclpy(args)
     node = None
     code = 0
-    try:
-        node = FoxgloveBridge()
-        check_discoverable()
-        # the EventsExecutor, many events per call (fd_common.node.spin): spin_once serves
-        # one callback per wait and, at the graph's thousands of messages a second, would
-        # cost more than the messages themselves
-        ex = make_executor('events')
-        ex.add_node(node)
-        never = Future()
-        while rclpy.ok() and not stop:
-            ex.spin_until_future_complete(never, timeout_sec=0.2)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except FdError as e:
-        print(f'error: foxglove_bridge: {e}', file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for s, h in old.items():
-            signal.signal(s, h)
+    with stop_signals() as signals:
+        try:
+            node = FoxgloveBridge()
+            check_discoverable()
+            # the EventsExecutor, many events per call (fd_common.node.spin): spin_once
+            # serves one callback per wait and, at the graph's thousands of messages a
+            # second, would cost more than the messages themselves
+            ex = make_executor('events')
+            ex.add_node(node)
+            spin(ex, node, signals=signals)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except FdError as e:
+            print(f'error: foxglove_bridge: {e}', file=sys.stderr, flush=True)
+            code = 2
+        finally:
+            if node is not None:
+                node.close()
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code
 
 

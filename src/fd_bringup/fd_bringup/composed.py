@@ -16,13 +16,10 @@ import json
 import sys
 from typing import Any
 
-import rclpy
-from fd_common.node import close_nodes, make_executor, spin
-from fd_common.schema import FdError
-from rclpy.executors import ExternalShutdownException
+from fd_common.node import run_nodes
 from rclpy.parameter import Parameter
 
-from fd_common import sched
+from fd_bringup.registry import node_class
 
 
 def overrides(values: dict[str, Any]) -> list[Parameter]:
@@ -34,24 +31,14 @@ def overrides(values: dict[str, Any]) -> list[Parameter]:
     return out
 
 
-def node_classes() -> dict[str, Any]:
-    from fd_controller.node import ControllerNode
-    from fd_drive.node import DriveNode
-    from fd_plant.node import PlantNode
-    from fd_road.node import RoadNode
-    return {'road': RoadNode, 'plant': PlantNode, 'drive': DriveNode,
-            'controller': ControllerNode}
-
-
-def build_nodes(graph: dict[str, Any], context=None, *, intra_process: bool = True
-                ) -> list[Any]:
+def build_nodes(graph: dict[str, Any], context=None, *, intra_process: bool = True,
+                into: list[Any] | None = None) -> list[Any]:
     """Instantiate the nodes of a graph description (see :func:`fd_bringup.graph.describe`).
 
     ``intra_process``: in lockstep, let the nodes deliver to each other without DDS (sets
     the ``intra_process`` parameter of every node; False leaves the parameters as they are).
     """
-    classes = node_classes()
-    nodes = []
+    nodes = [] if into is None else into
     lockstep = graph.get('mode') == 'lockstep'
     for fqn, spec in graph['nodes'].items():
         ns, _, _name = fqn.rpartition('/')
@@ -63,14 +50,7 @@ def build_nodes(graph: dict[str, Any], context=None, *, intra_process: bool = Tr
                                   namespace=ns or '/')
         if context is not None:
             kw['context'] = context
-        if kind == 'master':
-            from fd_bringup.master import LockstepMaster
-            nodes.append(LockstepMaster(**kw))
-        elif kind == 'recorder':
-            from fd_bringup.bag.recorder import RecorderNode
-            nodes.append(RecorderNode(**kw))
-        else:
-            nodes.append(classes[kind](**kw))
+        nodes.append(node_class(kind)(**kw))
     return nodes
 
 
@@ -84,49 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     args, ros_args = ap.parse_known_args(argv if argv is not None else sys.argv[1:])
     with open(args.graph_json) as f:
         graph = json.load(f)
-    from fd_common.node import (
-        check_discoverable,
-        check_security_env,
-        ensure_security_capable,
-        init_rclpy,
-        one_line,
-        stop_signals,
-    )
-    from fd_common.startup import mark_ready
-    try:
-        check_security_env()        # fail closed: never run insecure when security is asked
-        ensure_security_capable()
-        init_rclpy([sys.argv[0]] + ros_args)
-    except FdError as e:
-        print(f'error: composed: {e}', file=sys.stderr)
-        return 2
-    except Exception as e:
-        print(f'error: composed: cannot start: {one_line(e)}', file=sys.stderr)
-        return 2
-    nodes: list[Any] = []
-    code = 0
-    with stop_signals() as signals:
-        try:
-            nodes = build_nodes(graph, intra_process=not args.no_intra_process)
-            check_discoverable()
-            mark_ready('composed')
-            ex = make_executor(args.executor)
-            for n in nodes:
-                ex.add_node(n)
-            if any(not getattr(n, 'lockstep', True) for n in nodes):
-                sched.realtime_priority()   # realtime: hold the rates against other work
-            sched.freeze_startup_heap()
-            spin(ex, *nodes, signals=signals)
-            code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        except FdError as e:
-            print(f'error: composed: {e}', file=sys.stderr)
-            code = 2
-        finally:
-            close_nodes(nodes)
-            rclpy.try_shutdown()
-    return code
+    return run_nodes(
+        lambda out: build_nodes(graph, intra_process=not args.no_intra_process, into=out),
+        [sys.argv[0]] + ros_args, 'composed', executor=args.executor, ready_name='composed')
 
 
 if __name__ == '__main__':

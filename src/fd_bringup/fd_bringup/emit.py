@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from fd_bringup.graph import describe
+from fd_bringup.registry import MASTER_FQN
 from fd_bringup.scenario import Scenario, nest
 
 _HEAD = '''#!/usr/bin/env bash
@@ -69,15 +70,15 @@ def emit_graph(scn: Scenario, out_dir: Path, *, mode: str = 'lockstep',
     if record is not None:
         rec = {'output': str((out_dir / 'bag').resolve()), **record}
     graph = describe(scn, mode=mode, record=rec)
-    order = [f for f in graph['nodes'] if f != '/lockstep_master']
+    order = [f for f in graph['nodes'] if f != MASTER_FQN]
     lines = [_HEAD.format(name=scn.name, variant=scn.variant, mode=mode,
                           duration=scn.duration)]
-    for fqn in order + (['/lockstep_master'] if '/lockstep_master' in graph['nodes'] else []):
+    for fqn in order + ([MASTER_FQN] if MASTER_FQN in graph['nodes'] else []):
         spec = graph['nodes'][fqn]
         rel = 'params/' + fqn.strip('/').replace('/', '_') + '.yaml'
         params = {k: list(v) if isinstance(v, tuple) else v for k, v in spec['params'].items()}
         (out_dir / rel).write_text(yaml.safe_dump({fqn: {'ros__parameters': nest(params)}}))
-        if fqn == '/lockstep_master':
+        if fqn == MASTER_FQN:
             lines.append(_node_line(fqn, spec, rel) + '\nmaster=${pids[-1]}')
         else:
             lines.append(_node_line(fqn, spec, rel))

@@ -31,7 +31,8 @@ from fd_common.schema import FdError
 from fd_common.startup import READY_DIR_ENV, read_progress, read_result, ready_file
 
 from fd_bringup import procs
-from fd_bringup.scenario import NODES, Scenario, nest
+from fd_bringup.registry import MASTER_FQN, MODEL_NODES, RECORDER_FQN, entry
+from fd_bringup.scenario import Scenario, nest
 
 
 class GraphError(FdError):
@@ -106,17 +107,16 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
              ready_timeout: float = 60.0, ready_extra: str = '') -> dict[str, Any]:
     """Graph description: node fqn -> kind, package, executable, parameters."""
     nodes: dict[str, Any] = {}
-    for fqn, (kind, pkg, exe) in NODES.items():
+    for fqn, kind in MODEL_NODES.items():
         params = dict(scn.nodes[fqn])
         params['time_mode'] = mode
         if mode == 'lockstep':
             params['use_sim_time'] = True
-        nodes[fqn] = {'kind': kind, 'pkg': pkg, 'exe': exe, 'params': params}
+        nodes[fqn] = entry(kind, params)
     if record is not None:
         rp = dict(record)
         rp.setdefault('time_mode', mode)
-        nodes['/recorder'] = {'kind': 'recorder', 'pkg': 'fd_bringup', 'exe': 'recorder',
-                              'params': rp}
+        nodes[RECORDER_FQN] = entry('recorder', rp)
     if mode == 'lockstep':
         clock_rate = float(scn.controller_rate)
         road = scn.nodes['/road']
@@ -125,17 +125,16 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             raise GraphError(f'/road: lookahead {road["lookahead"]} covers {span} exchange '
                              f'steps, less than one /clock tick ({clock_rate:g} Hz, the '
                              'controller rate): the plant would wait for the road')
-        nodes['/lockstep_master'] = {
-            'kind': 'master', 'pkg': 'fd_bringup', 'exe': 'lockstep_master',
-            'params': {'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
-                       'clock_rate': clock_rate,
-                       'ready_topics': merge_ready(ready_topics(
-                           record is not None, str(scn.nodes['/controller']['law']),
-                           str(scn.nodes['/controller'].get('signal_chain', 'project'))),
-                           ready_extra),
-                       'ready_nodes': ','.join(nodes),
-                       'ready_timeout': float(ready_timeout),
-                       'wait_recorder': record is not None, 'time_mode': 'lockstep'}}
+        nodes[MASTER_FQN] = entry('master', {
+            'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
+            'clock_rate': clock_rate,
+            'ready_topics': merge_ready(ready_topics(
+                record is not None, str(scn.nodes['/controller']['law']),
+                str(scn.nodes['/controller'].get('signal_chain', 'project'))),
+                ready_extra),
+            'ready_nodes': ','.join(nodes),
+            'ready_timeout': float(ready_timeout),
+            'wait_recorder': record is not None, 'time_mode': 'lockstep'})
     return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}
 
 
@@ -202,9 +201,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
                                   extra_args=['--graph-json', str(out_dir / 'graph.json')])
             running['composed'] = p.start()
         else:
-            order = [f for f in graph['nodes'] if f != '/lockstep_master']
-            if '/lockstep_master' in graph['nodes']:
-                order.append('/lockstep_master')
+            order = [f for f in graph['nodes'] if f != MASTER_FQN]
+            if MASTER_FQN in graph['nodes']:
+                order.append(MASTER_FQN)
             for fqn in order:
                 spec = graph['nodes'][fqn]
                 pf = pdir / (fqn.strip('/').replace('/', '_') + '.yaml')
@@ -221,7 +220,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
         startup = StartupWatch(dict(running), ready_dir, startup_timeout)
         if on_started is not None:
             on_started(running)
-        finisher = 'composed' if process_model == 'composed' else '/lockstep_master'
+        finisher = 'composed' if process_model == 'composed' else MASTER_FQN
         t_start = None      # every node up: a realtime run's duration counts from here
         t_progress = 0.0
         while True:
@@ -258,13 +257,13 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
         wall = time.monotonic() - t_start
     finally:
         # stop the recorder last so it records what the others publish while stopping
-        names = [n for n in running if n != '/recorder'] + (['/recorder'] if '/recorder' in
+        names = [n for n in running if n != RECORDER_FQN] + ([RECORDER_FQN] if RECORDER_FQN in
                                                            running else [])
         failures = []
         # every node at once (SIGINT to all, then wait): a loaded machine takes seconds per
         # node to shut down, and one after the other would add them up; the recorder after
         # them (it merges its segments into one file when it stops: give it time)
-        nodes = [n for n in names if n != '/recorder']
+        nodes = [n for n in names if n != RECORDER_FQN]
         for n in nodes:
             running[n].signal(signal.SIGINT)
         t_stop = time.monotonic() + 10.0
@@ -272,8 +271,8 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
             time.sleep(0.05)
         # what is still running gets the escalation (SIGINT again, SIGTERM, SIGKILL)
         codes = {n: running[n].stop(timeout=5.0) for n in nodes}
-        if '/recorder' in running:
-            codes['/recorder'] = running['/recorder'].stop(timeout=60.0)
+        if RECORDER_FQN in running:
+            codes[RECORDER_FQN] = running[RECORDER_FQN].stop(timeout=60.0)
         for n, rc in codes.items():
             if rc not in (0, None, -2, -15, 130, 143) and n != finisher_name(process_model):
                 failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
@@ -333,4 +332,4 @@ class StartupWatch:
 
 
 def finisher_name(process_model: str) -> str:
-    return 'composed' if process_model == 'composed' else '/lockstep_master'
+    return 'composed' if process_model == 'composed' else MASTER_FQN

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from fd_bringup.graph import describe
+from fd_bringup.registry import MASTER_FQN
 from fd_bringup.scenario import ScenarioError, load_scenario, nest
 
 MODES = ('lockstep', 'realtime')
@@ -59,6 +60,6 @@ def launch_nodes(scenario: str, *, variant: str = '', mode: str = 'lockstep',
         ns, _, name = fqn.rpartition('/')
         params = {k: list(v) if isinstance(v, tuple) else v for k, v in spec['params'].items()}
         out.append(LaunchEntry(spec['pkg'], spec['exe'], name, ns or '/', nest(params),
-                               ends_run=fqn == '/lockstep_master'))
+                               ends_run=fqn == MASTER_FQN))
     # the master last: it waits for the others anyway, and starts the clock
     return sorted(out, key=lambda e: e.ends_run)

@@ -76,8 +76,8 @@ MASTER_SPECS = [
 
 def master_specs() -> list[ParamSpec]:
     """Every parameter of the master: the common ones and :data:`MASTER_SPECS`."""
-    from fd_common.params import common_specs
-    return list(common_specs(500.0)) + list(MASTER_SPECS)
+    from fd_common.params import node_schema
+    return node_schema(500.0, MASTER_SPECS)
 
 
 def parse_ready(text: str) -> list[tuple[str, int, int]]:

@@ -39,7 +39,6 @@ file may also hold node sections itself, beside its ``fdsim`` section.
 
 from __future__ import annotations
 
-import importlib
 import re
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -47,45 +46,30 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fd_common.corners import CORNERS
 from fd_common.lockstep import decimation
 from fd_common.schema import (
     FdError,
     ParameterError,
-    ParamSpec,
     flatten,
     nest,
     validate_mapping,
 )
 
-CORNER_NS = ('fl', 'fr', 'rl', 'rr')
+from fd_bringup.registry import KINDS, MODEL_NODES, node_specs
+
 #: the rcl parameter file beside a scenario file
 PARAMS_SUFFIX = '.params.yaml'
 
-#: node instance (fully qualified name) -> (kind, package, executable)
+#: node instance (fully qualified name) -> (kind, package, executable), from
+#: :mod:`fd_bringup.registry`
 NODES: dict[str, tuple[str, str, str]] = {
-    '/road': ('road', 'fd_road', 'road'),
-    '/plant': ('plant', 'fd_plant', 'plant'),
-    **{f'/{c}/drive': ('drive', 'fd_drive', 'drive') for c in CORNER_NS},
-    '/controller': ('controller', 'fd_controller', 'controller'),
-}
-
-#: where each node kind's schema lives (pure modules)
-SPEC_FUNCS = {
-    'road': 'fd_road.params:node_specs',
-    'plant': 'fd_plant.params:node_specs',
-    'drive': 'fd_drive.params:node_specs',
-    'controller': 'fd_controller.params:node_specs',
-    'recorder': 'fd_bringup.bag.recorder_params:node_specs',
-}
+    fqn: (kind, KINDS[kind].package, KINDS[kind].executable)
+    for fqn, kind in MODEL_NODES.items()}
 
 
 class ScenarioError(FdError):
     """A scenario file is missing, malformed or has invalid values."""
-
-
-def node_specs(kind: str) -> list[ParamSpec]:
-    mod, fn = SPEC_FUNCS[kind].split(':')
-    return getattr(importlib.import_module(mod), fn)()
 
 
 def scenario_dir() -> Path:
@@ -224,7 +208,7 @@ def _plain(values: dict[str, Any]) -> dict[str, Any]:
 def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
                                 exchange_rate: float, controller_rate: float) -> None:
     """Refuse settings with which the lockstep barrier would wait for ever."""
-    for fqn in ('/road', '/plant', *[f'/{c}/drive' for c in CORNER_NS]):
+    for fqn in ('/road', '/plant', *[f'/{c}/drive' for c in CORNERS]):
         if abs(nodes[fqn]['rate'] - exchange_rate) > 1e-9:
             raise ScenarioError(f'{where}: {fqn}: rate {nodes[fqn]["rate"]} Hz must equal the '
                                 f'exchange rate {exchange_rate} Hz')
@@ -232,7 +216,7 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
     if abs(ctrl['rate'] - controller_rate) > 1e-9:
         raise ScenarioError(f'{where}: /controller: rate {ctrl["rate"]} Hz must equal '
                             f'fdsim.controller_rate {controller_rate} Hz')
-    for c in CORNER_NS:
+    for c in CORNERS:
         d = nodes[f'/{c}/drive']
         if abs(d['command_rate'] - controller_rate) > 1e-9:
             raise ScenarioError(f'{where}: /{c}/drive: command_rate {d["command_rate"]} Hz must '
@@ -253,7 +237,7 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
         raise ScenarioError(f'{where}: law {law} needs plant/state at every step: '
                             '/plant state_decimation must be 1')
     if needs_pressure(law) and any(nodes[f'/{c}/drive']['state_decimation'] != 1
-                                   for c in CORNER_NS):
+                                   for c in CORNERS):
         raise ScenarioError(f'{where}: law {law} needs the drive pressures at every step: '
                             'drive state_decimation must be 1')
 

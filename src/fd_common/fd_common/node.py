@@ -48,7 +48,7 @@ from rclpy.qos import (
 
 from fd_common import intra, sched
 from fd_common.lockstep import encode_matching
-from fd_common.params import common_specs
+from fd_common.params import node_schema
 from fd_common.schema import FdError, ParameterError, ParamSpec
 from fd_common.startup import mark_ready
 
@@ -197,7 +197,7 @@ class FdNode(Node):
         super().__init__(name, **kwargs)
         self.specs: dict[str, ParamSpec] = {}
         ro = set(self.RUNTIME_READ_ONLY) | set(runtime_read_only)
-        for s in list(common_specs(default_rate)) + list(specs):
+        for s in node_schema(default_rate, specs):
             if s.name in ro and not s.read_only:
                 s = dataclasses.replace(s, read_only=True)
             self.specs[s.name] = s
@@ -840,15 +840,27 @@ def close_nodes(nodes: Sequence[Node]) -> None:
         n.destroy_node()
 
 
-def run_node(factory: Callable[..., Node], args: list[str] | None = None,
-             name: str = 'node') -> int:
-    """The Jazzy ``main()``: init, build, spin, clean shutdown; user errors → one line.
+def run_nodes(build: Callable[[list[Node]], None], args: list[str] | None = None,
+              name: str = 'node', *, executor: str | None = None,
+              ready_name: str | None = None) -> int:
+    """The process main of every node process (one node, or a composed graph): init rclpy
+    without its signal handlers, ``build(nodes)`` (it appends each node as it is made, so a
+    start-up that fails half-way still closes what it made), spin until a signal, a node's
+    :meth:`FdNode.finish` or shutdown, then close in order; returns the exit code.
 
     Start-up failures (a malformed ``--params-file``, security requested but unavailable, an
     invalid parameter) print ``error: <node>: <reason>`` and return 2 without a traceback.
+    The executor is ``executor`` or the first node's ``executor`` parameter; the readiness
+    file is written under ``ready_name`` or the first node's name; a graph with a realtime
+    node runs at the realtime priority (:mod:`fd_common.sched`). The code is the highest
+    ``exit_code`` of the nodes.
     """
-    node = None
+    nodes: list[Node] = []
     code = 0
+
+    def label() -> str:
+        return nodes[0].get_name() if len(nodes) == 1 else name
+
     with stop_signals() as signals:
         try:
             try:
@@ -860,31 +872,37 @@ def run_node(factory: Callable[..., Node], args: list[str] | None = None,
                 if security_requested():
                     raise security_failure(e) from None
                 raise FdError(f'cannot start: {one_line(e)}') from None
-            node = factory()
+            build(nodes)
             check_discoverable()
-            mark_ready(node.get_fully_qualified_name())
-            kind = node.values.get('executor', 'events') if hasattr(node, 'values') else 'events'
-            executor = make_executor(kind)
-            executor.add_node(node)
-            sched.end_startup_boost()   # the node is up (kernels loaded, entities created)
-            if not getattr(node, 'lockstep', True):
-                sched.realtime_priority()   # realtime: hold the rate against other work
+            mark_ready(ready_name or nodes[0].get_fully_qualified_name())
+            first = getattr(nodes[0], 'values', {}) if nodes else {}
+            ex = make_executor(executor or first.get('executor', 'events'))
+            for n in nodes:
+                ex.add_node(n)
+            sched.end_startup_boost()   # the nodes are up (kernels loaded, entities created)
+            if any(not getattr(n, 'lockstep', True) for n in nodes):
+                sched.realtime_priority()   # realtime: hold the rates against other work
             sched.freeze_startup_heap()
-            spin(executor, node, signals=signals)
+            spin(ex, *nodes, signals=signals)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except FdError as e:
-            print(f'error: {node.get_name() if node is not None else name}: {e}',
-                  file=sys.stderr)
+            print(f'error: {label()}: {e}', file=sys.stderr)
             code = 2
         except Exception as e:
-            if not security_requested() or node is not None:
+            if not security_requested() or nodes:
                 raise
             print(f'error: {name}: {security_failure(e)}', file=sys.stderr)
             code = 2
         else:
-            code = int(getattr(node, 'exit_code', 0) or 0)
+            code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
         finally:
-            close_nodes([node] if node is not None else [])
+            close_nodes(nodes)
             rclpy.try_shutdown()
     return code
+
+
+def run_node(factory: Callable[..., Node], args: list[str] | None = None,
+             name: str = 'node') -> int:
+    """The Jazzy ``main()`` of one node: :func:`run_nodes` with ``factory()``."""
+    return run_nodes(lambda out: out.append(factory()), args, name)

@@ -39,6 +39,18 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
     ]
 
 
+def node_schema(default_rate: float, specs) -> list[ParamSpec]:
+    """The parameters a node declares: :func:`common_specs` and the node's own ``specs``; a
+    node's own entry of a common name (the controller's ``rate``) replaces the common one
+    in its place.
+    The node (``FdNode``), the scenario validator and the generated docs all use this, so
+    they agree on every name, default and descriptor."""
+    merged: dict[str, ParamSpec] = {}
+    for s in list(common_specs(default_rate)) + list(specs):
+        merged[s.name] = s
+    return list(merged.values())
+
+
 def with_read_only(specs: list[ParamSpec], names) -> list[ParamSpec]:
     """``specs`` with the named entries made read-only at runtime (safety-critical)."""
     import dataclasses

@@ -4,7 +4,7 @@ them from the scenario's drive section, so controller and drives agree)."""
 
 from __future__ import annotations
 
-from fd_common.params import common_specs, with_read_only
+from fd_common.params import node_schema, with_read_only
 from fd_common.schema import ParamSpec, specs_of
 from fd_drive.core.params import DriveParams
 
@@ -25,7 +25,7 @@ def controller_node_specs() -> list[ParamSpec]:
 
 
 def node_specs() -> list[ParamSpec]:
-    return common_specs(100.0) + controller_node_specs()
+    return node_schema(100.0, controller_node_specs())
 
 
 def needs_plant_state(law: str, signal_chain: str = 'project') -> bool:

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from fd_common.params import common_specs, with_read_only
+from fd_common.params import node_schema, with_read_only
 from fd_common.schema import ParamSpec, specs_of
 
 from fd_drive.core.params import DriveParams
@@ -40,7 +40,7 @@ def drive_node_specs() -> list[ParamSpec]:
 
 
 def node_specs() -> list[ParamSpec]:
-    return common_specs(500.0) + drive_node_specs()
+    return node_schema(500.0, drive_node_specs())
 
 
 def effective_drive_params(values: dict) -> DriveParams:

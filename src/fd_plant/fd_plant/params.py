@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import Any
 
 from fd_common.lockstep import decimation
-from fd_common.params import common_specs
+from fd_common.params import node_schema
 from fd_common.schema import ParamSpec
 
 from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs, params_from_flat
@@ -51,7 +51,7 @@ def plant_specs() -> list[ParamSpec]:
 
 
 def node_specs() -> list[ParamSpec]:
-    return common_specs(500.0) + plant_specs()
+    return node_schema(500.0, plant_specs())
 
 
 _SPEC_MAP: dict[str, ParamSpec] | None = None

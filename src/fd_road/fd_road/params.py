@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fd_common.params import common_specs
+from fd_common.params import node_schema
 from fd_common.schema import ParamSpec, specs_of
 
 from fd_road.core import RoadModel, RoadParams
@@ -17,7 +17,7 @@ def road_node_specs() -> list[ParamSpec]:
 
 
 def node_specs() -> list[ParamSpec]:
-    return common_specs(500.0) + road_node_specs()
+    return node_schema(500.0, road_node_specs())
 
 
 def build_road(values: dict) -> RoadModel:

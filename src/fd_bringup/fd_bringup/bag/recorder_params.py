@@ -7,7 +7,7 @@ See :mod:`fd_bringup.bag.recorder` for what the recorder does and
 from __future__ import annotations
 
 from fd_common.corners import CORNERS
-from fd_common.params import common_specs
+from fd_common.params import node_schema
 from fd_common.schema import ParamSpec
 
 #: Topics recorded when ``topics`` is empty (relative names resolve in the recorder's
@@ -67,7 +67,7 @@ def recorder_specs() -> list[ParamSpec]:
 
 def node_specs() -> list[ParamSpec]:
     """Every parameter of the recorder node: the common ones plus :data:`RECORDER_SPECS`."""
-    return list(common_specs(500.0)) + recorder_specs()
+    return node_schema(500.0, recorder_specs())
 
 
 def topic_list(text: str) -> list[str]:

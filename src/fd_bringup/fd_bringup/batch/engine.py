@@ -101,6 +101,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from fd_common.corners import CORNERS
 from fd_common.jit import COMPILED
 from fd_common.lockstep import decimation, dt_ns
 from fd_common.schema import FdError
@@ -122,14 +123,15 @@ from fd_plant.params import (
 from fd_road.params import build_road
 
 from fd_bringup.batch import kernel as batch_kernel
-from fd_bringup.scenario import CORNER_NS, Scenario, flatten, load_scenario, nest
+from fd_bringup.registry import MODEL_NODES, node_specs
+from fd_bringup.scenario import Scenario, flatten, load_scenario, nest
 
 __all__ = [
     'BatchError', 'DRIVE_FQNS', 'plant_model_params', 'sensor_params', 'controller_params',
     'road_model', 'load', 'with_overrides', 'simulate', 'batch_rtf', 'bench_batch',
 ]
 
-DRIVE_FQNS = tuple(f'/{c}/drive' for c in CORNER_NS)
+DRIVE_FQNS = tuple(f'/{c}/drive' for c in CORNERS)
 _FAULTS = ('fault.ws_bias', 'fault.ws_noise', 'fault.ws_freeze', 'fault.ws_dropout')
 
 
@@ -239,8 +241,7 @@ def _fault_events(faults: Iterable[Any] | None, n_steps: int, dt: float
 
 
 def _validated(fqn: str, values: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    from fd_bringup.scenario import NODES, node_specs
-    specs = {s.name: s for s in node_specs(NODES[fqn][0])}
+    specs = {s.name: s for s in node_specs(MODEL_NODES[fqn])}
     new = dict(values)
     for name, v in changes.items():
         if name not in specs:
@@ -746,7 +747,7 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         'law': ctrl.params.law, 'exchange_rate': rate, 'controller_rate': vals_ctrl['rate'],
         'duration': n_steps / rate, 'steps': n_steps, 'record_every': record_every,
         'wall_time': wall, 'rtf': (n_steps / rate) / wall if wall > 0 else math.inf,
-        'drives_integrated': [CORNER_NS[j] for j in act_idx], 'supply': supply,
+        'drives_integrated': [CORNERS[j] for j in act_idx], 'supply': supply,
         'friction_enabled': fric, 'ks': ks, 'engine': 'batch',
         'loop': 'compiled' if compiled else 'python',
         'mu': [p.mu for p in dparams],
@@ -854,7 +855,7 @@ def rms_summary(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, float
         if arr is None:
             continue
         arr = np.asarray(arr, dtype=float)
-        for j, c in enumerate(CORNER_NS):
+        for j, c in enumerate(CORNERS):
             col = arr[:, j]
             if np.all(np.isfinite(col[m])):
                 out[f'rms_{key}_{c}'] = r(col, rm)

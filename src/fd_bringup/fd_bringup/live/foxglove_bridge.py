@@ -26,15 +26,12 @@ Parameters (read-only): ``host`` (127.0.0.1; a non-loopback address needs
 
 from __future__ import annotations
 
-import sys
 from typing import Any
 
-import rclpy
 from fd_common.msgtypes import message_class
-from fd_common.schema import FdError, ParameterError
+from fd_common.schema import ParameterError
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -176,31 +173,12 @@ class FoxgloveBridge(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run fd_bringup foxglove_bridge``; SIGINT/SIGTERM stop it."""
-    from fd_common.node import check_discoverable, init_rclpy, make_executor, spin, stop_signals
-    init_rclpy(args)
-    node = None
-    code = 0
-    with stop_signals() as signals:
-        try:
-            node = FoxgloveBridge()
-            check_discoverable()
-            # the EventsExecutor, many events per call (fd_common.node.spin): spin_once
-            # serves one callback per wait and, at the graph's thousands of messages a
-            # second, would cost more than the messages themselves
-            ex = make_executor('events')
-            ex.add_node(node)
-            spin(ex, node, signals=signals)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        except FdError as e:
-            print(f'error: foxglove_bridge: {e}', file=sys.stderr, flush=True)
-            code = 2
-        finally:
-            if node is not None:
-                node.close()
-                node.destroy_node()
-            rclpy.try_shutdown()
-    return code
+    from fd_common.node import run_nodes
+    # the EventsExecutor, many events per call (fd_common.node.spin): spin_once serves one
+    # callback per wait and, at the graph's thousands of messages a second, would cost more
+    # than the messages themselves
+    return run_nodes(lambda out: out.append(FoxgloveBridge()), args, 'foxglove_bridge',
+                     executor='events')
 
 
 if __name__ == '__main__':

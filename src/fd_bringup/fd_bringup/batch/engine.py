@@ -258,6 +258,576 @@ def _as_scenario(scn: Scenario | str) -> Scenario:
     return load_scenario(scn) if isinstance(scn, str) else scn
 
 
+def _check_options(controller: str | None, record_every: int, supply: str) -> str:
+    """The controller option resolved (``None``: compiled where numba is installed)."""
+    if controller is None:
+        controller = 'compiled' if COMPILED else 'python'
+    if controller not in ('compiled', 'python'):
+        raise BatchError(f'controller: {controller!r} is not compiled or python')
+    if record_every < 1:
+        raise BatchError(f'record_every: {record_every!r} must be >= 1')
+    if supply not in ('per_node', 'shared'):
+        raise BatchError(f'supply: {supply!r} is not per_node or shared')
+    return controller
+
+
+class _Run:
+    """The cores of one run, built from the scenario's per-node parameter dicts as the nodes
+    build them, with the fault-event schedule and the controller sample and drive command as
+    the nodes take them. The Python loop's fault events change them (:meth:`apply_events`)."""
+
+    def __init__(self, scn: Scenario, record_every: int,
+                 faults: Iterable[Any] | None, duration: float | None,
+                 all_drives: bool, supply: str) -> None:
+        self.scn = scn
+        self.record_every = record_every
+        self.supply = supply
+        self._rates(duration)
+        self.events = _fault_events(faults, self.n_steps, self.step_ns * 1e-9)
+        self._plant_and_sensor()
+        self._controller_and_drives(all_drives)
+        self.dt_plant = 1.0 / float(self.vals_plant['rate'])
+        self.dt_drive = [1.0 / float(v['rate']) for v in self.vals_drive]
+        self.nan4 = np.full(4, np.nan)
+        self.progress_every = max(1, int(0.5 * self.rate))
+        self.use_ck = False
+        self.ck: tuple[Any, ...] = ()
+        self.k_out = self.ones4 = np.empty(0)
+
+    def _rates(self, duration: float | None) -> None:
+        # exchange rate, step count, the node parameter dicts and the lockstep rate checks
+        scn = self.scn
+        rate = self.rate = float(scn.exchange_rate)
+        self.step_ns = dt_ns(rate)
+        dur = float(scn.duration if duration is None else duration)
+        self.n_steps = int(round(dur * rate))
+        self.vals_plant = dict(scn.nodes['/plant'])
+        self.vals_ctrl = dict(scn.nodes['/controller'])
+        self.vals_road = dict(scn.nodes['/road'])
+        self.vals_drive = [dict(scn.nodes[f]) for f in DRIVE_FQNS]
+        for name, v in (('/plant', self.vals_plant), ('/road', self.vals_road)):
+            if decimation(rate, v['rate'], f'{name} rate') != 1:
+                raise BatchError(f'{name}: rate {v["rate"]} Hz must equal the exchange rate '
+                                 f'{rate} Hz (the lockstep plant needs a sample every step)')
+        decim = self.decim = decimation(rate, self.vals_ctrl['rate'], 'controller rate')
+        for f, v in zip(DRIVE_FQNS, self.vals_drive):
+            if decimation(rate, v['rate'], f'{f} rate') != 1:
+                raise BatchError(f'{f}: rate {v["rate"]} Hz must equal the exchange rate')
+            if decimation(rate, v['command_rate'], f'{f} command_rate') != decim:
+                raise BatchError(f'{f}: command_rate {v["command_rate"]} Hz differs from the '
+                                 f'controller rate {self.vals_ctrl["rate"]} Hz (the lockstep '
+                                 'graph would wait for commands that never come)')
+
+    def _plant_and_sensor(self) -> None:
+        vals_plant = self.vals_plant
+        self.road = road_model(self.vals_road)
+        plant = self.plant = make_plant(vals_plant['model'], plant_model_params(vals_plant))
+        self.sensor = WorkingSpaceSensor(sensor_params(vals_plant), seed=vals_plant['seed'])
+        _apply_sensor_faults(self.sensor, vals_plant)
+        lm = plant.model
+        sl = self.sl = lm.slices
+        self.ws_sl, self.wsr_sl, self.ca_sl = (sl['working_space'], sl['working_space_rate'],
+                                               sl['corner_acc'])
+        self.q_sl, self.qd_sl, self.qdd_sl = sl['q'], sl['q_dot'], sl['q_ddot']
+        self.cu = lm.c[sl['unsprung_disp'], :lm.n_q].copy()     # as PlantNode._velocity_maps
+        self.du = lm.d[sl['unsprung_disp'], :4].copy()
+        ws_decim = self.ws_decim = ws_decimation(vals_plant)
+        if self.decim % ws_decim:
+            raise BatchError(f'/plant: ws_publish_rate {vals_plant["ws_publish_rate"]:g} Hz '
+                             'gives no sample at every controller step')
+        self.ideal_sensor = (not self.sensor.params.enabled and not any(
+            any(vals_plant[f]) for f in _FAULTS) and not any(
+            fqn == '/plant' for evs in self.events.values() for fqn, _ in evs))
+        # record the sensor output as it goes (held between readings, as a bag reader fills
+        # plant/working_space) unless it is simply the true working space of every step
+        self.rec_meas = not self.ideal_sensor or ws_decim > 1
+
+    def _controller_and_drives(self, all_drives: bool) -> None:
+        cp, dp = controller_params(self.vals_ctrl)
+        self.cp = cp
+        self.ctrl = Controller(cp, dp)
+        vals_drive = self.vals_drive
+        dparams = self.dparams = [effective_drive_params(v) for v in vals_drive]
+        fric = self.fric = [bool(v['friction_enabled']) for v in vals_drive]
+        self.rated = [p.rated_current for p in dparams]
+        self.applied = [-r for r in self.rated]     # the drive nodes start in the vent position
+        self.shared: SharedSupplyDrives | None = None
+        drives: list[Drive | None]
+        if self.supply == 'shared':
+            sp = [effective_drive_params(dict(v, supply_mode='per_corner')) for v in vals_drive]
+            self.shared = SharedSupplyDrives(sp)
+            drives = [None] * 4
+            active = [0, 1, 2, 3]
+        else:
+            plant = self.plant
+            if plant.model_name == 'full_car':
+                used = [True] * 4
+            else:
+                used = [j == plant.params.corner for j in range(4)]
+            keep_all = all_drives or bool(self.events) or cp.law in NEEDS_PRESSURE
+            active = [j for j in range(4) if keep_all or (fric[j] and used[j])]
+            drives = [Drive(dparams[j]) if j in active else None for j in range(4)]
+        self.drives, self.active, self.act_idx = drives, active, tuple(active)
+
+    # ---- the step loop's choice
+    def compile_controller(self, controller: str) -> None:
+        """The compiled controller's arrays, if ``controller`` is compiled and supported."""
+        self.use_ck = controller == 'compiled' and ckernel.supported(self.ctrl)
+        if self.use_ck:
+            self.ck = ckernel.arrays(self.ctrl)
+            self.k_out = np.zeros((7, 4))
+            self.ones4 = np.ones(4)
+
+    def loop(self, fast: bool | None) -> str:
+        """``periods`` (compiled loop with the controller inside), ``steps`` (compiled loop,
+        one controller sample per period outside) or ``python`` (the core objects)."""
+        plant, drives = self.plant, self.drives
+        compiled = (fast is not False and self.shared is None and not self.events
+                    and plant.params.integrator != 'rk4' and not plant.unilateral
+                    and all(drives[j] is not None and drives[j].pad.compiled
+                            for j in self.active))
+        if fast and not compiled:
+            raise BatchError('fast: this run needs the Python step loop (runtime fault events, '
+                             "supply='shared', the rk4 integrator, the unilateral tyre, or a "
+                             'seven_parameter / velocity_sign pad)')
+        if not compiled:
+            return 'python'
+        if (self.use_ck and self.ideal_sensor
+                and not needs_state(self.cp.law, self.cp.signal_chain)):
+            return 'periods'
+        return 'steps'
+
+    # ---- the controller sample and the drive command, as the nodes take them
+    def applied_current(self, j: int, i: float) -> float:
+        # as DriveNode._on_command + _exchange
+        rated = self.rated
+        if not math.isfinite(i):
+            i = -rated[j]
+        i = max(-rated[j], min(rated[j], i))
+        return command_current(self.vals_drive[j], self.dparams[j], i)
+
+    def control(self, t: float, x_meas: Any, valid: Any, extras: Any
+                ) -> tuple[list[float], list[float], list[float]]:
+        # one controller sample as the controller node takes it: commanded currents, the
+        # normal-force demand and the currents the drives apply
+        if valid is not None:
+            valid = valid & np.isfinite(x_meas)
+        out = self.ctrl.update(t, x_meas, valid, extras)
+        cur = out.current.tolist()
+        return cur, out.fn_demand.tolist(), [self.applied_current(j, cur[j]) for j in range(4)]
+
+    def _ex(self, values: Any) -> np.ndarray:
+        return self.nan4 if values is None else np.asarray(values, dtype=float)
+
+    def control_compiled(self, t: float, x_meas: Any, valid: Any, extras: Any
+                         ) -> tuple[list[float], list[float], list[float]]:
+        # control through the compiled sample (the same bits)
+        nan4, k_out = self.nan4, self.k_out
+        k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es = self.ck
+        x = np.asarray(x_meas, dtype=float)
+        ok = self.ones4 if valid is None else (valid & np.isfinite(x)).astype(float)
+        if extras is None:
+            ckernel.sample(t, x, ok, nan4, nan4, nan4, nan4, nan4, k_pc, k_cc, k_tp, k_tz,
+                           k_fb, k_fa, k_es, k_out)
+        else:
+            ex = self._ex
+            ckernel.sample(t, x, ok, ex(extras.pressure), ex(extras.body_acc),
+                           ex(extras.body_vel), ex(extras.wheel_vel), ex(extras.ws_rate),
+                           k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, k_out)
+        cur = k_out[0].tolist()
+        return cur, k_out[1].tolist(), [self.applied_current(j, cur[j]) for j in range(4)]
+
+    def extras(self, cpar: Any, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
+               pa: Any) -> ControllerExtras | None:
+        # as the controller node fills them (plant/state of step k, drive_state of k-1)
+        law = cpar.law
+        state = needs_state(law, cpar.signal_chain)
+        if not state and law not in NEEDS_PRESSURE:
+            return None
+        kw: dict[str, Any] = {}
+        if law in NEEDS_PRESSURE:
+            kw['pressure'] = self.nan4.copy() if pa is None else np.array(pa)
+        if state:
+            uv = self.cu @ y[self.qd_sl] + self.du @ held
+            kw['body_acc'] = y[self.ca_sl].copy()
+            kw['body_vel'] = uv + wsr
+            kw['wheel_vel'] = uv
+            kw['ws_rate'] = np.array(wsr)
+        return ControllerExtras(**kw)
+
+    # ---- runtime fault events (Python loop)
+    def apply_events(self, evs: list[tuple[str, dict[str, Any]]], applied: list[float],
+                     cur_cmd: list[float]) -> None:
+        """Apply one step's parameter changes as the nodes apply a runtime ``ros2 param
+        set``; ``applied`` (the drives' currents) is updated in place."""
+        for fqn, changes in evs:
+            if fqn == '/plant':
+                self.vals_plant = vals_plant = _validated(fqn, self.vals_plant, changes)
+                if any(n.startswith('sensor.') for n in changes):
+                    self.sensor = WorkingSpaceSensor(sensor_params(vals_plant),
+                                                     seed=vals_plant['seed'])
+                _apply_sensor_faults(self.sensor, vals_plant)
+                if any(n.startswith(vals_plant['model'] + '.') for n in changes):
+                    raise BatchError('faults: runtime changes of the plant model are not '
+                                     'supported by the batch engine')
+            elif fqn == '/controller':
+                self.vals_ctrl = _validated(fqn, self.vals_ctrl, changes)
+                cp, dp = controller_params(self.vals_ctrl)
+                self.cp = cp
+                if any(n.startswith('drive.') for n in changes):
+                    old = self.ctrl
+                    self.ctrl = Controller(cp, dp)
+                    self.ctrl._est = old._est   # as the controller node: bumpless
+                else:
+                    self.ctrl.set_params(cp)
+            elif fqn == '/road':
+                self.vals_road = _validated(fqn, self.vals_road, changes)
+                self.road = road_model(self.vals_road)
+            else:
+                j = DRIVE_FQNS.index(fqn)
+                self.vals_drive[j] = _validated(fqn, self.vals_drive[j], changes)
+                new = effective_drive_params(self.vals_drive[j])
+                if new != self.dparams[j]:
+                    self.dparams[j] = new
+                    self.rated[j] = new.rated_current
+                    if self.drives[j] is not None:
+                        self.drives[j].set_params(new)
+                    elif self.shared is not None:
+                        raise BatchError('faults: drive parameter changes are not '
+                                         'supported with supply=shared')
+                applied[j] = self.applied_current(j, cur_cmd[j])
+
+
+class _Record:
+    """Recording buffers; row ``i`` is exchange step ``k = i * record_every``."""
+
+    def __init__(self, n_steps: int, record_every: int, ny: int) -> None:
+        n_rec = self.n = (n_steps + record_every - 1) // record_every
+        self.y = np.empty((n_rec, ny))           # plant output vector
+        self.held = np.empty((n_rec, 4))         # road rate of step k-1
+        sig = self.signals = {key: np.full((n_rec, 4), np.nan) for key in (
+            'road', 'road_rate', 'friction_force', 'normal_force', 'current', 'fn_demand',
+            'actuator_pressure', 'supply_pressure', 'hydraulic_power',
+            'working_space_measured')}
+        self.road, self.road_rate = sig['road'], sig['road_rate']
+        self.fd, self.fn, self.cur = sig['friction_force'], sig['normal_force'], sig['current']
+        self.dem, self.pa = sig['fn_demand'], sig['actuator_pressure']
+        self.ps, self.pw = sig['supply_pressure'], sig['hydraulic_power']
+        self.meas = sig['working_space_measured']
+
+    def finish(self, run: _Run) -> None:
+        """Fill what the loops leave: zero force from ignored drives, the ideal sensor."""
+        for j in range(4):
+            if j not in run.act_idx and run.shared is None:
+                self.fd[:, j] = 0.0   # the plant saw no force from a drive it ignores / disabled
+        if not run.rec_meas:
+            self.meas[:] = self.y[:, run.ws_sl]
+
+
+# ------------------------------------------------------------------------------ step loops
+class _Compiled:
+    """State of the compiled step loop (:mod:`fd_bringup.batch.kernel`): the plant's kernel
+    buffers, the drives' kernel arrays and pad histories, the held commands, the road block."""
+
+    def __init__(self, run: _Run) -> None:
+        drives, active, decim = run.drives, run.active, run.decim
+        self.f_pl, self.cd_pl, self.v_pl, self.tmp_pl, self.sub_pl = \
+            run.plant.kernel_buffers(run.dt_plant)
+        self.y = np.empty(self.cd_pl.shape[0])
+        self.ws0, self.wsr0 = run.ws_sl.start, run.wsr_sl.start
+        st = self.st = np.zeros((4, dkernel.N_STATE))
+        kc = self.kc = np.zeros((4, len(dkernel.constants(run.dparams[0]))))
+        sp = self.sp = np.zeros((4, 4))
+        fp = self.fp = np.zeros((4, dkernel.N_FRICTION))
+        kz, h_sub, tau, qp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+        self.kz, self.h_sub, self.tau, self.qp = kz, h_sub, tau, qp
+        nsub = self.nsub = np.ones(4, dtype=np.int64)
+        cap = max([drives[j].pad.history_buffers()[0].shape[0] for j in active] + [2])
+        ht = self.ht = np.zeros((4, cap))
+        hv = self.hv = np.zeros((4, cap))
+        hidx = self.hidx = np.zeros((4, 2), dtype=np.int64)
+        for j in active:
+            d = drives[j]
+            st[j], kc[j] = d.kernel_arrays()
+            b_t, b_v, b_i, fp[j] = d.pad.history_buffers()
+            ht[j, :b_t.shape[0]], hv[j, :b_v.shape[0]], hidx[j] = b_t, b_v, b_i
+            nsub[j], h_sub[j] = Drive.substep_count(d.p, run.dt_drive[j])
+            sp[j] = d.spool_coefficients(h_sub[j])
+            kz[j], tau[j], qp[j] = d.p.kz, d.p.tau_l, d.p.pump_flow
+        self.act = np.array(run.act_idx, dtype=np.int64)
+        self.fric_v = np.array([1.0 if run.fric[j] else 0.0 for j in range(4)])
+        self.cur_a = np.array(run.applied, dtype=float)
+        self.dem_a = np.zeros(4)
+        self.held = np.zeros(4)
+        self.fd_buf = np.zeros(4)
+        self.ws_steps = np.empty((decim, 4))
+        self.all_four = len(active) == 4
+        self.block = decim * max(1, 4096 // decim)
+        self.road_k0 = self.road_end = 0
+        self.z_blk = self.zd_blk = np.empty((0, 4))
+
+    def road_block(self, run: _Run, k: int) -> None:
+        """Sample the road of the next block of steps from step ``k`` at once."""
+        self.road_k0, self.road_end = k, min(run.n_steps, k + self.block)
+        self.z_blk, self.zd_blk = run.road.sample_each(
+            (np.arange(self.road_k0, self.road_end, dtype=np.int64) * run.step_ns) * 1e-9)
+
+    def grow_history(self) -> None:
+        """A pad history is full: grow them all."""
+        wide = 2 * self.ht.shape[1] + int(self.nsub.max())
+        self.ht = np.hstack((self.ht, np.zeros((4, wide - self.ht.shape[1]))))
+        self.hv = np.hstack((self.hv, np.zeros((4, wide - self.hv.shape[1]))))
+
+
+def _report(progress: Callable[[float], None] | None, run: _Run, k0: int, k1: int) -> None:
+    # progress of the exchange steps k0 .. k1-1 (about every 0.5 s of simulated time)
+    if progress is not None:
+        for kk in range(k0, k1):
+            if kk % run.progress_every == 0:
+                progress(kk / run.n_steps)
+
+
+def _loop_periods(run: _Run, rec: _Record, s: _Compiled,
+                  progress: Callable[[float], None] | None) -> None:
+    """Compiled loop with the controller: one call of :func:`batch_kernel.run_periods` per
+    road block (per progress report), many controller periods each."""
+    n_steps = run.n_steps
+    x_last = np.zeros(4)
+    stuck = np.array([1.0 if run.vals_drive[j].get('fault.stuck', False) else 0.0
+                      for j in range(4)])
+    stuck_i = np.array([command_current(run.vals_drive[j], run.dparams[j], 0.0)
+                        for j in range(4)])
+    rated_a = np.array(run.rated, dtype=float)
+    press = np.zeros(4)
+    r_meas_k = rec.meas if run.rec_meas else np.zeros((1, 4))
+    k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es = run.ck
+    k = 0
+    while k < n_steps:
+        if k >= s.road_end:
+            s.road_block(run, k)
+        k_start = k
+        k_end = s.road_end
+        if progress is not None:
+            k_end = min(k_end, (k // run.progress_every + 1) * run.progress_every)
+        k = batch_kernel.run_periods(
+            k, k_end, run.record_every, run.step_ns, run.decim, run.ws_decim, s.all_four,
+            s.f_pl, s.cd_pl, s.v_pl, s.tmp_pl, s.y, s.sub_pl, s.wsr0, s.ws0,
+            s.z_blk, s.zd_blk, s.road_k0, s.act, s.fric_v, s.st, s.kc, s.sp, s.kz, s.nsub,
+            s.h_sub, s.tau, s.ht, s.hv, s.hidx, s.fp, s.cur_a, s.dem_a, s.held, s.fd_buf,
+            rated_a, stuck, stuck_i, x_last, run.rec_meas, run.ones4, run.nan4,
+            k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, run.k_out,
+            rec.y, rec.road, rec.road_rate, rec.held, rec.cur, rec.dem, rec.fd, rec.fn,
+            rec.pa, rec.ps, rec.pw, r_meas_k, s.qp, press)
+        if k < k_end:
+            s.grow_history()
+        for _ in range(k - k_start):              # the plant's clock
+            run.plant.time += run.dt_plant
+        _report(progress, run, k_start, k)
+
+
+def _loop_steps(run: _Run, rec: _Record, s: _Compiled,
+                progress: Callable[[float], None] | None) -> None:
+    """Compiled loop: one call of :func:`batch_kernel.run_steps` per controller period, after
+    the sensor, the extras and one controller sample in Python (compiled or not)."""
+    control = run.control_compiled if run.use_ck else run.control
+    plant, sensor, ideal_sensor, rec_meas = run.plant, run.sensor, run.ideal_sensor, run.rec_meas
+    n_steps, decim, ws_decim, record_every = run.n_steps, run.decim, run.ws_decim, run.record_every
+    dt_plant, y, ws_steps, r_meas = run.dt_plant, s.y, s.ws_steps, rec.meas
+    k = 0
+    while k < n_steps:
+        if k >= s.road_end:
+            s.road_block(run, k)
+        k0, k1 = k, min(k + decim, n_steps)
+        pkernel.matvec(s.cd_pl, s.v_pl, y)        # plant outputs of step k0
+        ws = y[run.ws_sl]
+        if k0 % ws_decim == 0:                    # always: ws_decim divides decim
+            if ideal_sensor:
+                x_meas, valid = ws.copy(), None
+            else:
+                x_meas, valid = sensor.measure(plant.time, ws)
+        if rec_meas and k0 % record_every == 0:
+            r_meas[k0 // record_every] = x_meas
+        x_last = x_meas
+        if k0 % decim == 0:
+            t = k0 * run.step_ns * 1e-9
+            extras = run.extras(run.ctrl.params, y, y[run.wsr_sl], s.held,
+                                None if k0 == 0 or not s.all_four else s.st[:, 1])
+            _, fn_dem, applied = control(t, x_meas, valid, extras)
+            s.cur_a[:] = applied
+            s.dem_a[:] = fn_dem
+        while k < k1:
+            k = batch_kernel.run_steps(
+                k, k1, record_every, s.f_pl, s.cd_pl, s.v_pl, s.tmp_pl, y, s.sub_pl, s.wsr0,
+                s.z_blk, s.zd_blk, s.road_k0, s.act, s.fric_v, s.st, s.kc, s.sp, s.kz,
+                s.nsub, s.h_sub, s.tau, s.ht, s.hv, s.hidx, s.fp, s.cur_a, s.dem_a, s.held,
+                s.fd_buf, rec.y, rec.road, rec.road_rate, rec.held, rec.cur, rec.dem, rec.fd,
+                rec.fn, rec.pa, rec.ps, rec.pw, s.qp, ws_steps, s.ws0)
+            if k < k1:
+                s.grow_history()
+        for m in range(1, k1 - k0):               # the plant's clock, and the sensor
+            plant.time += dt_plant
+            if (k0 + m) % ws_decim == 0:          # read when the plant node publishes
+                if ideal_sensor:
+                    x_last = ws_steps[m].copy()
+                else:
+                    x_last, _ = sensor.measure(plant.time, ws_steps[m])
+            if rec_meas and (k0 + m) % record_every == 0:
+                r_meas[(k0 + m) // record_every] = x_last
+        plant.time += dt_plant
+        _report(progress, run, k0, k1)
+
+
+def _loop_python(run: _Run, rec: _Record, progress: Callable[[float], None] | None) -> None:
+    """Python loop: the cores stepped one exchange step at a time, as the nodes step them
+    (the runtime fault events applied before their step)."""
+    plant, drives, shared, fric, events = run.plant, run.drives, run.shared, run.fric, run.events
+    ws_sl, wsr_sl, act_idx = run.ws_sl, run.wsr_sl, run.act_idx
+    n_steps, step_ns, decim, ws_decim = run.n_steps, run.step_ns, run.decim, run.ws_decim
+    record_every, ideal_sensor, rec_meas = run.record_every, run.ideal_sensor, run.rec_meas
+    dt_plant, dt_drive, progress_every = run.dt_plant, run.dt_drive, run.progress_every
+    rec_y, rec_held, r_road, r_road_rate = rec.y, rec.held, rec.road, rec.road_rate
+    r_fd, r_fn, r_cur, r_dem = rec.fd, rec.fn, rec.cur, rec.dem
+    r_pa, r_ps, r_pw, r_meas = rec.pa, rec.ps, rec.pw, rec.meas
+    out_vec = plant.output_vector
+    pstep = plant.step
+    sample = run.road.sample
+    sensor = run.sensor
+    fd_arr = np.zeros(4)
+    road_dot_prev = np.zeros(4)
+    applied = run.applied
+    cur_cmd = [0.0] * 4
+    fn_dem = [0.0] * 4
+    fd = [0.0] * 4
+    fn = [0.0] * 4
+    pa_prev = None
+    outs = [d.output if d is not None else None for d in drives]
+    advs = [d.advance if d is not None else None for d in drives]
+    i_rec = 0
+    for k in range(n_steps):
+        if k in events:
+            run.apply_events(events[k], applied, cur_cmd)
+            sample, sensor = run.road.sample, run.sensor
+        t = k * step_ns * 1e-9
+        z0, zd = sample(t)
+        y = out_vec()
+        ws = y[ws_sl]
+        wsr = y[wsr_sl]
+        if k % ws_decim == 0:       # the sensor is read when the plant node publishes
+            if ideal_sensor:
+                x_meas = ws.copy()
+                valid = None
+            else:
+                x_meas, valid = sensor.measure(plant.time, ws)
+        wsl = ws.tolist()
+        wsrl = wsr.tolist()
+        if k % decim == 0:
+            extras = run.extras(run.ctrl.params, y, wsr, road_dot_prev, pa_prev)
+            cur_cmd, fn_dem, applied = run.control(t, x_meas, valid, extras)
+        if shared is not None:
+            f_l, n_l = shared.output(wsl, wsrl)
+            for j in range(4):
+                fd[j] = f_l[j] if fric[j] else 0.0
+                fn[j] = n_l[j]
+            shared.advance(applied, wsrl, dt_drive[0])
+            pa_prev = [v.pa for v in shared.valves]
+        else:
+            for j in act_idx:
+                f_j, fn[j] = outs[j](wsl[j], wsrl[j])
+                fd[j] = f_j if fric[j] else 0.0
+                advs[j](applied[j], wsrl[j], dt_drive[j])
+            if drives[0] is not None and drives[1] is not None and \
+                    drives[2] is not None and drives[3] is not None:
+                pa_prev = [drives[0].pa, drives[1].pa, drives[2].pa, drives[3].pa]
+        if k % record_every == 0:
+            rec_y[i_rec] = y
+            r_road[i_rec] = z0
+            r_road_rate[i_rec] = zd
+            rec_held[i_rec] = road_dot_prev
+            r_cur[i_rec] = applied
+            r_dem[i_rec] = fn_dem
+            if rec_meas:
+                r_meas[i_rec] = x_meas
+            if shared is not None:
+                r_fd[i_rec] = fd
+                r_fn[i_rec] = fn
+                pw = shared.sp.pump_flow * shared.ps / 4.0
+                for j in range(4):
+                    r_pa[i_rec, j] = shared.valves[j].pa
+                    r_ps[i_rec, j] = shared.ps
+                    r_pw[i_rec, j] = pw
+            else:
+                for j in act_idx:
+                    d = drives[j]
+                    r_fd[i_rec, j] = fd[j]
+                    r_fn[i_rec, j] = fn[j]
+                    r_pa[i_rec, j] = d.pa
+                    r_ps[i_rec, j] = d.ps
+                    r_pw[i_rec, j] = d.p.pump_flow * d.ps
+            i_rec += 1
+        fd_arr[0], fd_arr[1], fd_arr[2], fd_arr[3] = fd
+        pstep(z0, zd, fd_arr, dt_plant)
+        road_dot_prev = zd
+        if progress is not None and k % progress_every == 0:
+            progress(k / n_steps)
+
+
+# ------------------------------------------------------------------------------ run dict
+def _run_dict(run: _Run, rec: _Record, loop: str, wall: float) -> dict[str, Any]:
+    """The run dict (module docstring) from the recording and the cores after the run."""
+    sl, ws_sl, wsr_sl, rec_y = run.sl, run.ws_sl, run.wsr_sl, rec.y
+    steps = np.arange(rec.n, dtype=np.int64) * run.record_every
+    # road rate the plant held when it published step k: that of step k-1 (0 at k = 0)
+    uv = rec_y[:, run.qd_sl] @ run.cu.T + rec.held @ run.du.T
+    out: dict[str, Any] = {
+        't': steps * (run.step_ns * 1e-9),
+        'step': steps,
+        'pitch_acc': rec_y[:, sl['pitch_acc'].start].copy(),
+        'roll_acc': rec_y[:, sl['roll_acc'].start].copy(),
+        'unsprung_vel': uv,
+        'corner_vel': uv + rec_y[:, wsr_sl],
+        'cg_acc': rec_y[:, sl['cg_acc'].start].copy(),
+        'cg_disp': rec_y[:, sl['cg_disp'].start].copy(),
+        'pitch': rec_y[:, sl['pitch'].start].copy(),
+        'roll': rec_y[:, sl['roll'].start].copy(),
+        'working_space': rec_y[:, ws_sl].copy(),
+        'working_space_rate': rec_y[:, wsr_sl].copy(),
+        'corner_acc': rec_y[:, run.ca_sl].copy(),
+        'unsprung_disp': rec_y[:, sl['unsprung_disp']].copy(),
+        'tyre_force': rec_y[:, sl['tyre_force']].copy(),
+        'q': rec_y[:, run.q_sl].copy(),
+        'q_ddot': rec_y[:, run.qdd_sl].copy(),
+    }
+    out.update(rec.signals)
+    out['meta'] = _meta(run, loop, wall)
+    return out
+
+
+def _meta(run: _Run, loop: str, wall: float) -> dict[str, Any]:
+    plant, ctrl, scn, rate, n_steps = run.plant, run.ctrl, run.scn, run.rate, run.n_steps
+    ks: Any
+    if plant.model_name == 'full_car':
+        ks = list(ctrl.params.k_corner)
+    else:
+        ks = float(ctrl.params.ks)
+    return {
+        'scenario': scn.name, 'variant': scn.variant, 'model': plant.model_name,
+        'law': ctrl.params.law, 'exchange_rate': rate,
+        'controller_rate': run.vals_ctrl['rate'],
+        'duration': n_steps / rate, 'steps': n_steps, 'record_every': run.record_every,
+        'wall_time': wall, 'rtf': (n_steps / rate) / wall if wall > 0 else math.inf,
+        'drives_integrated': [CORNERS[j] for j in run.act_idx], 'supply': run.supply,
+        'friction_enabled': run.fric, 'ks': ks, 'engine': 'batch',
+        'loop': 'python' if loop == 'python' else 'compiled',
+        'mu': [p.mu for p in run.dparams],
+        # static tyre loads [N] (None: no tyre) for the lift-off count of the metrics
+        'static_tyre_load': [float(w) if math.isfinite(w) else None
+                             for w in plant.static_tyre_load],
+        'tyre_model': str(getattr(plant.params, 'tyre_model', 'linear')),
+        'liftoff_steps': plant.liftoff_steps.tolist(),
+    }
+
+
+# ------------------------------------------------------------------------------ simulate
 def simulate(scn: Scenario | str, *, record_every: int = 1,
              faults: Iterable[tuple[float, str, Mapping[str, Any]]] | None = None,
              duration: float | None = None, all_drives: bool = False,
@@ -307,457 +877,23 @@ def simulate(scn: Scenario | str, *, record_every: int = 1,
         The run dict (module docstring).
     """
     scn = _as_scenario(scn)
-    if controller is None:
-        controller = 'compiled' if COMPILED else 'python'
-    if controller not in ('compiled', 'python'):
-        raise BatchError(f'controller: {controller!r} is not compiled or python')
-    if record_every < 1:
-        raise BatchError(f'record_every: {record_every!r} must be >= 1')
-    if supply not in ('per_node', 'shared'):
-        raise BatchError(f'supply: {supply!r} is not per_node or shared')
-    rate = float(scn.exchange_rate)
-    step_ns = dt_ns(rate)
-    dur = float(scn.duration if duration is None else duration)
-    n_steps = int(round(dur * rate))
-    vals_plant = dict(scn.nodes['/plant'])
-    vals_ctrl = dict(scn.nodes['/controller'])
-    vals_road = dict(scn.nodes['/road'])
-    vals_drive = [dict(scn.nodes[f]) for f in DRIVE_FQNS]
-    for name, v in (('/plant', vals_plant), ('/road', vals_road)):
-        if decimation(rate, v['rate'], f'{name} rate') != 1:
-            raise BatchError(f'{name}: rate {v["rate"]} Hz must equal the exchange rate '
-                             f'{rate} Hz (the lockstep plant needs a sample every step)')
-    decim = decimation(rate, vals_ctrl['rate'], 'controller rate')
-    for f, v in zip(DRIVE_FQNS, vals_drive):
-        if decimation(rate, v['rate'], f'{f} rate') != 1:
-            raise BatchError(f'{f}: rate {v["rate"]} Hz must equal the exchange rate')
-        if decimation(rate, v['command_rate'], f'{f} command_rate') != decim:
-            raise BatchError(f'{f}: command_rate {v["command_rate"]} Hz differs from the '
-                             f'controller rate {vals_ctrl["rate"]} Hz (the lockstep graph '
-                             'would wait for commands that never come)')
-    events = _fault_events(faults, n_steps, step_ns * 1e-9)
-
-    # --- cores, built as the nodes build them ------------------------------------------
-    road = road_model(vals_road)
-    plant = make_plant(vals_plant['model'], plant_model_params(vals_plant))
-    sensor = WorkingSpaceSensor(sensor_params(vals_plant), seed=vals_plant['seed'])
-    _apply_sensor_faults(sensor, vals_plant)
-    lm = plant.model
-    sl = lm.slices
-    ws_sl, wsr_sl, ca_sl = sl['working_space'], sl['working_space_rate'], sl['corner_acc']
-    q_sl, qd_sl, qdd_sl = sl['q'], sl['q_dot'], sl['q_ddot']
-    cu = lm.c[sl['unsprung_disp'], :lm.n_q].copy()     # as PlantNode._velocity_maps
-    du = lm.d[sl['unsprung_disp'], :4].copy()
-    ws_decim = ws_decimation(vals_plant)
-    if decim % ws_decim:
-        raise BatchError(f'/plant: ws_publish_rate {vals_plant["ws_publish_rate"]:g} Hz gives '
-                         'no sample at every controller step')
-    ideal_sensor = (not sensor.params.enabled and not any(
-        any(vals_plant[f]) for f in _FAULTS) and not any(
-        fqn == '/plant' for evs in events.values() for fqn, _ in evs))
-    # record the sensor output as it goes (held between readings, as a bag reader fills
-    # plant/working_space) unless it is simply the true working space of every step
-    rec_meas = not ideal_sensor or ws_decim > 1
-    cp, dp = controller_params(vals_ctrl)
-    ctrl = Controller(cp, dp)
-    dparams = [effective_drive_params(v) for v in vals_drive]
-    fric = [bool(v['friction_enabled']) for v in vals_drive]
-    rated = [p.rated_current for p in dparams]
-    applied = [-r for r in rated]     # the drive nodes start in the vent position
-    shared = None
-    if supply == 'shared':
-        sp = [effective_drive_params(dict(v, supply_mode='per_corner')) for v in vals_drive]
-        shared = SharedSupplyDrives(sp)
-        drives: list[Drive | None] = [None] * 4
-        active = [0, 1, 2, 3]
-    else:
-        if plant.model_name == 'full_car':
-            used = [True] * 4
-        else:
-            used = [j == plant.params.corner for j in range(4)]
-        keep_all = all_drives or bool(events) or cp.law in NEEDS_PRESSURE
-        active = [j for j in range(4) if keep_all or (fric[j] and used[j])]
-        drives = [Drive(dparams[j]) if j in active else None for j in range(4)]
-
-    # --- recording buffers -------------------------------------------------------------
-    n_rec = (n_steps + record_every - 1) // record_every
-    ny = lm.c.shape[0]
-    rec_y = np.empty((n_rec, ny))
-    rec_held = np.empty((n_rec, 4))
-    rec = {key: np.full((n_rec, 4), np.nan) for key in (
-        'road', 'road_rate', 'friction_force', 'normal_force', 'current', 'fn_demand',
-        'actuator_pressure', 'supply_pressure', 'hydraulic_power', 'working_space_measured')}
-    r_road, r_road_rate = rec['road'], rec['road_rate']
-    r_fd, r_fn, r_cur = rec['friction_force'], rec['normal_force'], rec['current']
-    r_dem, r_pa, r_ps = rec['fn_demand'], rec['actuator_pressure'], rec['supply_pressure']
-    r_pw, r_meas = rec['hydraulic_power'], rec['working_space_measured']
-
-    # --- loop --------------------------------------------------------------------------
-    dt_plant = 1.0 / float(vals_plant['rate'])
-    dt_drive = [1.0 / float(v['rate']) for v in vals_drive]
-    out_vec = plant.output_vector
-    pstep = plant.step
-    sample = road.sample
-    fd_arr = np.zeros(4)
-    road_dot_prev = np.zeros(4)
-    cur_cmd = [0.0] * 4
-    fn_dem = [0.0] * 4
-    fd = [0.0] * 4
-    fn = [0.0] * 4
-    nan4 = np.full(4, np.nan)
-    pa_prev = None
-    outs = [d.output if d is not None else None for d in drives]
-    advs = [d.advance if d is not None else None for d in drives]
-    act_idx = tuple(active)
-    progress_every = max(1, int(0.5 * rate))
+    controller = _check_options(controller, record_every, supply)
+    run = _Run(scn, record_every, faults, duration, all_drives, supply)
+    rec = _Record(run.n_steps, record_every, run.plant.model.c.shape[0])
     t_wall = time.perf_counter()
-    i_rec = 0
-
-    def _applied(j: int, i: float) -> float:
-        # as DriveNode._on_command + _exchange
-        if not math.isfinite(i):
-            i = -rated[j]
-        i = max(-rated[j], min(rated[j], i))
-        return command_current(vals_drive[j], dparams[j], i)
-
-    def _control(t: float, x_meas: Any, valid: Any, extras: Any
-                 ) -> tuple[list[float], list[float], list[float]]:
-        # one controller sample as the controller node takes it: commanded currents, the
-        # normal-force demand and the currents the drives apply
-        if valid is not None:
-            valid = valid & np.isfinite(x_meas)
-        out = ctrl.update(t, x_meas, valid, extras)
-        cur = out.current.tolist()
-        return cur, out.fn_demand.tolist(), [_applied(j, cur[j]) for j in range(4)]
-
-    def _extras(cpar: Any, y: np.ndarray, wsr: np.ndarray, held: np.ndarray,
-                pa: Any) -> ControllerExtras | None:
-        # as the controller node fills them (plant/state of step k, drive_state of k-1)
-        law = cpar.law
-        state = needs_state(law, cpar.signal_chain)
-        if not state and law not in NEEDS_PRESSURE:
-            return None
-        kw: dict[str, Any] = {}
-        if law in NEEDS_PRESSURE:
-            kw['pressure'] = nan4.copy() if pa is None else np.array(pa)
-        if state:
-            uv = cu @ y[qd_sl] + du @ held
-            kw['body_acc'] = y[ca_sl].copy()
-            kw['body_vel'] = uv + wsr
-            kw['wheel_vel'] = uv
-            kw['ws_rate'] = np.array(wsr)
-        return ControllerExtras(**kw)
-
-    use_ck = controller == 'compiled' and ckernel.supported(ctrl)
-    if use_ck:
-        k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es = ckernel.arrays(ctrl)
-        k_out = np.zeros((7, 4))
-        ones4 = np.ones(4)
-
-    def _ex(values: Any) -> np.ndarray:
-        return nan4 if values is None else np.asarray(values, dtype=float)
-
-    def _control_k(t: float, x_meas: Any, valid: Any, extras: Any
-                   ) -> tuple[list[float], list[float], list[float]]:
-        # _control through the compiled sample (the same bits)
-        x = np.asarray(x_meas, dtype=float)
-        ok = ones4 if valid is None else (valid & np.isfinite(x)).astype(float)
-        if extras is None:
-            ckernel.sample(t, x, ok, nan4, nan4, nan4, nan4, nan4, k_pc, k_cc, k_tp, k_tz,
-                           k_fb, k_fa, k_es, k_out)
+    run.compile_controller(controller)
+    loop = run.loop(fast)
+    if loop == 'python':
+        _loop_python(run, rec, progress)
+    else:
+        state = _Compiled(run)
+        if loop == 'periods':
+            _loop_periods(run, rec, state, progress)
         else:
-            ckernel.sample(t, x, ok, _ex(extras.pressure), _ex(extras.body_acc),
-                           _ex(extras.body_vel), _ex(extras.wheel_vel), _ex(extras.ws_rate),
-                           k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, k_out)
-        cur = k_out[0].tolist()
-        return cur, k_out[1].tolist(), [_applied(j, cur[j]) for j in range(4)]
-
-    compiled = (fast is not False and shared is None and not events
-                and plant.params.integrator != 'rk4' and not plant.unilateral
-                and all(drives[j] is not None and drives[j].pad.compiled for j in active))
-    if fast and not compiled:
-        raise BatchError('fast: this run needs the Python step loop (runtime fault events, '
-                         "supply='shared', the rk4 integrator, the unilateral tyre, or a "
-                         'seven_parameter / velocity_sign pad)')
-    periods = (compiled and use_ck and ideal_sensor
-               and not needs_state(cp.law, cp.signal_chain))
-    if compiled:
-        f_pl, cd_pl, v_pl, tmp_pl, sub_pl = plant.kernel_buffers(dt_plant)
-        y = np.empty(cd_pl.shape[0])
-        ws0, wsr0 = ws_sl.start, wsr_sl.start
-        st = np.zeros((4, dkernel.N_STATE))
-        kc = np.zeros((4, len(dkernel.constants(dparams[0]))))
-        sp = np.zeros((4, 4))
-        fp = np.zeros((4, dkernel.N_FRICTION))
-        kz, h_sub, tau, qp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-        nsub = np.ones(4, dtype=np.int64)
-        cap = max([drives[j].pad.history_buffers()[0].shape[0] for j in active] + [2])
-        ht, hv = np.zeros((4, cap)), np.zeros((4, cap))
-        hidx = np.zeros((4, 2), dtype=np.int64)
-        for j in active:
-            d = drives[j]
-            st[j], kc[j] = d.kernel_arrays()
-            b_t, b_v, b_i, fp[j] = d.pad.history_buffers()
-            ht[j, :b_t.shape[0]], hv[j, :b_v.shape[0]], hidx[j] = b_t, b_v, b_i
-            nsub[j], h_sub[j] = Drive.substep_count(d.p, dt_drive[j])
-            sp[j] = d.spool_coefficients(h_sub[j])
-            kz[j], tau[j], qp[j] = d.p.kz, d.p.tau_l, d.p.pump_flow
-        act = np.array(act_idx, dtype=np.int64)
-        fric_v = np.array([1.0 if fric[j] else 0.0 for j in range(4)])
-        cur_a = np.array(applied, dtype=float)
-        dem_a = np.zeros(4)
-        held = np.zeros(4)
-        fd_buf = np.zeros(4)
-        ws_steps = np.empty((decim, 4))
-        all_four = len(active) == 4
-        block = decim * max(1, 4096 // decim)
-        road_k0 = road_end = 0
-        z_blk = zd_blk = np.empty((0, 4))
-        k = 0
-    if periods:
-        # ---- compiled loop with the controller: one call of batch_kernel.run_periods per
-        # road block (per progress report), many controller periods each ----------------
-        x_last = np.zeros(4)
-        stuck = np.array([1.0 if vals_drive[j].get('fault.stuck', False) else 0.0
-                          for j in range(4)])
-        stuck_i = np.array([command_current(vals_drive[j], dparams[j], 0.0)
-                            for j in range(4)])
-        rated_a = np.array(rated, dtype=float)
-        press = np.zeros(4)
-        r_meas_k = r_meas if rec_meas else np.zeros((1, 4))
-        while k < n_steps:
-            if k >= road_end:
-                road_k0, road_end = k, min(n_steps, k + block)
-                z_blk, zd_blk = road.sample_each(
-                    (np.arange(road_k0, road_end, dtype=np.int64) * step_ns) * 1e-9)
-            k_start = k
-            k_end = road_end
-            if progress is not None:
-                k_end = min(k_end, (k // progress_every + 1) * progress_every)
-            k = batch_kernel.run_periods(
-                k, k_end, record_every, step_ns, decim, ws_decim, all_four,
-                f_pl, cd_pl, v_pl, tmp_pl, y, sub_pl, wsr0, ws0,
-                z_blk, zd_blk, road_k0, act, fric_v, st, kc, sp, kz, nsub, h_sub, tau,
-                ht, hv, hidx, fp, cur_a, dem_a, held, fd_buf, rated_a, stuck, stuck_i,
-                x_last, rec_meas, ones4, nan4,
-                k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, k_out,
-                rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
-                r_ps, r_pw, r_meas_k, qp, press)
-            if k < k_end:                             # a pad history is full: grow them all
-                wide = 2 * ht.shape[1] + int(nsub.max())
-                ht = np.hstack((ht, np.zeros((4, wide - ht.shape[1]))))
-                hv = np.hstack((hv, np.zeros((4, wide - hv.shape[1]))))
-            for _ in range(k - k_start):              # the plant's clock
-                plant.time += dt_plant
-            if progress is not None:
-                for kk in range(k_start, k):
-                    if kk % progress_every == 0:
-                        progress(kk / n_steps)
-    elif compiled:
-        # ---- compiled loop: one call of batch_kernel.run_steps per controller period ----
-        control = _control_k if use_ck else _control
-        while k < n_steps:
-            if k >= road_end:
-                road_k0, road_end = k, min(n_steps, k + block)
-                z_blk, zd_blk = road.sample_each(
-                    (np.arange(road_k0, road_end, dtype=np.int64) * step_ns) * 1e-9)
-            k0, k1 = k, min(k + decim, n_steps)
-            pkernel.matvec(cd_pl, v_pl, y)            # plant outputs of step k0
-            ws = y[ws_sl]
-            if k0 % ws_decim == 0:                    # always: ws_decim divides decim
-                if ideal_sensor:
-                    x_meas, valid = ws.copy(), None
-                else:
-                    x_meas, valid = sensor.measure(plant.time, ws)
-            if rec_meas and k0 % record_every == 0:
-                r_meas[k0 // record_every] = x_meas
-            x_last = x_meas
-            if k0 % decim == 0:
-                t = k0 * step_ns * 1e-9
-                extras = _extras(ctrl.params, y, y[wsr_sl], held,
-                                 None if k0 == 0 or not all_four else st[:, 1])
-                cur_cmd, fn_dem, applied = control(t, x_meas, valid, extras)
-                cur_a[:] = applied
-                dem_a[:] = fn_dem
-            while k < k1:
-                k = batch_kernel.run_steps(
-                    k, k1, record_every, f_pl, cd_pl, v_pl, tmp_pl, y, sub_pl, wsr0,
-                    z_blk, zd_blk, road_k0, act, fric_v, st, kc, sp, kz, nsub, h_sub, tau,
-                    ht, hv, hidx, fp, cur_a, dem_a, held, fd_buf,
-                    rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
-                    r_ps, r_pw, qp, ws_steps, ws0)
-                if k < k1:                            # a pad history is full: grow them all
-                    wide = 2 * ht.shape[1] + int(nsub.max())
-                    ht = np.hstack((ht, np.zeros((4, wide - ht.shape[1]))))
-                    hv = np.hstack((hv, np.zeros((4, wide - hv.shape[1]))))
-            for m in range(1, k1 - k0):               # the plant's clock, and the sensor
-                plant.time += dt_plant
-                if (k0 + m) % ws_decim == 0:          # read when the plant node publishes
-                    if ideal_sensor:
-                        x_last = ws_steps[m].copy()
-                    else:
-                        x_last, _ = sensor.measure(plant.time, ws_steps[m])
-                if rec_meas and (k0 + m) % record_every == 0:
-                    r_meas[(k0 + m) // record_every] = x_last
-            plant.time += dt_plant
-            if progress is not None:
-                for kk in range(k0, k1):
-                    if kk % progress_every == 0:
-                        progress(kk / n_steps)
-    else:
-        # ---- Python loop: the cores stepped one exchange step at a time ----------------
-        for k in range(n_steps):
-            if k in events:
-                for fqn, changes in events[k]:
-                    if fqn == '/plant':
-                        vals_plant = _validated(fqn, vals_plant, changes)
-                        if any(n.startswith('sensor.') for n in changes):
-                            sensor = WorkingSpaceSensor(sensor_params(vals_plant),
-                                                        seed=vals_plant['seed'])
-                        _apply_sensor_faults(sensor, vals_plant)
-                        if any(n.startswith(vals_plant['model'] + '.') for n in changes):
-                            raise BatchError('faults: runtime changes of the plant model are not '
-                                             'supported by the batch engine')
-                    elif fqn == '/controller':
-                        vals_ctrl = _validated(fqn, vals_ctrl, changes)
-                        cp, dp = controller_params(vals_ctrl)
-                        if any(n.startswith('drive.') for n in changes):
-                            old = ctrl
-                            ctrl = Controller(cp, dp)
-                            ctrl._est = old._est   # as the controller node: bumpless
-                        else:
-                            ctrl.set_params(cp)
-                    elif fqn == '/road':
-                        vals_road = _validated(fqn, vals_road, changes)
-                        road = road_model(vals_road)
-                        sample = road.sample
-                    else:
-                        j = DRIVE_FQNS.index(fqn)
-                        vals_drive[j] = _validated(fqn, vals_drive[j], changes)
-                        new = effective_drive_params(vals_drive[j])
-                        if new != dparams[j]:
-                            dparams[j] = new
-                            rated[j] = new.rated_current
-                            if drives[j] is not None:
-                                drives[j].set_params(new)
-                            elif shared is not None:
-                                raise BatchError('faults: drive parameter changes are not '
-                                                 'supported with supply=shared')
-                        applied[j] = _applied(j, cur_cmd[j])
-            t = k * step_ns * 1e-9
-            z0, zd = sample(t)
-            y = out_vec()
-            ws = y[ws_sl]
-            wsr = y[wsr_sl]
-            if k % ws_decim == 0:       # the sensor is read when the plant node publishes
-                if ideal_sensor:
-                    x_meas = ws.copy()
-                    valid = None
-                else:
-                    x_meas, valid = sensor.measure(plant.time, ws)
-            wsl = ws.tolist()
-            wsrl = wsr.tolist()
-            if k % decim == 0:
-                extras = _extras(ctrl.params, y, wsr, road_dot_prev, pa_prev)
-                cur_cmd, fn_dem, applied = _control(t, x_meas, valid, extras)
-            if shared is not None:
-                f_l, n_l = shared.output(wsl, wsrl)
-                for j in range(4):
-                    fd[j] = f_l[j] if fric[j] else 0.0
-                    fn[j] = n_l[j]
-                shared.advance(applied, wsrl, dt_drive[0])
-                pa_prev = [v.pa for v in shared.valves]
-            else:
-                for j in act_idx:
-                    f_j, fn[j] = outs[j](wsl[j], wsrl[j])
-                    fd[j] = f_j if fric[j] else 0.0
-                    advs[j](applied[j], wsrl[j], dt_drive[j])
-                if drives[0] is not None and drives[1] is not None and \
-                        drives[2] is not None and drives[3] is not None:
-                    pa_prev = [drives[0].pa, drives[1].pa, drives[2].pa, drives[3].pa]
-            if k % record_every == 0:
-                rec_y[i_rec] = y
-                r_road[i_rec] = z0
-                r_road_rate[i_rec] = zd
-                rec_held[i_rec] = road_dot_prev
-                r_cur[i_rec] = applied
-                r_dem[i_rec] = fn_dem
-                if rec_meas:
-                    r_meas[i_rec] = x_meas
-                if shared is not None:
-                    r_fd[i_rec] = fd
-                    r_fn[i_rec] = fn
-                    pw = shared.sp.pump_flow * shared.ps / 4.0
-                    for j in range(4):
-                        r_pa[i_rec, j] = shared.valves[j].pa
-                        r_ps[i_rec, j] = shared.ps
-                        r_pw[i_rec, j] = pw
-                else:
-                    for j in act_idx:
-                        d = drives[j]
-                        r_fd[i_rec, j] = fd[j]
-                        r_fn[i_rec, j] = fn[j]
-                        r_pa[i_rec, j] = d.pa
-                        r_ps[i_rec, j] = d.ps
-                        r_pw[i_rec, j] = d.p.pump_flow * d.ps
-                i_rec += 1
-            fd_arr[0], fd_arr[1], fd_arr[2], fd_arr[3] = fd
-            pstep(z0, zd, fd_arr, dt_plant)
-            road_dot_prev = zd
-            if progress is not None and k % progress_every == 0:
-                progress(k / n_steps)
+            _loop_steps(run, rec, state, progress)
     wall = time.perf_counter() - t_wall
-
-    # --- run dict ------------------------------------------------------------------------
-    for j in range(4):
-        if j not in act_idx and shared is None:
-            r_fd[:, j] = 0.0      # the plant saw no force from a drive it ignores / disabled
-    if not rec_meas:
-        r_meas[:] = rec_y[:, ws_sl]
-    steps = np.arange(n_rec, dtype=np.int64) * record_every
-    # road rate the plant held when it published step k: that of step k-1 (0 at k = 0)
-    uv = rec_y[:, qd_sl] @ cu.T + rec_held @ du.T
-    run: dict[str, Any] = {
-        't': steps * (step_ns * 1e-9),
-        'step': steps,
-        'pitch_acc': rec_y[:, sl['pitch_acc'].start].copy(),
-        'roll_acc': rec_y[:, sl['roll_acc'].start].copy(),
-        'unsprung_vel': uv,
-        'corner_vel': uv + rec_y[:, wsr_sl],
-        'cg_acc': rec_y[:, sl['cg_acc'].start].copy(),
-        'cg_disp': rec_y[:, sl['cg_disp'].start].copy(),
-        'pitch': rec_y[:, sl['pitch'].start].copy(),
-        'roll': rec_y[:, sl['roll'].start].copy(),
-        'working_space': rec_y[:, ws_sl].copy(),
-        'working_space_rate': rec_y[:, wsr_sl].copy(),
-        'corner_acc': rec_y[:, ca_sl].copy(),
-        'unsprung_disp': rec_y[:, sl['unsprung_disp']].copy(),
-        'tyre_force': rec_y[:, sl['tyre_force']].copy(),
-        'q': rec_y[:, q_sl].copy(),
-        'q_ddot': rec_y[:, qdd_sl].copy(),
-    }
-    run.update(rec)
-    ks: Any
-    if plant.model_name == 'full_car':
-        ks = list(ctrl.params.k_corner)
-    else:
-        ks = float(ctrl.params.ks)
-    run['meta'] = {
-        'scenario': scn.name, 'variant': scn.variant, 'model': plant.model_name,
-        'law': ctrl.params.law, 'exchange_rate': rate, 'controller_rate': vals_ctrl['rate'],
-        'duration': n_steps / rate, 'steps': n_steps, 'record_every': record_every,
-        'wall_time': wall, 'rtf': (n_steps / rate) / wall if wall > 0 else math.inf,
-        'drives_integrated': [CORNERS[j] for j in act_idx], 'supply': supply,
-        'friction_enabled': fric, 'ks': ks, 'engine': 'batch',
-        'loop': 'compiled' if compiled else 'python',
-        'mu': [p.mu for p in dparams],
-        # static tyre loads [N] (None: no tyre) for the lift-off count of the metrics
-        'static_tyre_load': [float(w) if math.isfinite(w) else None
-                             for w in plant.static_tyre_load],
-        'tyre_model': str(getattr(plant.params, 'tyre_model', 'linear')),
-        'liftoff_steps': plant.liftoff_steps.tolist(),
-    }
-    return run
+    rec.finish(run)
+    return _run_dict(run, rec, loop, wall)
 
 
 # ------------------------------------------------------------------------------ benchmark

@@ -108,15 +108,50 @@ def test_passive_full_car_bump_peaks():
     assert rr_lo == pytest.approx(-15.61, rel=0.15)
 
 
-@pytest.mark.xfail(strict=True, reason='rear-right peaks 12.3 / -14.0 m/s^2 against 14.36 / '
-                   '-15.61: 14 % and 10 % low (the geometric reading is further off); they '
-                   'depend on the rear-axle model (J_beta_ax 5.343 kg m^2 as printed, rigid '
-                   'axle, literal a/b), not on the input')
+#: Why the rear-right corner misses Table 7.2 by more than 10 % (measured on the batch engine,
+#: passive, 3 s; STUDIES.md "Table 7.2" lists every reading tried). Rear-left and the
+#: chapter 7 random road stay within 10 % under every reading below that keeps them.
+RR_BUMP_XFAIL = (
+    'rear-right peaks 12.31 / -14.05 m/s^2 against Table 7.2 14.36 / -15.61 (-14 % / -10.0 %; '
+    'rear-left 11.31 / -15.03, +4 % / -1 %). The gap is in the rear-axle model, not the input '
+    '(the literal bump is fixed by Table 5.3; the geometric one gives 10.57 / -12.15; peaks '
+    'converge to 12.28 / -14.00 at 10 us): the rigid axle with J_beta_ax = 5.343 kg m^2 as '
+    'printed in App. D (a 30 kg rod of length E), the body corner at +-E/2 above the axle '
+    'ends (P, eq. A.5, lost in the OCR) and literal a/b. No reading the thesis supports '
+    'closes it: J_beta_ax = m2 E^2/12 = 8.906 gives 13.17 / -13.89 (-8 % / -11 %), reading A '
+    'of a/b 5.27 / -3.96, the unilateral tyre 12.31 / -12.73, c0 = 0 12.36 / -14.24, the '
+    'bump on FR then RR 12.16 / -14.20, corners swapped 11.31 / -15.03; only J_beta_ax tuned '
+    'to about 10 kg m^2 (not a thesis value) brings all four peaks within 10 %')
+
+
+@pytest.mark.xfail(strict=True, reason=RR_BUMP_XFAIL)
 def test_passive_full_car_bump_rear_right_within_10_percent():
     a = np.asarray(_run('full_car_bump_rr_20', duration=3.0)['corner_acc'])
     rr_hi, rr_lo = _peaks(a[:, RR])
     assert rr_hi == pytest.approx(14.36, rel=0.10)
     assert rr_lo == pytest.approx(-15.61, rel=0.10)
+
+
+#: The readings of the rear axle, the input and the tyre that the thesis text leaves open
+#: (model-notes §2.5, §3.4; App. D), as batch overrides: none brings both rear-right peaks
+#: within 10 % of Table 7.2 (the reason of the xfail above).
+RR_READINGS = {
+    'J_beta_ax = m2 E^2/12': {'plant': {'full_car': {'j_beta_ax': 50.0 * 1.462 ** 2 / 12}}},
+    'a/b reading A (wheelbase 2.5 m)': {'plant': {'full_car': {'b': 1.475,
+                                                               'wheelbase_for_delay': 2.5}}},
+    'geometric bump': {'road': {'bump_reading': 'geometric'}},
+    'unilateral tyre': {'plant': {'full_car': {'tyre_model': 'unilateral'}}},
+    'no tyre damping': {'plant': {'full_car': {'c0': 0.0}}},
+    'bump on FR, then RR': {'road': {'bump_corners': 'fr', 'bump_follow': True}},
+}
+
+
+@pytest.mark.parametrize('reading', list(RR_READINGS))
+def test_no_open_reading_brings_the_rear_right_bump_within_10_percent(reading):
+    scn = batch.load('full_car_bump_rr_20', 'passive', RR_READINGS[reading], duration=3.0)
+    a = np.asarray(batch.simulate(scn)['corner_acc'])
+    hi, lo = _peaks(a[:, RR])
+    assert max(abs(hi / 14.36 - 1.0), abs(lo / -15.61 - 1.0)) > 0.10
 
 
 # ------------------------------------------------------- residual viscous damping

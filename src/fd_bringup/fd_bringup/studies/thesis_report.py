@@ -312,6 +312,109 @@ def c430(r: R) -> tuple[bool, str]:
         'm/s3' + _floor_note(s))
 
 
+# --- chapter 4 phase planes (thesis-sliding-mode phase_plane) --------------------------------
+def _pp(r: R) -> R:
+    return _sm(r)['phase_plane']
+
+
+def _regime(p: R) -> str:
+    return (f'B {_fmt(_num(p["first_reach_s"]))} s, C {_fmt(_num(p["slide_start_s"]))} s '
+            f'({p["reaches_before_slide"]} sign changes of sigma before C), x(C) '
+            f'{_fmt(1e3 * _num(p["x_slide"]))} mm, largest rise of |x| after C '
+            f'{_fmt(1e3 * _num(p["x_rise_after"]))} mm, sign changes of x after C '
+            f'{p["x_sign_changes_after"]}, |x(end)|/|x(C)| {_fmt(_num(p["decay"]))}')
+
+
+def c413_phase(r: R) -> tuple[bool, str]:
+    pp = _pp(r)
+    p = pp['cases']['free_1dof_passive']
+    ratios = _arr(p['extrema_ratios'][:6])
+    if len(ratios) < 2:
+        raise ValueError(f'{len(ratios) + 1} extrema of x: the run is too short (--quick)')
+    zeta = 0.25
+    theory = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+    ok = float(np.max(np.abs(ratios / theory - 1.0))) < 0.02 and not p['holds']
+    return ok, ('passive 1-DOF: successive |x| extrema ratios '
+                + ', '.join(f'{v:.3f}' for v in ratios)
+                + f' (logarithmic decay, zeta 0.25: {theory:.3f}); it crosses the line '
+                f'{p["reaches_before_slide"]} times and never slides along it')
+
+
+def c414_phase(r: R) -> tuple[bool, str]:
+    pp = _pp(r)
+    a, b = pp['cases']['free_1dof_smc'], pp['cases']['free_1dof_smc_no_floor']
+    ok = bool(a['holds']) and bool(b['holds'])
+    return ok, (f'sliding band |sigma| <= {pp["band"]:.3g} ({pp["surface"]} surface, c1 '
+                f'{pp["c1"]:g}), x tolerance {1e3 * pp["x_tol"]:.3g} mm. Without the '
+                f'back-pressure floor (the thesis: no pressure when off): {_regime(b)}. '
+                f'Default drive: {_regime(a)} (the friction of the floor holds the mass a few mm '
+                'from the origin)')
+
+
+def c415_phase(r: R) -> tuple[bool, str]:
+    pp = _pp(r)
+    b = pp['cases']['free_1dof_smc_no_floor']
+    tau_line = -1.0 / pp['line_slope']
+    tau = _num(b['tau_s'])
+    ok = math.isfinite(tau) and 0.5 * tau_line <= tau <= 2.0 * tau_line
+    return ok, (f'time constant of |x| from C (no floor) {_fmt(tau)} s against the line\'s '
+                f'{tau_line:.3g} s (x ~ exp(-t/tau) on sigma = 0; check: within a factor 2); '
+                f'default drive {_fmt(_num(pp["cases"]["free_1dof_smc"]["tau_s"]))} s')
+
+
+def c418_phase(r: R) -> tuple[bool, str]:
+    pp = _pp(r)
+    c, p = pp['cases']['forced_1dof_smc'], pp['cases']['forced_1dof_passive']
+    ok = c['slide_stretches'] == 0
+    return ok, (f'steady state (window after the settling time): SMC stretches sliding along '
+                f'the line (>= {_fmt(_num(pp.get("t_slide", math.nan)))} s in the band, |x| '
+                f'falling >= {1e3 * pp["x_tol"]:.3g} mm): {c["slide_stretches"]}, longest '
+                f'{_fmt(_num(c["longest_slide_s"]))} s, {_fmt(_num(c["slide_time_fraction"]))} '
+                f'of the time; mass held by the pad (|v| < '
+                f'{_fmt(_num(pp.get("v_clamp", math.nan)))} m/s, demand on) '
+                f'{_fmt(_num(c["clamp_fraction"]))} of the time; sigma sign changes per period '
+                f'{_fmt(_num(c["sigma_crossings_per_period"]))} (passive '
+                f'{_fmt(_num(p["sigma_crossings_per_period"]))}), in the first second '
+                f'{c["sigma_crossings_first_s"]}')
+
+
+def c421_phase(r: R) -> tuple[bool, str]:
+    p = _pp(r)['cases']['free_2dof_passive']
+    ratios = _arr(p['extrema_ratios'])
+    if len(ratios) < 5:
+        raise ValueError(f'{len(ratios) + 1} extrema of x: the run is too short (--quick)')
+    tail = ratios[-3:]
+    ok = (p['v_reversals_first'] >= 2
+          and float(np.max(np.abs(tail / tail.mean() - 1.0))) < 0.05)
+    return ok, (f'passive 2-DOF: reversals of dx/dt in the first 0.15 s (the wheel-hop loop) '
+                f'{p["v_reversals_first"]}; successive |x| extrema ratios '
+                + ', '.join(f'{v:.3g}' for v in ratios)
+                + ' (the last ones constant: logarithmic decay of the body mode)')
+
+
+def c422_loop(r: R) -> tuple[bool, str]:
+    cs = _pp(r)['cases']
+    p, c = cs['free_2dof_passive'], cs['free_2dof_smc']
+    ok = c['v_reversals_first'] < p['v_reversals_first']
+    return ok, (f'reversals of dx/dt in the first 0.15 s: passive {p["v_reversals_first"]}, SMC '
+                f'{c["v_reversals_first"]} (an angular point instead of the loop: fewer)')
+
+
+def c422_jumps(r: R) -> tuple[bool, str]:
+    cs = _pp(r)['cases']
+    one, two = cs['free_1dof_smc'], cs['free_2dof_smc']
+    one_n, two_n = cs['free_1dof_smc_no_floor'], cs['free_2dof_smc_no_floor']
+    ok = (two['band_exits'] > one['band_exits'] and two_n['band_exits'] > one_n['band_exits']
+          and not two['holds'])
+    return ok, (f'exits from the band after first entering it: 1-DOF {one["band_exits"]} '
+                f'(no floor {one_n["band_exits"]}), 2-DOF {two["band_exits"]} (no floor '
+                f'{two_n["band_exits"]}); the 2-DOF state settles on the line at '
+                f'{_fmt(_num(two["slide_start_s"]))} s (no floor '
+                f'{_fmt(_num(two_n["slide_start_s"]))} s, x there '
+                f'{_fmt(1e3 * _num(two_n["x_slide"]))} mm), the 1-DOF at '
+                f'{_fmt(_num(one["slide_start_s"]))} s')
+
+
 def c48(r: R) -> tuple[bool, str]:
     st = r['drive-response']['static']
     cur = _arr(st['current_a'])
@@ -787,6 +890,25 @@ def t71(r: R) -> tuple[bool, str]:
                 f'{p["rms_cg_acc"]:.3f} m/s2')
 
 
+#: Table 7.2's passive peaks (model-notes §10): rear-right max/min, rear-left max/min [m/s^2]
+T72_PASSIVE = {'rr_max_acc': 14.36, 'rr_min_acc': -15.61, 'rl_max_acc': 10.87,
+               'rl_min_acc': -15.18}
+
+
+def t72_passive(r: R) -> tuple[bool, str]:
+    p = r['thesis-full-car']['bump']['passive']
+    err = {k: p[k] / v - 1.0 for k, v in T72_PASSIVE.items()}
+    ok = all(abs(e) <= 0.10 for e in err.values())
+    return ok, ('passive peaks against Table 7.2 (within 10 %): '
+                + ', '.join(f'{k[:2].upper()} {k[3:6]} {p[k]:.2f} vs {T72_PASSIVE[k]:g} '
+                            f'({e:+.0%})' for k, e in err.items())
+                + '. No reading the thesis text supports closes the rear-right gap: J_beta_ax '
+                'm2*E^2/12 = 8.9 kg m^2 gives 13.17/-13.89 (RR) and 10.43/-15.35 (RL), reading A '
+                'of a/b 5.3/-4.0, the geometric bump 10.6/-12.2, the unilateral tyre '
+                '12.3/-12.7, the bump on the right wheels in line 12.2/-14.2 (src/fd_bringup/'
+                'STUDIES.md, Table 7.2)')
+
+
 def t72(r: R) -> tuple[bool, str]:
     d = r['thesis-full-car']['bump']
     p, s = d['passive'], d['semi_active']
@@ -948,6 +1070,43 @@ def catalogue() -> list[Finding]:
           'spring force cancellation"', (sm + 'sliding_mode.csv',), c412,
           'signal chain: the controller sees x and its 100 Hz backward difference, not the ideal '
           'rate (controller.signal_chain)'),
+        F(('Figure 4.13',), '§4.4', '"it evolves following second order underdamped dynamics, '
+          'displaying the well-known logarithmic decay" (passive phase plane)',
+          (sm + 'fig4_13-14_phase_plane_free_1dof.png', sm + 'fig4_phase_plane.csv'),
+          c413_phase, 'linear passive 1-DOF plant (zeta 0.25)'),
+        F(('Figure 4.14',), '§4.4', '"at B (figure 4.14) the state reaches the sliding surface '
+          'for the first time, however it does not start sliding onto it ... At C the state '
+          'reaches the sliding surface for the second time and subsequently starts sliding '
+          'onto it, heading towards the origin O"',
+          (sm + 'fig4_13-14_phase_plane_free_1dof.png', sm + 'fig4_phase_plane.csv'),
+          c414_phase, 'sliding band and x tolerance (thesis.PHASE_BAND, PHASE_X_TOL: team '
+          'choice), c1 = 0.2 s (not in the thesis), drive dynamics and the back-pressure floor'),
+        F(('Figure 4.15',), '§4.4', '"starting from point C, the response has an exponential '
+          'first order decay ... the decay being dependent on the sliding surface coefficient"',
+          (sm + 'fig4_13-14_phase_plane_free_1dof.png', sm + 'fig4_phase_plane.csv'),
+          c415_phase, 'drive dynamics and the 100 Hz relay (the chatter slows the decay), c1'),
+        F(('Figure 4.18',), '§4.4', '"the steady-state response does not present any sliding '
+          'mode behaviour" (1-DOF, 3 cm / 1 Hz; the project\'s forced phase plane)',
+          (sm + 'fig4_18_phase_plane_forced_1dof.png', sm + 'fig4_phase_plane.csv'),
+          c418_phase, 'what counts as sliding (band, thesis.T_SLIDE: team choice), the supply '
+          'level (the relay\'s A*PAmax; "a higher control action ... the clamping of the '
+          'mass"), c1 and drive dynamics'),
+        F(('Figure 4.21',), '§4.5', '"the first part of the trajectory (A-B) is governed by the '
+          'high-frequency pole of the wheel-hop resonance ... making a loop in the phase plane. '
+          'The second part ... starts to decay logarithmically"',
+          (sm + 'fig4_21-22_phase_plane_free_2dof.png', sm + 'fig4_phase_plane.csv'),
+          c421_phase, '2-DOF initial condition read as a road step (both masses 0.2 m above '
+          'the road)'),
+        F(('Figure 4.22',), '§4.5', '"the loop in the trajectory present in the passive case '
+          'between A and B is now degenerated into an angular point"',
+          (sm + 'fig4_21-22_phase_plane_free_2dof.png',), c422_loop,
+          '2-DOF initial condition read as a road step: the wheel starts 0.2 m from its '
+          'equilibrium too, so the wheel hop dominates the start with and without the pad'),
+        F(('Figure 4.22',), '§4.5', '"the sliding phase is less stable than the corresponding '
+          'one in the 1 DOF system ... between C and D the state abandons the sliding surface '
+          'twice, making small jumps"',
+          (sm + 'fig4_21-22_phase_plane_free_2dof.png', sm + 'fig4_phase_plane.csv'),
+          c422_jumps, 'sliding band (team choice), 2-DOF initial condition as a road step'),
         F(('Figure 4.18',), '§4.4', '"the presence of a negative offset of 0.01 m ... due to '
           'the mean value different from null of the control force ... The acceleration ... '
           'does not present any offset"', (sm + 'sliding_mode.csv',), c418,
@@ -1158,6 +1317,13 @@ def catalogue() -> list[Finding]:
         F(('Figure 7.13', 'Figure 7.14', 'Table 7.1'), '§7.6', '"Controlled response is better '
           'in terms of CG displacement but not of CG acceleration"',
           ('thesis-full-car/full_car_tables.csv',), t71, 'road level (ch. 7), ' + _MEMO),
+        F(('Figure 7.15', 'Table 7.2'), '§7.7', 'passive rear-right and rear-left corner '
+          'acceleration peaks under the rear-right bump (model-notes §10: RR 14.36 / -15.61, '
+          'RL 10.87 / -15.18 m/s2)', ('thesis-full-car/full_car_tables.csv',), t72_passive,
+          'the rear-axle model: a rigid axle with J_beta_ax = 5.343 kg m^2 as printed '
+          '(Appendix D; = a 30 kg rod of length E, not the 50 kg axle), the body corner at '
+          'E/2 above the axle end (P of eq. A.5, lost in the OCR), literal a/b; the bump '
+          'reading is settled by Table 5.3'),
         F(('Figure 7.15', 'Figure 7.16', 'Table 7.2'), '§7.7', '"the overshoot is only slightly '
           'smaller than the passive one and the undershoot higher"',
           ('thesis-full-car/full_car_tables.csv',), t72, 'bump reading, ' + _MEMO),

@@ -865,6 +865,7 @@ def run_nodes(build: Callable[[list[Node]], None], args: list[str] | None = None
         try:
             try:
                 check_security_env()
+                ensure_security_capable()   # fail closed before any participant exists
                 init_rclpy(args)
             except FdError:
                 raise

@@ -183,7 +183,10 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                         elif st.level != b'\x00':
                             return rstep, (kv.get('reason', ''), float(kv.get('age', 'nan')))
                 return rstep, None
-            probe.spin_until(lambda: reports()[1] is not None, 2.0)
+            # the reports are sparse: a sample lost on a loaded machine is sent again only
+            # after the writer's next heartbeat (seconds), so the wait is long; it ends when
+            # the report is in
+            probe.spin_until(lambda: reports()[1] is not None, 15.0)
             rstep, stale = reports()
             reason, age = stale or ('', None)
             recovery_cmds = (sum(1 for st in steps if st <= rstep) if rstep is not None

@@ -19,7 +19,8 @@ from . import iso2631
 from .iso2631 import AnalysisError
 
 __all__ = [
-    'CORNERS', 'as_uniform', 'rms', 'peaks', 'crest_factor', 'jerk_rms', 'psd', 'sine_fit',
+    'CORNERS', 'as_uniform', 'rms', 'from_time', 'peaks', 'crest_factor', 'jerk_rms', 'psd',
+    'sine_fit',
     'transmissibility_sine', 'rms_ratio', 'stepped_sine_transmissibility',
     'transmissibility_h1', 'performance_index', 'hydraulic_energy', 'percent_change',
     'compare_runs', 'comfort_metrics',
@@ -87,6 +88,12 @@ def rms(x: np.ndarray, axis: int = 0, *, remove_mean: bool = False) -> np.ndarra
         x = x - np.mean(x, axis=axis, keepdims=True)
     r = np.sqrt(np.mean(x * x, axis=axis))
     return float(r) if np.ndim(r) == 0 else r
+
+
+def from_time(t: np.ndarray, t_start: float) -> np.ndarray:
+    """Mask of the samples at or after ``t_start`` [s] (to 1 ns: a sample time computed as
+    ``k * dt`` counts as ``t_start`` when it rounds just below it)."""
+    return np.asarray(t) >= t_start - 1e-9
 
 
 def peaks(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray | float, np.ndarray | float]:

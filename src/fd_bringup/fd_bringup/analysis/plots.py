@@ -15,12 +15,19 @@ from matplotlib.figure import Figure
 
 from .iso2631 import AnalysisError
 
-__all__ = ['plot_time_traces', 'plot_psd_comparison', 'plot_phase_plane',
+__all__ = ['figure', 'plot_time_traces', 'plot_psd_comparison', 'plot_phase_plane',
            'plot_spring_normal_force', 'plot_transmissibility', 'plot_psd_loglog',
            'plot_corner_gains', 'plot_force_velocity']
 
 _CORNER_NAMES = ('FL', 'FR', 'RL', 'RR')
 _DPI = 110
+
+
+def figure(nrows: int, ncols: int, size: tuple[float, float]) -> tuple[Figure, np.ndarray]:
+    """A constrained-layout figure of ``nrows x ncols`` axes (flattened, row by row), off
+    screen (no pyplot state)."""
+    fig = Figure(figsize=size, layout='constrained')
+    return fig, np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
 
 
 def _save(fig: Figure, path: str | os.PathLike) -> str:

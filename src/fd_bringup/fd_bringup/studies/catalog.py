@@ -25,6 +25,8 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.analysis.plots import figure
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job, map_parallel, run_jobs
 
@@ -66,20 +68,9 @@ class Ctx:
 
 
 # ============================================================================ helpers
-def _rms(x: np.ndarray, remove_mean: bool = False) -> float:
-    x = np.asarray(x, dtype=float)
-    if remove_mean:
-        x = x - x.mean()
-    return float(np.sqrt(np.mean(x * x)))
-
-
-def _window(run: Mapping[str, Any], t_start: float) -> np.ndarray:
-    return np.asarray(run['t']) >= t_start - 1e-9
-
-
 def _stats(x: np.ndarray, suffix: str) -> dict[str, float]:
     x = np.asarray(x, dtype=float)
-    return {f'rms_{suffix}': _rms(x), f'max_{suffix}': float(x.max()),
+    return {f'rms_{suffix}': rms(x), f'max_{suffix}': float(x.max()),
             f'min_{suffix}': float(x.min())}
 
 
@@ -101,13 +92,6 @@ def _write_csv(path: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) 
     return path
 
 
-def _figure(nrows: int, ncols: int, size: tuple[float, float]):
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=size, layout='constrained')
-    axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
-    return fig, axes
-
-
 def _curves_png(path: str, title: str, panels: Sequence[tuple[str, str]],
                 freq: Sequence[float], curves: Mapping[str, Mapping[str, Sequence[float]]]
                 ) -> str:
@@ -115,7 +99,7 @@ def _curves_png(path: str, title: str, panels: Sequence[tuple[str, str]],
     n = len(panels)
     ncols = 2 if n > 1 else 1
     nrows = int(math.ceil(n / ncols))
-    fig, axes = _figure(nrows, ncols, (5.0 * ncols, 3.4 * nrows))
+    fig, axes = figure(nrows, ncols, (5.0 * ncols, 3.4 * nrows))
     for ax, (key, ylabel) in zip(axes, panels):
         for label, c in curves.items():
             ax.plot(freq, c[key], marker='o', ms=3, lw=1.0, label=label)
@@ -183,7 +167,7 @@ def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
 def red_quarter(run: Mapping[str, Any], t_start: float = 0.0, corner: int = RR
                 ) -> dict[str, Any]:
     """Quarter-car table entry: body acceleration and working space (and the road input)."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     out = _stats(run['cg_acc'][m], 'acc')
     out.update(_stats(run['working_space'][m, corner], 'ws'))
     out['input'] = _stats(run['road'][m, corner], 'ws')
@@ -196,19 +180,19 @@ def red_transmissibility(run: Mapping[str, Any], freq: float, t_start: float,
     ``acc`` = rms(body acc) / rms(road acc) [-] (road acc of the sine = w^2 z0),
     ``ws`` = rms(working space) / rms(z0) [-], ``tyre_force`` = rms(dynamic tyre force) /
     (kt rms(z0)) [-]."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     z0 = run['road'][m, corner]
-    rz = _rms(z0, True)
+    rz = rms(z0, remove_mean=True)
     w2 = (2.0 * math.pi * freq) ** 2
-    return {'acc': _rms(run['cg_acc'][m], True) / (w2 * rz),
-            'ws': _rms(run['working_space'][m, corner], True) / rz,
-            'tyre_force': _rms(run['tyre_force'][m, corner], True) / (kt * rz)}
+    return {'acc': rms(run['cg_acc'][m], remove_mean=True) / (w2 * rz),
+            'ws': rms(run['working_space'][m, corner], remove_mean=True) / rz,
+            'tyre_force': rms(run['tyre_force'][m, corner], remove_mean=True) / (kt * rz)}
 
 
 def red_full_random(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, Any]:
     """Table 7.1 entry: CG acceleration and displacement; the input is the front-left road
     displacement and its acceleration (numerical derivative of the road rate)."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     out = _stats(run['cg_acc'][m], 'cg_acc')
     out.update(_stats(run['cg_disp'][m], 'cg_disp'))
     t = np.asarray(run['t'])
@@ -228,12 +212,14 @@ def red_full_bump(run: Mapping[str, Any]) -> dict[str, float]:
 
 def red_full_sine(run: Mapping[str, Any], t_start: float) -> dict[str, float]:
     """RMS responses of a full-car sine run (about the mean, window t >= t_start)."""
-    m = _window(run, t_start)
-    return {'cg_acc': _rms(run['cg_acc'][m], True), 'cg_disp': _rms(run['cg_disp'][m], True),
-            'pitch': _rms(run['pitch'][m], True), 'roll': _rms(run['roll'][m], True),
-            'rr_acc': _rms(run['corner_acc'][m, RR], True),
-            'rr_ws': _rms(run['working_space'][m, RR], True),
-            'rr_tyre_force': _rms(run['tyre_force'][m, RR], True)}
+    m = from_time(run['t'], t_start)
+    return {'cg_acc': rms(run['cg_acc'][m], remove_mean=True),
+            'cg_disp': rms(run['cg_disp'][m], remove_mean=True),
+            'pitch': rms(run['pitch'][m], remove_mean=True),
+            'roll': rms(run['roll'][m], remove_mean=True),
+            'rr_acc': rms(run['corner_acc'][m, RR], remove_mean=True),
+            'rr_ws': rms(run['working_space'][m, RR], remove_mean=True),
+            'rr_tyre_force': rms(run['tyre_force'][m, RR], remove_mean=True)}
 
 
 # ============================================================================ quarter car
@@ -506,7 +492,7 @@ def study_pilot_rig(ctx: Ctx) -> dict[str, Any]:
         {'passive': (freqs, passive), f'balance logic b={b_nom:g}': (freqs, bl)},
         ylabel='rms(mass acc)/rms(shaker acc) [-]',
         title=f'Pilot rig (33 kg, 2400 N/m, zeta 0.2), {PILOT_AMPLITUDE * 1e3:g} mm shaker')
-    fig, (ax,) = _figure(1, 1, (6.0, 3.6))
+    fig, (ax,) = figure(1, 1, (6.0, 3.6))
     ax.plot(bs, ratio_b, marker='o', label='balance logic')
     ax.axhline(passive_15, color='0.5', ls='--', label='passive')
     ax.set_xlabel('b [-]')
@@ -556,7 +542,7 @@ def study_drive_response(ctx: Ctx) -> dict[str, Any]:
         rows += [[name, float(i), float(a), float(s)] for i, a, s in zip(cur, pa, ps)]
     files = [_write_csv(os.path.join(ctx.out, 'static_gain.csv'),
                         ['case', 'current_a', 'pressure_pa', 'supply_pa'], rows)]
-    fig, (ax,) = _figure(1, 1, (6.5, 4.0))
+    fig, (ax,) = figure(1, 1, (6.5, 4.0))
     for name in cases:
         ax.plot(cur, np.asarray(static[name]['pressure_pa']) / 1e5, label=name)
     ax.set_xlabel('drive current [A]')
@@ -582,7 +568,7 @@ def study_drive_response(ctx: Ctx) -> dict[str, Any]:
                                     r['phase_deg'])]
     files.append(_write_csv(os.path.join(ctx.out, 'bode.csv'),
                             ['supply', 'freq_hz', 'gain_pa_per_a', 'gain_db', 'phase_deg'], rows))
-    fig, axes = _figure(2, 1, (6.5, 6.0))
+    fig, axes = figure(2, 1, (6.5, 6.0))
     for k, r in bode.items():
         axes[0].semilogx(r['freq_hz'], r['gain_db'], marker='.',
                          label=f'{k} (-3 dB {r["bandwidth_hz"]:.1f} Hz)')
@@ -614,7 +600,7 @@ def study_drive_response(ctx: Ctx) -> dict[str, Any]:
 # ============================================================================ tuning
 def _terms(run: Mapping[str, Any], t_start: float) -> tuple[np.ndarray, ...]:
     """(t, x1, x2, z0, x1_ddot) of a quarter-car run over t >= t_start."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     q = np.asarray(run['q'])
     return (np.asarray(run['t'])[m], q[m, 0], q[m, 1], np.asarray(run['road'])[m, RR],
             np.asarray(run['cg_acc'])[m])

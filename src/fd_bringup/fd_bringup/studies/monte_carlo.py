@@ -44,9 +44,10 @@ from typing import Any
 
 import numpy as np
 
+from fd_bringup.analysis.plots import figure
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
-from fd_bringup.studies.catalog import Ctx, _f, _figure, _jobs, _table, _write_csv
+from fd_bringup.studies.catalog import Ctx, _f, _jobs, _table, _write_csv
 
 __all__ = ['CONTROLLERS', 'FIGURES', 'ISO_CLASSES', 'SPEED_RANGE', 'MU_NOMINAL', 'MU_SPREAD',
            'DEFAULT_N', 'DEFAULT_DURATION', 'DEFAULT_SEED', 'Case', 'draw_cases',
@@ -219,7 +220,7 @@ def summarise(values: Mapping[str, Mapping[str, Sequence[float]]],
 
 # ============================================================================ study
 def _plot(path: str, summary: Mapping[str, Any], names: Sequence[str], n: int) -> str:
-    fig, axes = _figure(2, len(FIGURES), (4.6 * len(FIGURES), 6.4))
+    fig, axes = figure(2, len(FIGURES), (4.6 * len(FIGURES), 6.4))
     y = np.arange(len(names))
     for j, (key, (desc, _, _, _)) in enumerate(FIGURES.items()):
         ax, axw = axes[j], axes[len(FIGURES) + j]

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.catalog import (
     RL,
@@ -27,11 +29,8 @@ from fd_bringup.studies.catalog import (
     Ctx,
     _curves_png,
     _f,
-    _figure,
     _jobs,
-    _rms,
     _table,
-    _window,
     _write_csv,
     sine_timing,
 )
@@ -96,16 +95,16 @@ def _first_order(z: np.ndarray, dt: float, fc: float) -> np.ndarray:
     return out
 
 
-def white_noise_csv(path: str, duration: float, rms: float = WHITE_NOISE_RMS,
+def white_noise_csv(path: str, duration: float, level: float = WHITE_NOISE_RMS,
                     fc: float = RIG_BANDWIDTH, rate: float = 1000.0, seed: int = 7) -> str:
     """The rig's pseudo-random input of §3.6.4: white noise through a 2nd-order Butterworth
-    low-pass at ``fc`` [Hz], scaled to ``rms`` [m], written as time rows ``t, z``."""
+    low-pass at ``fc`` [Hz], scaled to the RMS ``level`` [m], written as time rows ``t, z``."""
     from scipy.signal import butter, sosfilt
     n = int(round(duration * rate)) + 1
     rng = np.random.default_rng(seed)
     sos = butter(2, fc, fs=rate, output='sos')
     z = sosfilt(sos, rng.standard_normal(n + 2000))[2000:]
-    z = (z - z.mean()) * (rms / _rms(z - z.mean()))
+    z = (z - z.mean()) * (level / rms(z - z.mean()))
     t = np.arange(n) / rate
     _write_csv(path, ['t', 'z'], [[float(a), float(b)] for a, b in zip(t, z)])
     return path
@@ -158,27 +157,27 @@ def red_car(run: Mapping[str, Any], freq: float, t_start: float,
     pitch, roll [rad] and CG acceleration; at RR: harmonic content of the body acceleration
     and working space, peak jerk [m/s^3] and peak |acceleration|.
     """
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
     w2 = (2.0 * math.pi * freq) ** 2
     out: dict[str, Any] = {}
     for name in corners:
         c = CORNER_INDEX[name]
         z0 = np.asarray(run['road'])[m, c]
-        rz = _rms(z0, True)
+        rz = rms(z0, remove_mean=True)
         body = np.asarray(run['corner_acc'])[m, c]
         wheel = _wheel_acc(run, c)[m]
         ws = np.asarray(run['working_space'])[m, c]
-        rb, rw = _rms(body, True), _rms(wheel, True)
+        rb, rw = rms(body, remove_mean=True), rms(wheel, remove_mean=True)
         out[name] = {'body_wheel': rb / rw if rw > 0 else math.nan,
                      'wheel_road': rw / (w2 * rz) if rz > 0 else math.nan,
                      'body_road': rb / (w2 * rz) if rz > 0 else math.nan,
-                     'ws_road': _rms(ws, True) / rz if rz > 0 else math.nan,
-                     'ws_rms': _rms(ws, True), 'body_acc_rms': rb, 'wheel_acc_rms': rw}
+                     'ws_road': rms(ws, remove_mean=True) / rz if rz > 0 else math.nan,
+                     'ws_rms': rms(ws, remove_mean=True), 'body_acc_rms': rb, 'wheel_acc_rms': rw}
     body = np.asarray(run['corner_acc'])[m, RR]
-    out['pitch'] = _rms(np.asarray(run['pitch'])[m], True)
-    out['roll'] = _rms(np.asarray(run['roll'])[m], True)
-    out['cg_acc'] = _rms(np.asarray(run['cg_acc'])[m], True)
+    out['pitch'] = rms(np.asarray(run['pitch'])[m], remove_mean=True)
+    out['roll'] = rms(np.asarray(run['roll'])[m], remove_mean=True)
+    out['cg_acc'] = rms(np.asarray(run['cg_acc'])[m], remove_mean=True)
     out['thd_body'] = harmonic_content(body, t, freq)
     out['thd_ws'] = harmonic_content(np.asarray(run['working_space'])[m, RR], t, freq)
     out['jerk_peak'] = float(np.max(np.abs(np.gradient(body, t))))
@@ -189,12 +188,12 @@ def red_car(run: Mapping[str, Any], freq: float, t_start: float,
 def red_car_transient(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, Any]:
     """Random / bump responses at RR: rms, peaks and half-oscillation count of the body
     corner acceleration, rms working space; the road input's rms."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     body = np.asarray(run['corner_acc'])[m, RR]
-    return {'rms_acc': _rms(body), 'max_acc': float(body.max()), 'min_acc': float(body.min()),
+    return {'rms_acc': rms(body), 'max_acc': float(body.max()), 'min_acc': float(body.min()),
             'oscillations': count_oscillations(body),
-            'rms_ws': _rms(np.asarray(run['working_space'])[m, RR]),
-            'input_rms': _rms(np.asarray(run['road'])[m, RR])}
+            'rms_ws': rms(np.asarray(run['working_space'])[m, RR]),
+            'input_rms': rms(np.asarray(run['road'])[m, RR])}
 
 
 # ============================================================================ chapter 3
@@ -476,7 +475,7 @@ def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> di
     correlation of Fn with ks|x| while on; ``wheel_crossings`` = sign changes of the
     dynamic tyre force (2-DOF).
     """
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
     x = np.asarray(run['working_space'])[m, RR]
     v = np.asarray(run['working_space_rate'])[m, RR]
@@ -500,8 +499,9 @@ def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> di
             'crossings': int(np.sum(np.sign(x[1:]) * np.sign(x[:-1]) < 0)),
             'switch_rate': float(np.sum(on[1:] != on[:-1]) / span),
             'jerk_peak': float(np.max(np.abs(np.gradient(acc, t)))),
-            'ws_mean': float(x.mean()), 'ws_rms': _rms(x, True), 'acc_mean': float(acc.mean()),
-            'acc_rms': _rms(acc, True), 'fn_two_state': float(np.mean(two)),
+            'ws_mean': float(x.mean()), 'ws_rms': rms(x, remove_mean=True),
+            'acc_mean': float(acc.mean()),
+            'acc_rms': rms(acc, remove_mean=True), 'fn_two_state': float(np.mean(two)),
             'on_with_xv_neg': float(np.mean((x * v)[on] < 0.0)) if on.any() else math.nan,
             'fn_fs_corr': corr, 'on_fraction': float(np.mean(on)),
             'wheel_crossings': int(np.sum(np.sign(tf[1:]) * np.sign(tf[:-1]) < 0)),
@@ -722,7 +722,7 @@ def _phase_figures(ctx: Ctx, phase: Mapping[str, Mapping[str, Any]], c1: float,
         present = [(c, st_) for c, st_ in cases if c in phase]
         if not present:
             continue
-        fig, axes = _figure(1, 2, (11.0, 4.6))
+        fig, axes = figure(1, 2, (11.0, 4.6))
         xs = np.concatenate([np.asarray(phase[c]['trace']['x']) for c, _ in present])
         vs = np.concatenate([np.asarray(phase[c]['trace']['v']) for c, _ in present])
         zoom = max(0.15 * float(np.max(np.abs(xs))), 0.01)
@@ -842,7 +842,7 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
                           [[k, _f(r['overshoot']), str(r['crossings']), _f(r['switch_rate'], 1),
                             _f(r['jerk_peak'], 1), _f(r['ws_mean'], 4), _f(r['fn_two_state'])]
                            for k, r in out.items()]))
-    fig, axes = _figure(1, 1, (6.0, 3.6))
+    fig, axes = figure(1, 1, (6.0, 3.6))
     ks = [k for k in out if k.startswith('free')]
     axes[0].bar(range(len(ks)), [out[k]['crossings'] for k in ks])
     axes[0].set_xticks(range(len(ks)), ks, rotation=20, fontsize='small')
@@ -950,7 +950,7 @@ def red_lockup(run: Mapping[str, Any], freq: float, t_start: float, corner: int 
     (share of time the loaded pad is stuck, :func:`pad_stuck`), ``fn_at_reversal`` (mean
     normal force at the sign changes of the relative velocity [N], where stiction can act)
     and ``fn_max`` [N]."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
     lock = lockup_mask(t, np.asarray(run['working_space_rate'])[m, corner],
                        np.asarray(run['road_rate'])[m, corner], v_th,
@@ -975,7 +975,8 @@ def red_lockup(run: Mapping[str, Any], freq: float, t_start: float, corner: int 
             'fn_max': float(fn.max()) if len(fn) else 0.0,
             'episodes': int(len(starts)),
             'longest_s': float(max(((b - a) * dt for a, b in zip(starts, ends)), default=0.0)),
-            'acc': _rms(np.asarray(run['cg_acc'])[m], True) / (w2 * _rms(z0, True)),
+            'acc': (rms(np.asarray(run['cg_acc'])[m], remove_mean=True)
+                    / (w2 * rms(z0, remove_mean=True))),
             'on_fraction': float(np.mean(dem > 1e-6)) if len(dem) else 0.0}
 
 
@@ -1038,7 +1039,7 @@ def study_pilot_lockup(ctx: Ctx) -> dict[str, Any]:
                [[c, cases[c], extra.get(c, {}).get('dwell_time_constant', 'default'), f, b]
                 + [by[(c, f, b)][k] for k in q] for c, f, b in keys])
     nf = len(freqs)
-    fig, axes = _figure(3, nf, (4.2 * nf, 8.4))
+    fig, axes = figure(3, nf, (4.2 * nf, 8.4))
     for j, f in enumerate(freqs):
         top, mid, bot = axes[j], axes[nf + j], axes[2 * nf + j]
         for c, st_ in (('no_stiction', 'o-'), ('stiction', 's--'), ('stiction_fast', '^:')):
@@ -1110,7 +1111,7 @@ def red_transient(run: Mapping[str, Any], t_start: float = 0.0, corner: int = RR
     """Controlled transient of the pilot rig: overshoots, their ratio, the structure changes
     (on/off reversals of the normal-force demand), whether the demand ends off, and a
     decimated trace (t, x, v, demand, Fn) for the figure."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
     x = np.asarray(run['working_space'])[m, corner]
     v = np.asarray(run['working_space_rate'])[m, corner]
@@ -1155,7 +1156,7 @@ def study_pilot_transient(ctx: Ctx) -> dict[str, Any]:
                                                          tr['demand'])]
     _write_csv(os.path.join(ctx.out, 'fig5_22_transient.csv'),
                ['case', 't_s', 'x_m', 'v_m_s', 'fn_demand_n'], rows)
-    fig, axes = _figure(3, 1, (7.0, 7.0))
+    fig, axes = figure(3, 1, (7.0, 7.0))
     for k, ls in (('passive', '--'), ('balance_logic', '-')):
         tr = out[k]['trace']
         axes[0].plot(tr['t'], 1e3 * np.asarray(tr['x']), ls, label=k.replace('_', ' '))
@@ -1268,7 +1269,7 @@ def study_power(ctx: Ctx) -> dict[str, Any]:
                  s['max_supply_flow'][j], s['centre_bridge_flow'][j],
                  s['pump_w_at_max_flow'][j]]
                 for s in sweep.values() for j, u in enumerate(s['underlap'])])
-    fig, axes = _figure(1, 2, (10.0, 3.6))
+    fig, axes = figure(1, 2, (10.0, 3.6))
     for k, s in sweep.items():
         u_mm = 1e3 * np.asarray(s['underlap'])
         axes[0].plot(u_mm, s['dissipation_w'], 'o-', ms=3, label=f'Ps {k}')

@@ -26,17 +26,16 @@ from typing import Any
 
 import numpy as np
 
+from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.catalog import (
     QC_CONTROLLERS,
     RR,
     SWEEP_AMPLITUDE,
     Ctx,
-    _figure,
     _jobs,
-    _rms,
     _table,
-    _window,
     _write_csv,
     sine_timing,
 )
@@ -69,8 +68,8 @@ def peak_rate_index(x: np.ndarray, t: np.ndarray, f: float) -> float:
 def jerk_index(x: np.ndarray, t: np.ndarray, f: float) -> float:
     """``rms(dx/dt) / (2 pi f rms(x - mean))`` [-]: 1 for a sine at ``f`` (applied to an
     acceleration, the RMS jerk over that of the sine of the same RMS)."""
-    r = _rms(x, True)
-    return _rms(_rate(x, t)) / (2.0 * math.pi * f * r) if r > 0 else math.nan
+    r = rms(x, remove_mean=True)
+    return rms(_rate(x, t)) / (2.0 * math.pi * f * r) if r > 0 else math.nan
 
 
 def hf_share(x: np.ndarray, t: np.ndarray, f_cut: float = HF_CUT) -> float:
@@ -133,7 +132,7 @@ def red_trace(run: Mapping[str, Any], t_start: float, signals: Sequence[str],
     """The window ``t >= t_start`` of the named signals (``cg_acc``, ``cg_disp``, ``roll``,
     ``rr_acc``, ``rr_ws``, ``rr_fn``, ``rr_spring``), each with its smoothness measures at
     ``freq`` (none when ``freq`` is None)."""
-    m = _window(run, t_start)
+    m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
     ks = run['meta']['ks']
     k_rr = float(ks[RR] if isinstance(ks, (list, tuple)) else ks)
@@ -151,9 +150,9 @@ def red_trace(run: Mapping[str, Any], t_start: float, signals: Sequence[str],
     if freq is None:
         for s in signals:
             x = np.asarray(out['signals'][s])
-            out['measures'][s] = {'rms': _rms(x), 'max': float(x.max()), 'min': float(x.min()),
+            out['measures'][s] = {'rms': rms(x), 'max': float(x.max()), 'min': float(x.min()),
                                   'hf_share': hf_share(x, t),
-                                  'jerk_rms': _rms(_rate(x, t))}
+                                  'jerk_rms': rms(_rate(x, t))}
     return out
 
 
@@ -224,7 +223,7 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
     files.append(_write_csv(os.path.join(ctx.out, 'time_histories.csv'),
                             ['case', 't_s', *TRACE_COLUMNS], rows))
     # --- figs 5.7-5.10
-    fig, axes = _figure(2, 2, (10.0, 6.4))
+    fig, axes = figure(2, 2, (10.0, 6.4))
     for ax, (lab, r) in zip(axes, qc.items()):
         t = np.asarray(r['t'])
         ax.plot(t, r['signals']['rr_spring'], lw=1.0, label='spring force ks(x1-x2)')
@@ -242,7 +241,7 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
     fig.savefig(p, dpi=110)
     files.append(p)
     # --- figs 5.13-5.16
-    fig, axes = _figure(2, 2, (10.0, 6.4))
+    fig, axes = figure(2, 2, (10.0, 6.4))
     for i, (lab, r) in enumerate(rq.items()):
         t = np.asarray(r['t'])
         axes[i].plot(t, 100 * np.asarray(r['signals']['rr_ws']), lw=0.8)
@@ -263,7 +262,7 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
               ('road', 'rr_acc', 'RR acceleration [m/s$^2$], road sine'),
               ('roll', 'roll', 'roll angle [rad] (fig 7.11)'),
               ('roll', 'rr_acc', 'RR acceleration [m/s$^2$], roll sine (fig 7.12)'))
-    fig, axes = _figure(3, 2, (10.0, 8.4))
+    fig, axes = figure(3, 2, (10.0, 8.4))
     for ax, (inp, s, ylabel) in zip(axes, panels):
         for c, r in full[inp].items():
             ax.plot(r['t'], r['signals'][s], lw=1.0, label=c)

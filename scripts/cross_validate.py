@@ -4,8 +4,9 @@
 For every shipped scenario (and variant) the batch engine (:func:`fd_bringup.batch.engine.simulate`)
 and the lockstep graph (:func:`fd_bringup.graph.run_graph`, composed process model, with the
 recorder) run the same resolved scenario; the graph's bag is read back with
-:func:`fd_bringup.bag.bagio.load_run_arrays` and both sides are reduced to RMS values over the
-exchange steps they have in common (:func:`fd_bringup.batch.engine.rms_summary`: CG acceleration,
+:func:`fd_bringup.analysis.run_arrays.load_run_arrays` and both sides are reduced to RMS
+values over the exchange steps they have in common (:func:`fd_bringup.batch.engine.rms_summary`:
+CG acceleration,
 displacement, pitch, roll, and per corner working space, dynamic tyre force and friction
 force). The two are expected to be identical (same cores, same step scheme); the pass
 criterion is a relative difference within ``--tolerance`` (default 1 %) on every RMS value.
@@ -40,9 +41,9 @@ import numpy as np
 def _graph_side_available() -> str | None:
     """None if the graph side can run, else the reason."""
     try:
-        from fd_bringup.bag.bagio import load_run_arrays  # noqa: F401
+        from fd_bringup.analysis.run_arrays import load_run_arrays  # noqa: F401
     except Exception as e:   # ImportError, or a half-written module
-        return (f'fd_bringup.bag.bagio.load_run_arrays is not importable yet '
+        return (f'fd_bringup.analysis.run_arrays.load_run_arrays is not importable yet '
                 f'({type(e).__name__}: {e})')
     try:
         import fd_bringup.bag.recorder  # noqa: F401
@@ -63,7 +64,7 @@ def _common(run: dict[str, Any], steps: np.ndarray) -> dict[str, Any]:
 
 
 def _graph_run(scn: Any, out_dir: Path, process_model: str) -> dict[str, Any]:
-    from fd_bringup.bag.bagio import load_run_arrays
+    from fd_bringup.analysis.run_arrays import load_run_arrays
     from fd_bringup.graph import run_graph
     meta = {'scenario': scn.as_dict(), 'seed': scn.seed, 'mode': 'lockstep',
             'process_model': process_model, 'created_unix': time.time(),

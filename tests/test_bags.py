@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fd_bringup.analysis.run_arrays import load_run_arrays
 from fd_bringup.bag import bagio
 
 from fd_bringup import procs
@@ -217,7 +218,7 @@ def test_lockstep_recording_is_complete(lockstep_bag: Path) -> None:
         for t in ('damper_motion', 'friction_force', 'drive_state'):
             assert counts[f'/{c}/{t}'][1] >= 500, (c, t)
         assert counts[f'/{c}/valve_current'][1] >= 100
-    run = bagio.load_run_arrays(lockstep_bag)
+    run = load_run_arrays(lockstep_bag)
     assert np.array_equal(run['step'], np.arange(run['step'].size))   # no step missing
     assert np.allclose(run['t'], run['step'] * 2e-3, rtol=0, atol=1e-12)
     assert not np.isnan(run['friction_force']).any()

@@ -15,8 +15,9 @@ from pathlib import Path
 
 import pytest
 import yaml
-from fd_bringup.faults.injector import FaultError, parse_faults, run_with_faults
+from fd_bringup.faults.injector import run_with_faults
 from fd_bringup.faults.reliability import stale_command_trials
+from fd_bringup.faults.schedule import FaultError, parse_faults
 from fd_bringup.probe import set_parameters
 from fd_bringup.scenario import load_scenario, scenario_dir
 from fd_common.node import QOS_STREAM, watched_qos

@@ -131,7 +131,7 @@ def test_emitted_ros2_run_script_runs_the_same_graph(tmp_path, domain):
     """`fdsim run --emit DIR`: the rcl parameter files and a `ros2 run` script (here the
     same executables from the ament prefix path: no ros2 CLI) that runs the lockstep graph
     to its end and records it."""
-    from fd_bringup.bag.bagio import load_run_arrays
+    from fd_bringup.analysis.run_arrays import load_run_arrays
     from fd_bringup.procs import ros_env
     out = _run('run', '--scenario', 'quarter_car_bump_20', '--duration', '0.5', '--emit',
                str(tmp_path / 'e'))
@@ -145,6 +145,9 @@ def test_emitted_ros2_run_script_runs_the_same_graph(tmp_path, domain):
     run = subprocess.run(['bash', str(script)], cwd=tmp_path, capture_output=True, text=True,
                          timeout=600, env={**env, 'PATH': env['PATH']})
     assert run.returncode == 0, (run.stdout[-1500:], run.stderr[-1500:])
+    # every node ended on the script's one SIGINT after the lockstep run (the SIGTERM and
+    # SIGKILL of its stop() are for a node that does not)
+    assert 'did not stop' not in run.stderr, run.stderr[-1500:]
     arrays = load_run_arrays(tmp_path / 'e' / 'bag')
     assert arrays['t'][0] == 0.0 and arrays['t'][-1] >= 0.5 - 1e-9
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from fd_bringup.faults.injector import FaultError, load_fault_file
 from fd_bringup.faults.reliability import fuzz_graph_service, fuzz_yaml, message_fuzz
+from fd_bringup.faults.schedule import FaultError, load_fault_file
 from fd_bringup.scenario import ScenarioError, load_scenario
 
 from fd_bringup import procs

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fd_bringup.analysis.run_arrays import load_run_arrays, plant_loads_and_damping
 from fd_bringup.bag import bagio
 from fd_bringup.bag.bagio import BagError
 from fd_common.corners import CORNERS
@@ -202,7 +203,7 @@ def synthetic_run(path: Path, n: int = 200, decim: int = 5, drop: int | None = N
 
 
 def test_load_run_arrays_aligns_on_step(tmp_path: Path) -> None:
-    run = bagio.load_run_arrays(synthetic_run(tmp_path / 'r', drop=50))
+    run = load_run_arrays(synthetic_run(tmp_path / 'r', drop=50))
     n = 200
     k = np.arange(n)
     assert np.array_equal(run['step'], k)
@@ -276,7 +277,7 @@ def test_bad_bags_give_one_line_errors(tmp_path: Path, capsys) -> None:
     cases['no plant/state'] = nostate
     for what, p in cases.items():
         with pytest.raises(BagError) as ei:
-            bagio.load_run_arrays(p)
+            load_run_arrays(p)
         assert '\n' not in str(ei.value), what
         code, err = _cli(['report', str(p), '--out', str(tmp_path / 'rep')], capsys)
         assert code == 2, what
@@ -301,7 +302,7 @@ def test_unknown_type_and_missing_topic(tmp_path: Path) -> None:
     with pytest.raises(BagError, match='not in the bag'):
         list(bagio.iterate(tmp_path / 'b', ['/nothing']))
     with pytest.raises(BagError, match='too short'):
-        bagio.load_run_arrays(tmp_path / 'b')
+        load_run_arrays(tmp_path / 'b')
     # a bag naming a type nobody knows: reading its raw data works, decoding is an error
     rec = bagio.Record('/x', 'nopkg/msg/Nothing', 0, b'\x00\x01\x00\x00')
     with pytest.raises(BagError, match='unknown message type'):
@@ -380,7 +381,7 @@ def test_recorded_plant_parameters_give_static_loads_that_carry_the_car_and_the_
     from fd_plant.params import plant_specs
     values = {s.name: s.default for s in plant_specs()}
     values['model'] = 'full_car'
-    out = bagio.plant_loads_and_damping(values)
+    out = plant_loads_and_damping(values)
     p = FullCarParams()
     # the four static tyre loads carry the whole car: body, two front wheels, rear axle
     assert sum(out['static_tyre_load']) == pytest.approx((p.m + 2 * p.m1 + p.m2) * GRAVITY,
@@ -389,10 +390,10 @@ def test_recorded_plant_parameters_give_static_loads_that_carry_the_car_and_the_
     assert fl == fr and rl == rr
     assert out['c_viscous'] == list(p.c_corner)
     values['model'] = 'quarter_car'
-    q = bagio.plant_loads_and_damping(values)
+    q = plant_loads_and_damping(values)
     assert [w for w in q['static_tyre_load'] if w is not None] == [pytest.approx(
         (165.0 + 20.0) * GRAVITY)]
-    assert bagio.plant_loads_and_damping({'model': 'full_car', 'full_car.m': 'x'}) == {}
+    assert plant_loads_and_damping({'model': 'full_car', 'full_car.m': 'x'}) == {}
 
 
 def test_a_zstd_bag_is_one_mcap_file_with_compressed_chunks_and_the_same_messages(

@@ -16,7 +16,7 @@ pytestmark = pytest.mark.graph
     {'drive': {'friction_memory': 'velocity_sign'}, 'controller': {'signal_chain': 'thesis'}},
 ], ids=['default', 'memory_b_thesis_chain'])
 def test_lockstep_graph_equals_batch_engine(tmp_path, overrides):
-    bagio = pytest.importorskip('fd_bringup.bag.bagio')
+    run_arrays = pytest.importorskip('fd_bringup.analysis.run_arrays')
     pytest.importorskip('rclpy')
     pytest.importorskip('fd_bringup.bag.recorder')
     from fd_bringup.batch import engine as batch
@@ -30,7 +30,7 @@ def test_lockstep_graph_equals_batch_engine(tmp_path, overrides):
                                           default=list)}
     res = run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'r',
                     record=record, log=lambda s: None)
-    g = bagio.load_run_arrays(res.bag)
+    g = run_arrays.load_run_arrays(res.bag)
     b = batch.simulate(scn)
     steps = np.intersect1d(b['step'], g['step'])
     assert steps.size >= 290

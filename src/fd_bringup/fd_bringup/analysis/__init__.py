@@ -1,7 +1,8 @@
 """Pure analysis core of fd runs: ISO 2631-1 weighting, ride metrics, plots and reports.
 
-No rclpy and no bag reading here: callers pass numpy arrays (SI units, corner order FL, FR,
-RL, RR). Plotting needs matplotlib (Agg canvas, no display).
+No rclpy here, and no bag reading outside :mod:`.run_arrays` (a recorded run read into the
+run dict, through the rosbags-only bag reader): callers pass numpy arrays (SI units, corner
+order FL, FR, RL, RR). Plotting needs matplotlib (Agg canvas, no display).
 """
 
 from .iso2631 import (

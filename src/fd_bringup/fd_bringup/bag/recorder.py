@@ -2,11 +2,12 @@
 
 Subscribes serialised (``raw=True``: no deserialisation) to the ``topics`` list (default:
 every topic of the graph; fnmatch patterns are matched against the live graph) and writes
-them with ``rosbags`` through :class:`fd_bringup.bag.bagio.SegmentedWriter` (layout and SIGKILL
-bound in :mod:`fd_bringup.bag.bagio`). Stored with the bag: the run metadata (``metadata_json``
-/ ``metadata_file``: scenario, seed, parameters of every node) plus the git revision and the
-recorder's own parameters, as ``run_metadata.json``, in every segment's metadata.yaml
-``custom_data`` and as the latched ``/fd/run_metadata`` message.
+them with ``rosbags`` through :class:`fd_bringup.bag.writer.SegmentedWriter` (layout in
+:mod:`fd_bringup.bag.layout`, SIGKILL bound in :mod:`fd_bringup.bag.writer`). Stored with the
+bag: the run metadata (``metadata_json`` / ``metadata_file``: scenario, seed, parameters of
+every node) plus the git revision and the recorder's own parameters, as
+``run_metadata.json``, in every segment's metadata.yaml ``custom_data`` and as the latched
+``/fd/run_metadata`` message.
 
 Lockstep mode: subscriptions use the lockstep stream QoS (transient-local, depth
 ``queue_depth``); after writing each ``plant/state`` the recorder publishes ``recorder/ack``
@@ -23,7 +24,6 @@ from __future__ import annotations
 import fnmatch
 import json
 import os
-import signal
 import socket
 import sys
 import time
@@ -32,7 +32,15 @@ from typing import Any
 
 import rclpy
 from fd_common.msgtypes import message_class
-from fd_common.node import QOS_LATCHED, FdNode, check_discoverable, make_executor, stream_qos
+from fd_common.node import (
+    QOS_LATCHED,
+    FdNode,
+    check_discoverable,
+    init_rclpy,
+    make_executor,
+    stop_signals,
+    stream_qos,
+)
 from fd_common.repo import git_revision
 from fd_common.schema import FdError, ParameterError
 from fd_common.startup import mark_ready
@@ -42,8 +50,17 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String, UInt64
 
-from fd_bringup.bag import bagio, bagqos
+from fd_bringup.bag import bagqos
+from fd_bringup.bag.layout import (
+    CUSTOM_KEY,
+    METADATA_TOPIC,
+    METADATA_TYPE,
+    RUN_METADATA_FILE,
+    BagError,
+)
 from fd_bringup.bag.recorder_params import is_pattern, recorder_specs, topic_list
+from fd_bringup.bag.typestore import has_header, header_stamp_ns, header_step, typestore
+from fd_bringup.bag.writer import SegmentedWriter
 
 #: last name component(s) of a graph topic -> its type
 KNOWN_TYPES = {
@@ -65,7 +82,7 @@ KNOWN_TYPES = {
 OK, WARN, ERROR = b'\x00', b'\x01', b'\x02'
 
 #: never recorded from the graph (the recorder writes the metadata itself)
-EXCLUDED = (bagio.METADATA_TOPIC,)
+EXCLUDED = (METADATA_TOPIC,)
 
 
 def known_type(topic: str) -> str | None:
@@ -134,18 +151,18 @@ class RecorderNode(FdNode):
         self.doc = build_metadata(v, self.get_fully_qualified_name())
         meta_text = json.dumps(self.doc, sort_keys=True, default=str)
         try:
-            self.writer = bagio.SegmentedWriter(
+            self.writer = SegmentedWriter(
                 self.path, storage=v['storage'], segment_duration=v['segment_duration'],
-                custom_data={bagio.CUSTOM_KEY: meta_text}, compression=v['compression'])
-        except bagio.BagError as e:
+                custom_data={CUSTOM_KEY: meta_text}, compression=v['compression'])
+        except BagError as e:
             raise ParameterError(f'output: {e}') from None
-        (self.path / bagio.RUN_METADATA_FILE).write_text(json.dumps(self.doc, indent=1,
+        (self.path / RUN_METADATA_FILE).write_text(json.dumps(self.doc, indent=1,
                                                                    default=str))
         self.meta_text = meta_text
-        self.meta_handle = self.writer.add_topic(bagio.METADATA_TOPIC, bagio.METADATA_TYPE,
-                                                 [bagio.qos(transient_local=True, depth=1)])
+        self.meta_handle = self.writer.add_topic(METADATA_TOPIC, METADATA_TYPE,
+                                                 [bagqos.qos(transient_local=True, depth=1)])
         self.meta_written = False
-        self.meta_pub = self.fd_publisher(String, bagio.METADATA_TOPIC, QOS_LATCHED)
+        self.meta_pub = self.fd_publisher(String, METADATA_TOPIC, QOS_LATCHED)
         self.meta_pub.publish(String(data=meta_text))
         self.ack_pub = self.fd_publisher(UInt64, 'recorder/ack', stream_qos(True))
         self.ack = -1
@@ -208,13 +225,13 @@ class RecorderNode(FdNode):
         q = self._qos_for(name, msgtype)
         try:
             h = self.writer.add_topic(name, msgtype, [bagqos.to_bag(q)])
-        except bagio.BagError as e:
+        except BagError as e:
             self.set_status(f'topic {name}', WARN, f'not recorded: {e}')
             return
         while len(self.counts) <= h:
             self.counts.append(0)
             self.use_header.append(False)
-        self.use_header[h] = self.header_time and bagio.has_header(msgtype)
+        self.use_header[h] = self.header_time and has_header(msgtype)
         self.handles[name] = h
         if name == self.resolve_topic_name('plant/state'):
             self.state_handle = h
@@ -244,7 +261,7 @@ class RecorderNode(FdNode):
         self.last_rx = time.monotonic()
         self.rx += 1
         if self.use_header[h]:
-            ts = bagio.header_stamp_ns(data)
+            ts = header_stamp_ns(data)
         elif self.header_time:
             ts = self.get_clock().now().nanoseconds
         else:
@@ -260,7 +277,7 @@ class RecorderNode(FdNode):
             return
         self.counts[h] += 1
         if h == self.state_handle:
-            step = bagio.header_step(data)
+            step = header_step(data)
             if step > self.ack:
                 self.ack = step
                 self.ack_pub.publish(UInt64(data=step))
@@ -268,9 +285,9 @@ class RecorderNode(FdNode):
             self._rotate()
 
     def _write_meta(self, ts: int) -> None:
-        store = bagio.typestore()
-        msg = store.types[bagio.METADATA_TYPE](data=self.meta_text)
-        self.writer.write(self.meta_handle, ts, store.serialize_cdr(msg, bagio.METADATA_TYPE))
+        store = typestore()
+        msg = store.types[METADATA_TYPE](data=self.meta_text)
+        self.writer.write(self.meta_handle, ts, store.serialize_cdr(msg, METADATA_TYPE))
         self.meta_written = True
 
     def _rotate(self) -> None:
@@ -324,54 +341,52 @@ class RecorderNode(FdNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    """``ros2 run fd_bringup recorder``: SIGINT/SIGTERM drain, then close (nothing lost)."""
-    from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop: list[float] = []
+    """``ros2 run fd_bringup recorder``: SIGINT/SIGTERM drain, then close (nothing lost).
 
-    def on_signal(signum, frame):  # noqa: ARG001
-        stop.append(time.monotonic())
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    The signals are only recorded (:func:`~fd_common.node.stop_signals`, deferred from the
+    start, so one during the start-up still leaves a complete bag): the first ends the spin
+    and starts the drain, a second ends the drain."""
+    init_rclpy(args)
     node = None
     code = 0
-    try:
-        node = RecorderNode()
-        check_discoverable()
-        mark_ready(node.get_fully_qualified_name())
-        ex = make_executor(node.values['executor'])
-        ex.add_node(node)
-        while rclpy.ok() and not stop and not node.finished:
-            ex.spin_once(timeout_sec=0.1)
-        if stop:
-            t0 = stop[0]
-            quiet, cap = node.values['drain_time'], node.values['drain_max']
-            while rclpy.ok() and len(stop) < 2:
-                before = node.rx
-                ex.spin_once(timeout_sec=0.01)
-                if node.rx != before and time.monotonic() - t0 < cap:
-                    continue        # still taking messages: never stop right after one
-                now = time.monotonic()
-                if now - t0 >= cap or now - max(t0, node.last_rx) >= quiet:
-                    break
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except FdError as e:
-        print(f'error: recorder: {e}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            try:
-                node.close()
-            except Exception as e:  # pragma: no cover
-                print(f'error: recorder: while closing the bag: {e}', file=sys.stderr)
-                code = code or 1
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for s, h in old.items():
-            signal.signal(s, h)
+    with stop_signals() as signals:
+        signals.deferred = True
+        try:
+            node = RecorderNode()
+            check_discoverable()
+            mark_ready(node.get_fully_qualified_name())
+            ex = make_executor(node.values['executor'])
+            ex.add_node(node)
+            while rclpy.ok() and not signals and not node.finished:
+                ex.spin_once(timeout_sec=0.1)
+            if signals:
+                # the first signal's time: Python ran its handler when the last spin_once
+                # returned, just now (or, during the start-up, when the start-up ended)
+                t0 = time.monotonic()
+                quiet, cap = node.values['drain_time'], node.values['drain_max']
+                while rclpy.ok() and len(signals) < 2:
+                    before = node.rx
+                    ex.spin_once(timeout_sec=0.01)
+                    if node.rx != before and time.monotonic() - t0 < cap:
+                        continue        # still taking messages: never stop right after one
+                    now = time.monotonic()
+                    if now - t0 >= cap or now - max(t0, node.last_rx) >= quiet:
+                        break
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except FdError as e:
+            print(f'error: recorder: {e}', file=sys.stderr)
+            code = 2
+        finally:
+            if node is not None:
+                try:
+                    node.close()
+                except Exception as e:  # pragma: no cover
+                    print(f'error: recorder: while closing the bag: {e}', file=sys.stderr)
+                    code = code or 1
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code
-
 
 if __name__ == '__main__':
     raise SystemExit(main())

@@ -1,7 +1,7 @@
 """Parameters of the ``recorder`` node (pure: the scenario validator imports this module).
 
 See :mod:`fd_bringup.bag.recorder` for what the recorder does and
-:mod:`fd_bringup.bag.bagio` for the layout of the bags it writes.
+:mod:`fd_bringup.bag.layout` for the layout of the bags it writes.
 """
 
 from __future__ import annotations

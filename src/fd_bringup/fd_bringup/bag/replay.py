@@ -15,7 +15,8 @@ import time
 
 from fd_common.schema import FdError
 
-from fd_bringup.bag import bagio
+from fd_bringup.bag.layout import BagError
+from fd_bringup.bag.reader import iterate, topic_counts, topic_qos
 from fd_bringup.cli import parser
 from fd_bringup.live import liveview
 
@@ -49,19 +50,19 @@ def _args(argv: list[str] | None):
 def main(argv: list[str] | None = None) -> int:
     args, ros_args = _args(list(sys.argv[1:] if argv is None else argv))
     fox = liveview.options_from_args(args)         # a refused address: one line, before ROS
-    counts = bagio.topic_counts(args.bag)          # BagError for a bad bag, before ROS
+    counts = topic_counts(args.bag)          # BagError for a bad bag, before ROS
     if sum(n for _, n in counts.values()) == 0:
-        raise bagio.BagError(f'{args.bag}: empty bag (no messages)')
+        raise BagError(f'{args.bag}: empty bag (no messages)')
     topics = list(counts) if args.topics is None else list(args.topics)
     for t in topics:
         if t not in counts:
-            raise bagio.BagError(f'{args.bag}: topic {t} not in the bag (topics: '
+            raise BagError(f'{args.bag}: topic {t} not in the bag (topics: '
                                  f'{", ".join(sorted(counts))})')
         if counts[t][1] == 0 and args.topics is not None:
-            raise bagio.BagError(f'{args.bag}: topic {t} has no messages')
+            raise BagError(f'{args.bag}: topic {t} has no messages')
     if args.clock and '/clock' in topics:
         topics.remove('/clock')                     # we drive it ourselves
-    conns = bagio.topic_qos(args.bag)
+    conns = topic_qos(args.bag)
     view = liveview.LiveView.for_bag(fox, args.bag) if fox is not None else None
 
     import rclpy
@@ -99,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             start_wall = time.monotonic()
             ts0 = None
             last_clock = -1
-            for rec in bagio.iterate(args.bag, want, require=False):
+            for rec in iterate(args.bag, want, require=False):
                 if not rclpy.ok():
                     break
                 if ts0 is None:

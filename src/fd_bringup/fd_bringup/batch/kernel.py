@@ -28,7 +28,9 @@ advances many controller periods (ideal sensor, laws that read no plant state; t
 engine takes :func:`run_steps` otherwise).
 
 Compiled with numba when it is installed (:func:`fd_common.jit.compile_kernel`), plain
-Python otherwise. numba's disk cache is keyed on this file only, so the compiled function is a
+Python otherwise. Both loops share the two halves of an exchange step around the controller
+(``_begin_step``: history room and plant outputs; ``_end_step``: record row, drives, plant
+step). numba's disk cache is keyed on this file only, so every compiled function here is a
 closure over a fingerprint of the kernel modules it calls: an edit of those gives a new cache
 key and a recompilation, never a stale inlined copy.
 """
@@ -57,6 +59,71 @@ def _fingerprint() -> int:
 
 
 FINGERPRINT = _fingerprint()
+
+
+def _make_parts(fingerprint: int):
+    # the two halves of an exchange step that both loops share, closures over the
+    # fingerprint like the loops (their own cache must not outlive an edit of the kernels
+    # they call); the loops call them as module globals, so the loops' cache keys stay the
+    # fingerprint alone
+    def _begin_step(act, ht, hv, hidx, nsub, cd, v, y):
+        """Reserve the normal-force history of every active drive (False, and nothing done,
+        when one has no room), then the plant outputs ``y = [C D] v``."""
+        if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
+            return False
+        for a in range(act.shape[0]):
+            j = act[a]
+            if not dk.hist_reserve(ht[j], hv[j], hidx[j], nsub[j]):
+                return False
+        pk.matvec(cd, v, y)
+        return True
+
+    def _end_step(k, record_every, f, v, tmp, y, plant_substeps, wsr0,
+                  z_road, zd_road, k_road, act, fric, st, c, sp, kz, nsub, h, tau,
+                  ht, hv, hidx, fp, applied, fn_dem, held, fd,
+                  rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa, r_ps,
+                  r_pw, pump_flow):
+        """The rest of step ``k`` with the currents ``applied`` held: the record row (when
+        ``k % record_every == 0``), the drives, the plant inputs and the plant step."""
+        if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
+            return
+        nx = v.shape[0] - 12
+        rec = k % record_every == 0
+        i = k // record_every
+        r = k - k_road
+        if rec:
+            for m in range(y.shape[0]):
+                rec_y[i, m] = y[m]
+            for j in range(4):
+                r_road[i, j] = z_road[r, j]
+                r_road_rate[i, j] = zd_road[r, j]
+                rec_held[i, j] = held[j]
+                r_cur[i, j] = applied[j]
+                r_dem[i, j] = fn_dem[j]
+        for a in range(act.shape[0]):
+            j = act[a]
+            f_j, fn_j = dk.drive_output(st[j], c[j], ht[j], hv[j], hidx[j], fp[j],
+                                         y[wsr0 + j])
+            fd[j] = f_j if fric[j] != 0.0 else 0.0
+            dk.drive_advance(st[j], c[j], sp[j], kz[j] * applied[j], nsub[j], h[j],
+                             ht[j], hv[j], hidx[j], tau[j])
+            if rec:
+                r_fd[i, j] = fd[j]
+                r_fn[i, j] = fn_j
+                r_pa[i, j] = st[j, 1]
+                r_ps[i, j] = st[j, 0]
+                r_pw[i, j] = pump_flow[j] * st[j, 0]
+        for j in range(4):
+            v[nx + j] = z_road[r, j]
+            v[nx + 4 + j] = zd_road[r, j]
+            v[nx + 8 + j] = fd[j]
+            held[j] = zd_road[r, j]
+        pk.advance(f, v, tmp, plant_substeps)
+
+    return compile_kernel(_begin_step), compile_kernel(_end_step)
+
+
+_begin_step, _end_step = _make_parts(FINGERPRINT)
 
 
 def _make(fingerprint: int):
@@ -91,47 +158,16 @@ def _make(fingerprint: int):
         """
         if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
             return k0
-        nx = v.shape[0] - 12
-        na = act.shape[0]
         for k in range(k0, k1):
-            for a in range(na):
-                j = act[a]
-                if not dk.hist_reserve(ht[j], hv[j], hidx[j], nsub[j]):
-                    return k
-            pk.matvec(cd, v, y)
+            if not _begin_step(act, ht, hv, hidx, nsub, cd, v, y):
+                return k
             for j in range(4):
                 ws_steps[k - k0, j] = y[ws0 + j]
-            rec = k % record_every == 0
-            i = k // record_every
-            r = k - k_road
-            if rec:
-                for m in range(y.shape[0]):
-                    rec_y[i, m] = y[m]
-                for j in range(4):
-                    r_road[i, j] = z_road[r, j]
-                    r_road_rate[i, j] = zd_road[r, j]
-                    rec_held[i, j] = held[j]
-                    r_cur[i, j] = applied[j]
-                    r_dem[i, j] = fn_dem[j]
-            for a in range(na):
-                j = act[a]
-                f_j, fn_j = dk.drive_output(st[j], c[j], ht[j], hv[j], hidx[j], fp[j],
-                                             y[wsr0 + j])
-                fd[j] = f_j if fric[j] != 0.0 else 0.0
-                dk.drive_advance(st[j], c[j], sp[j], kz[j] * applied[j], nsub[j], h[j],
-                                 ht[j], hv[j], hidx[j], tau[j])
-                if rec:
-                    r_fd[i, j] = fd[j]
-                    r_fn[i, j] = fn_j
-                    r_pa[i, j] = st[j, 1]
-                    r_ps[i, j] = st[j, 0]
-                    r_pw[i, j] = pump_flow[j] * st[j, 0]
-            for j in range(4):
-                v[nx + j] = z_road[r, j]
-                v[nx + 4 + j] = zd_road[r, j]
-                v[nx + 8 + j] = fd[j]
-                held[j] = zd_road[r, j]
-            pk.advance(f, v, tmp, plant_substeps)
+            _end_step(k, record_every, f, v, tmp, y, plant_substeps, wsr0,
+                      z_road, zd_road, k_road, act, fric, st, c, sp, kz, nsub, h, tau,
+                      ht, hv, hidx, fp, applied, fn_dem, held, fd,
+                      rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
+                      r_ps, r_pw, pump_flow)
         return k1
 
     return compile_kernel(_run_steps)
@@ -162,14 +198,9 @@ def _make_periods(fingerprint: int):
         """
         if fingerprint < 0:      # never: the fingerprint only keys the compiled cache
             return k0
-        nx = v.shape[0] - 12
-        na = act.shape[0]
         for k in range(k0, k1):
-            for a in range(na):
-                j = act[a]
-                if not dk.hist_reserve(ht[j], hv[j], hidx[j], nsub[j]):
-                    return k
-            pk.matvec(cd, v, y)
+            if not _begin_step(act, ht, hv, hidx, nsub, cd, v, y):
+                return k
             if k % ws_decim == 0:
                 for j in range(4):
                     x_last[j] = y[ws0 + j]
@@ -190,39 +221,14 @@ def _make_periods(fingerprint: int):
                         i_j = stuck_i[j]
                     applied[j] = i_j
                     fn_dem[j] = ctrl_out[1, j]
-            rec = k % record_every == 0
-            i = k // record_every
-            r = k - k_road
-            if rec:
-                for m in range(y.shape[0]):
-                    rec_y[i, m] = y[m]
+            if rec_meas and k % record_every == 0:
                 for j in range(4):
-                    r_road[i, j] = z_road[r, j]
-                    r_road_rate[i, j] = zd_road[r, j]
-                    rec_held[i, j] = held[j]
-                    r_cur[i, j] = applied[j]
-                    r_dem[i, j] = fn_dem[j]
-                    if rec_meas:
-                        r_meas[i, j] = x_last[j]
-            for a in range(na):
-                j = act[a]
-                f_j, fn_j = dk.drive_output(st[j], c[j], ht[j], hv[j], hidx[j], fp[j],
-                                             y[wsr0 + j])
-                fd[j] = f_j if fric[j] != 0.0 else 0.0
-                dk.drive_advance(st[j], c[j], sp[j], kz[j] * applied[j], nsub[j], h[j],
-                                 ht[j], hv[j], hidx[j], tau[j])
-                if rec:
-                    r_fd[i, j] = fd[j]
-                    r_fn[i, j] = fn_j
-                    r_pa[i, j] = st[j, 1]
-                    r_ps[i, j] = st[j, 0]
-                    r_pw[i, j] = pump_flow[j] * st[j, 0]
-            for j in range(4):
-                v[nx + j] = z_road[r, j]
-                v[nx + 4 + j] = zd_road[r, j]
-                v[nx + 8 + j] = fd[j]
-                held[j] = zd_road[r, j]
-            pk.advance(f, v, tmp, plant_substeps)
+                    r_meas[k // record_every, j] = x_last[j]
+            _end_step(k, record_every, f, v, tmp, y, plant_substeps, wsr0,
+                      z_road, zd_road, k_road, act, fric, st, c, sp, kz, nsub, h, tau,
+                      ht, hv, hidx, fp, applied, fn_dem, held, fd,
+                      rec_y, r_road, r_road_rate, rec_held, r_cur, r_dem, r_fd, r_fn, r_pa,
+                      r_ps, r_pw, pump_flow)
         return k1
 
     return compile_kernel(_run_periods)

@@ -33,7 +33,7 @@ def main(argv: list[str]) -> int:
     args = ap.parse_args(argv)
 
     from fd_bringup.analysis.report import comparison_table, write_report
-    from fd_bringup.bag.bagio import load_run_arrays
+    from fd_bringup.analysis.run_arrays import load_run_arrays
 
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('demo-%Y%m%d-%H%M%S')
     domain = domain_from_args(args, 'fdsim demo')

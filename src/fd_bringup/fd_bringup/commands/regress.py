@@ -20,6 +20,7 @@ from typing import Any
 from fd_common.corners import CORNERS
 from fd_common.schema import FdError
 
+from fd_bringup.analysis.run_arrays import run_meta
 from fd_bringup.bag import bagio
 from fd_bringup.cli import parser
 
@@ -51,7 +52,7 @@ def load_inputs(bag: str) -> dict[str, Any]:
     """Everything the regression needs from a bag (pure: no ROS)."""
     from fd_controller.params import needs_plant_state, needs_pressure
     doc = bagio.read_run_metadata(bag)
-    params = bagio.run_meta(doc).get('params', {}).get('/controller')
+    params = run_meta(doc).get('params', {}).get('/controller')
     if not params:
         raise RegressError(f'{bag}: no controller parameters stored with the bag (record with '
                            'fdsim run, or pass metadata_json to the recorder)')

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from fd_bringup.analysis.run_arrays import load_run_arrays
 from fd_bringup.bag import bagio
 from fd_bringup.cli import parser
 
@@ -53,13 +54,13 @@ def _name(bag: Path, base: Path, meta: dict[str, Any], taken: set[str]) -> str:
 
 
 def collect_runs(paths: list[str]) -> dict[str, dict[str, Any]]:
-    """Run name -> run arrays (:func:`bagio.load_run_arrays`) of every bag under ``paths``."""
+    """Run name -> run arrays (:func:`load_run_arrays`) of every bag under ``paths``."""
     runs: dict[str, dict[str, Any]] = {}
     taken: set[str] = set()
     for p in paths:
         base = Path(p)
         for bag in bagio.find_bags(base):
-            run = bagio.load_run_arrays(bag)
+            run = load_run_arrays(bag)
             anchor = base if base != bag else bag
             runs[_name(bag, anchor, run['meta'], taken)] = run
     return runs

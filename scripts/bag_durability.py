@@ -37,7 +37,7 @@ def trial(sig: str, out_dir: Path, *, rate: float = 1000.0,
     """One trial; returns published / recorded / lost counts and whether the bound held."""
     from fd_bringup.bag import bagio
     from fd_bringup.probe import Probe
-    from fd_common.node import QOS_STREAM
+    from fd_common.qos import QOS_STREAM
 
     from fd_bringup import procs
     from fd_msgs.msg import WorkingSpace

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fd_bringup.scenario import node_specs
+from fd_bringup.registry import node_specs
 from fd_common.schema import markdown_table
 
 NODES = [

@@ -50,7 +50,7 @@ def _wait(pred, timeout: float, what: str, probe=None) -> None:
 
 # ----------------------------------------------------------------------------- roundtrip
 def test_recorder_roundtrip_counts_stamps_payloads(launch, probe, tmp_path: Path) -> None:
-    from fd_common.node import QOS_LATCHED, stream_qos
+    from fd_common.qos import QOS_LATCHED, stream_qos
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     from rclpy.serialization import serialize_message
@@ -225,8 +225,8 @@ def test_lockstep_recording_is_complete(lockstep_bag: Path) -> None:
     meta = run['meta']
     assert meta['scenario'] == 'full_car_random_50' and meta['seed'] == 1
     assert meta['mode'] == 'lockstep' and meta['git_rev']
-    from fd_bringup.scenario import NODES
-    assert set(NODES) <= set(meta['params'])
+    from fd_bringup.registry import MODEL_NODES
+    assert set(MODEL_NODES) <= set(meta['params'])
     assert meta['params']['/controller']['law']
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 from fd_bringup.procs import REPO
-from fd_bringup.scenario import flatten, node_specs
+from fd_bringup.registry import node_specs
+from fd_bringup.scenario import flatten
 from fd_common.schema import validate_mapping
 
 FILES = sorted((REPO / 'src').glob('fd_*/config/*.yaml'))

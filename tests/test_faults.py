@@ -20,7 +20,7 @@ from fd_bringup.faults.reliability import stale_command_trials
 from fd_bringup.faults.schedule import FaultError, parse_faults
 from fd_bringup.probe import set_parameters
 from fd_bringup.scenario import load_scenario, scenario_dir
-from fd_common.node import QOS_STREAM, watched_qos
+from fd_common.qos import QOS_STREAM, watched_qos
 
 from fd_bringup import procs
 from fd_msgs.msg import ValveCommand
@@ -304,10 +304,10 @@ def test_composed_and_bringup_fail_closed(domain, tmp_path: Path, monkeypatch):
     assert len(err) == 1 and 'cannot provide DDS-Security' in err[0], p.log_text()
     # the bring-up refuses before any process starts
     from fd_bringup.graph import run_graph
-    from fd_common.node import SecurityError
+    from fd_common.security import SecurityError
 
-    from fd_common import node as fdnode
-    monkeypatch.setattr(fdnode, '_security_ok', False)
+    from fd_common import security
+    monkeypatch.setattr(security, '_security_ok', False)
     for k in ('ROS_SECURITY_ENABLE', 'ROS_SECURITY_KEYSTORE', 'ROS_SECURITY_ENCLAVE_OVERRIDE'):
         monkeypatch.setenv(k, env[k])
     monkeypatch.delenv('ROS_SECURITY_STRATEGY', raising=False)

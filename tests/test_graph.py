@@ -64,7 +64,7 @@ def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: P
     from diagnostic_msgs.msg import DiagnosticStatus
     from fd_bringup.master import parse_ready
     from fd_common.lockstep import decode_matching, matching_missing
-    from fd_common.node import MATCHING_TOPIC, QOS_MATCHING_SUB
+    from fd_common.qos import MATCHING_TOPIC, QOS_MATCHING_SUB
 
     scn = load_scenario('full_car_random_50', duration=1.0)
     bp = BackgroundProbe(domain, {}, lockstep=True)

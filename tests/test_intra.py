@@ -9,7 +9,9 @@ from __future__ import annotations
 import rclpy
 from builtin_interfaces.msg import Time
 from fd_bringup.probe import Probe
-from fd_common.node import QOS_CLOCK, FdNode, make_executor, stream_qos
+from fd_common.main import make_executor
+from fd_common.node import FdNode
+from fd_common.qos import QOS_CLOCK, stream_qos
 from fd_common.schema import ParamSpec
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message

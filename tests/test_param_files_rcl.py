@@ -10,8 +10,8 @@ import pytest
 import rclpy
 import yaml
 from fd_bringup.procs import REPO
+from fd_bringup.registry import MODEL_NODES
 from fd_bringup.scenario import (
-    NODES,
     PARAMS_SUFFIX,
     ScenarioError,
     _matches,
@@ -20,7 +20,7 @@ from fd_bringup.scenario import (
 )
 from rclpy.node import Node
 
-GRAPH = list(NODES) + ['/lockstep_master', '/recorder']
+GRAPH = list(MODEL_NODES) + ['/lockstep_master', '/recorder']
 NODE_FILES = sorted((REPO / 'src').glob('fd_*/config/*.yaml'))
 SCENARIO_PARAMS = sorted(scenario_dir().glob('*' + PARAMS_SUFFIX))
 

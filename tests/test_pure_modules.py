@@ -18,7 +18,7 @@ PACKAGES = ('fd_common', 'fd_road', 'fd_plant', 'fd_drive', 'fd_controller', 'fd
 #: modules outside a ``core``/``analysis`` subpackage that must stay free of rclpy
 PURE = {
     'fd_common': ('corners', 'ddsports', 'jit', 'lockstep', 'msgtypes', 'params', 'repo',
-                  'sched', 'schema', 'startup'),
+                  'sched', 'schema', 'startup', 'watchdog'),
     'fd_bringup': ('bag.bagio', 'live.liveview', 'live.viz_geometry', 'scenario'),
 }
 #: subpackages that are pure as a whole, besides every ``core`` and ``analysis``

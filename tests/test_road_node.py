@@ -8,7 +8,7 @@ import time
 import pytest
 from builtin_interfaces.msg import Time
 from fd_bringup.probe import get_parameters, set_parameters
-from fd_common.node import QOS_CLOCK, stream_qos
+from fd_common.qos import QOS_CLOCK, stream_qos
 from rosgraph_msgs.msg import Clock
 
 from fd_bringup import procs

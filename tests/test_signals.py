@@ -1,6 +1,6 @@
 """A node process ends on one SIGINT or SIGTERM with exit code 0, in either time mode.
 
-The nodes handle both signals themselves (``fd_common.node.run_nodes``: rclpy without its
+The nodes handle both signals themselves (``fd_common.main.run_nodes``: rclpy without its
 handlers): the signal ends the spin loop and the node closes in order. The waits end on the
 process's exit; their caps only bound a hang.
 """

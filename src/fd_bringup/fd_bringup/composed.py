@@ -16,7 +16,7 @@ import json
 import sys
 from typing import Any
 
-from fd_common.node import run_nodes
+from fd_common.main import run_nodes
 from rclpy.parameter import Parameter
 
 from fd_bringup.registry import node_class

@@ -169,9 +169,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     appends ROS arguments to named per-node processes (e.g. the remaps of the fault relays,
     ``fd_bringup.faults.injector``). With ``ROS_SECURITY_ENABLE`` set the run fails closed
     before any node starts when DDS-Security is unavailable
-    (``fd_common.node.ensure_security_capable``).
+    (``fd_common.security.ensure_security_capable``).
     """
-    from fd_common.node import ensure_security_capable
+    from fd_common.security import ensure_security_capable
     if log is None:
         def log(text: str) -> None:   # progress goes to stderr: stdout may carry --json
             print(text, file=sys.stderr)

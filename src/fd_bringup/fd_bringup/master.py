@@ -31,14 +31,14 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import decimation, decode_matching, matching_missing
-from fd_common.node import (
+from fd_common.main import run_node
+from fd_common.node import FdNode
+from fd_common.qos import (
     MATCHING_TOPIC,
     QOS_CLOCK,
     QOS_LATCHED,
     QOS_MATCHING_SUB,
-    FdNode,
     endpoint_matching,
-    run_node,
     stream_qos,
 )
 from fd_common.schema import ParameterError, ParamSpec

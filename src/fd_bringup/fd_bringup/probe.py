@@ -11,7 +11,7 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
-from fd_common.node import QOS_STREAM
+from fd_common.qos import QOS_STREAM
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 
@@ -122,7 +122,7 @@ def observer_qos(lockstep: bool, depth: int = 20000) -> QoSProfile:
     Python thread may fall far behind a lockstep graph running several times faster than
     real time, and what DDS has received waits in the reader's queue (the queue's depth is
     the reader's own; it does not have to match the writers')."""
-    from fd_common.node import stream_qos
+    from fd_common.qos import stream_qos
     base = stream_qos(lockstep)
     return QoSProfile(history=base.history, depth=max(base.depth, depth),
                       reliability=base.reliability, durability=base.durability)

@@ -56,16 +56,11 @@ from fd_common.schema import (
     validate_mapping,
 )
 
-from fd_bringup.registry import KINDS, MODEL_NODES, node_specs
+from fd_bringup.registry import MODEL_NODES, node_specs
 
 #: the rcl parameter file beside a scenario file
 PARAMS_SUFFIX = '.params.yaml'
 
-#: node instance (fully qualified name) -> (kind, package, executable), from
-#: :mod:`fd_bringup.registry`
-NODES: dict[str, tuple[str, str, str]] = {
-    fqn: (kind, KINDS[kind].package, KINDS[kind].executable)
-    for fqn, kind in MODEL_NODES.items()}
 
 
 class ScenarioError(FdError):
@@ -165,7 +160,7 @@ def _specificity(key: str) -> int:
 
 def _no_match_hint(key: str) -> str:
     name = key.rsplit('/', 1)[-1]
-    every = [f for f in NODES if f.rsplit('/', 1)[-1] == name]
+    every = [f for f in MODEL_NODES if f.rsplit('/', 1)[-1] == name]
     if len(every) > 1 and '*' not in key:
         return f' (rcl reads {key!r} as the node /{key.lstrip("/")}; every {name} is /**/{name})'
     return ''
@@ -187,7 +182,7 @@ class Scenario:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def node_kind(self, fqn: str) -> str:
-        return NODES[fqn][0]
+        return MODEL_NODES[fqn]
 
     def ros_params_yaml(self, fqn: str) -> str:
         """A ROS 2 parameters file for one node instance (fully qualified key)."""
@@ -293,12 +288,12 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         raise ScenarioError(f'{where}: {e}') from None
     for layer in layers:
         for key in layer:
-            if not any(_matches(key, fqn) for fqn in NODES):
+            if not any(_matches(key, fqn) for fqn in MODEL_NODES):
                 raise ScenarioError(f'{where}: section {key!r} matches no node '
-                                    f'(nodes: {", ".join(NODES)}){_no_match_hint(key)}')
+                                    f'(nodes: {", ".join(MODEL_NODES)}){_no_match_hint(key)}')
     nodes: dict[str, dict[str, Any]] = {}
     drive_values: dict[str, Any] = {}
-    for fqn, (kind, _pkg, _exe) in NODES.items():
+    for fqn, kind in MODEL_NODES.items():
         specs = node_specs(kind)
         names = {s.name for s in specs}
         merged: dict[str, Any] = {}

@@ -1,180 +1,48 @@
-"""The thin ROS edge shared by every fd node: parameters from the schema, QoS, executors,
-lockstep stamps, watchdogs, diagnostics and the Jazzy ``main()``.
+"""FdNode, the base of every fd node (the thin ROS edge; cores never import this module, nodes
+do): parameters declared from the schema and guarded at runtime, endpoints and timers
+(intra-process when composed), lockstep matching reports and stamps, realtime pacing, watched
+streams with their watchdogs, and diagnostics.
 
-Cores never import this module; nodes do.
+Its parts live beside it: the QoS in :mod:`fd_common.qos`, the parameter descriptors in
+:mod:`fd_common.descriptors`, the pure :class:`~fd_common.watchdog.InputWatch` in
+:mod:`fd_common.watchdog`, the fail-closed security check in :mod:`fd_common.security` and
+the process main in :mod:`fd_common.main`.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import math
-import os
-import re
-import signal
-import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
-    SetParametersResult,
-)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.event_handler import (
     PublisherEventCallbacks,
     QoSLivelinessChangedInfo,
     QoSRequestedDeadlineMissedInfo,
     SubscriptionEventCallbacks,
 )
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    LivelinessPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-)
 
-from fd_common import intra, sched
+from fd_common import intra
+from fd_common.descriptors import descriptor, param_value
 from fd_common.lockstep import encode_matching
 from fd_common.params import node_schema
+from fd_common.qos import (
+    MATCHING_PERIOD,
+    MATCHING_TOPIC,
+    QOS_MATCHING_PUB,
+    endpoint_matching,
+    stream_qos,
+    watched_qos,
+)
 from fd_common.schema import FdError, ParameterError, ParamSpec
-from fd_common.startup import mark_ready
-
-BIG = 1.0e300
-BIG_INT = 2**62
-
-# --------------------------------------------------------------------------------------------
-# QoS (stated once, used by every publisher and subscription of the graph)
-# --------------------------------------------------------------------------------------------
-
-def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
-    """RELIABLE, KEEP_LAST(``depth``) with ``durability``: every profile of the graph."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
-
-
-#: Data streams of the graph (road profile, motions, forces, currents, states): RELIABLE so the
-#: lockstep barrier never waits for a lost sample, KEEP_LAST(100) so a slow reader can lag
-#: 100 samples (0.2 s at 500 Hz) without loss, VOLATILE (no late-joiner replay).
-QOS_STREAM = _reliable(100, DurabilityPolicy.VOLATILE)
-
-#: Lockstep data streams: as QOS_STREAM but TRANSIENT_LOCAL, so a sample published before a
-#: writer has matched a reader is delivered when it does: the barrier never waits for a lost
-#: sample. The start waits for DDS matching (fd_common.lockstep), but it can only count a
-#: writer's matches, not name them: an observer outside the graph matched first can stand in
-#: the count for a graph reader not matched yet. VOLATILE streams were about 12 % faster
-#: (per-node, 1 kHz) and deadlocked a test run that way, so the graph keeps the durable ones.
-QOS_STREAM_LOCKSTEP = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def stream_qos(lockstep: bool) -> QoSProfile:
-    """QoS of the graph's data streams in the given time mode."""
-    return QOS_STREAM_LOCKSTEP if lockstep else QOS_STREAM
-
-
-#: Run metadata (parameters of every node, scenario, seed): latched for late joiners.
-QOS_LATCHED = _reliable(10, DurabilityPolicy.TRANSIENT_LOCAL)
-
-#: /clock from the lockstep master (transient-local for the same reason as the streams).
-QOS_CLOCK = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-#: Lockstep matching reports (:meth:`FdNode.report_matching`): the writer keeps its latest
-#: report for a late-joining master; the reader queues many (the replays of every node's
-#: latest report may arrive in one burst), so no node's latest report is dropped.
-MATCHING_TOPIC = '/lockstep/matching'
-QOS_MATCHING_PUB = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
-QOS_MATCHING_SUB = _reliable(200, DurabilityPolicy.TRANSIENT_LOCAL)
-#: s (steady clock) between two looks at a node's DDS matching before a lockstep run
-MATCHING_PERIOD = 0.02
-#: topics of the ROS infrastructure, not of the graph: never waited for
-_INFRA_TOPICS = frozenset({'/rosout', '/parameter_events', '/diagnostics', MATCHING_TOPIC})
-
-
-def endpoint_matching(node: Node) -> list[tuple[str, str, int]]:
-    """``(kind, topic, matched)`` of every publisher and subscription of ``node`` (the
-    infrastructure topics aside): the number of peers DDS has matched with it, which can lag
-    the ROS graph's counts (:mod:`fd_common.lockstep`, readiness by DDS matching)."""
-    out = [('pub', p.topic_name, int(p.get_subscription_count())) for p in node.publishers
-           if p.topic_name not in _INFRA_TOPICS]
-    out += [('sub', s.topic_name, int(s.get_publisher_count())) for s in node.subscriptions
-            if s.topic_name not in _INFRA_TOPICS]
-    return out
-
-
-def watched_qos(deadline_s: float | None, liveliness_s: float | None = None) -> QoSProfile:
-    """:data:`QOS_STREAM` with a deadline (and MANUAL_BY_TOPIC liveliness) for watchdogs.
-
-    The watched streams of a realtime graph (valve commands, working spaces, friction forces)
-    are always watched by the subscriber's own age check, every period of its timer
-    (:class:`InputWatch`: stale after ``stale_timeout``, so detected within ``stale_timeout``
-    plus one period). With the parameter ``qos_watchdog`` (the default) they are watched by
-    DDS as well: ``watched_qos(stale_timeout, stale_timeout)`` on both sides; a deadline
-    event or a lost liveliness makes the input stale at once. ``qos_watchdog:=false`` on
-    every node leaves the age check alone: the deadline and liveliness timers of every
-    sample cost DDS event-thread wake-ups (measured on the per-node realtime graph: about
-    0.2 core of its 1.3-1.6; the detection bound is the same).
-    DDS matches a reader only with writers that offer at least what it requests (offered
-    deadline and lease <= requested), so with ``qos_watchdog`` a subscriber's
-    ``stale_timeout`` must be >= its publisher's, and its publishers must have
-    ``qos_watchdog`` too; when not, the stream does not connect, the subscriber stays in its
-    safe state and reports ``incompatible QoS`` as an ERROR on /diagnostics (fail safe). A
-    publisher offering this profile connects to every subscriber of the graph (a test, a
-    relay). MANUAL_BY_TOPIC: every publish asserts liveliness, so a hung publisher (process
-    alive, executor blocked) loses it; AUTOMATIC liveliness would be asserted by the DDS
-    threads and miss it.
-    """
-    q = _reliable(100, DurabilityPolicy.VOLATILE)   # QOS_STREAM, a new object to modify
-    if deadline_s:
-        q.deadline = Duration(seconds=deadline_s)
-    if liveliness_s:
-        q.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
-        q.liveliness_lease_duration = Duration(seconds=liveliness_s)
-    return q
-
-
-# --------------------------------------------------------------------------------------------
-# Parameters
-# --------------------------------------------------------------------------------------------
-
-_PTYPE = {'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
-          'bool': ParameterType.PARAMETER_BOOL, 'str': ParameterType.PARAMETER_STRING,
-          'float_array': ParameterType.PARAMETER_DOUBLE_ARRAY}
-
-
-def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """ROS descriptor of a schema entry: type, description with unit, range, read-only."""
-    d = ParameterDescriptor(name=spec.name, type=_PTYPE[spec.kind],
-                            description=spec.full_description(), read_only=spec.read_only)
-    if spec.kind == 'float' and (spec.lo is not None or spec.hi is not None):
-        d.floating_point_range = [FloatingPointRange(
-            from_value=-BIG if spec.lo is None else float(spec.lo),
-            to_value=BIG if spec.hi is None else float(spec.hi), step=0.0)]
-    elif spec.kind == 'int' and (spec.lo is not None or spec.hi is not None):
-        d.integer_range = [IntegerRange(
-            from_value=-BIG_INT if spec.lo is None else int(spec.lo),
-            to_value=BIG_INT if spec.hi is None else int(spec.hi), step=1)]
-    if spec.choices:
-        d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
-    return d
-
-
-def _param_value(spec: ParamSpec, value: Any) -> Any:
-    if spec.kind == 'float_array':
-        return [float(v) for v in value]
-    return value
+from fd_common.security import ensure_security_capable
+from fd_common.watchdog import InputWatch
 
 
 class FdNode(Node):
@@ -205,7 +73,7 @@ class FdNode(Node):
         bad: list[str] = []
         for s in self.specs.values():
             try:
-                p = self.declare_parameter(s.name, _param_value(s, s.default), descriptor(s))
+                p = self.declare_parameter(s.name, param_value(s, s.default), descriptor(s))
                 raw = p.value
                 if s.kind == 'float_array' and raw is not None:
                     raw = list(raw)
@@ -377,7 +245,8 @@ class FdNode(Node):
         self.apply_values(dict(cand), changed)
 
     def finish(self, code: int = 0) -> None:
-        """End the spin loop of this node's process (``run_node`` / ``spin``) with ``code``."""
+        """End the spin loop of this node's process (``fd_common.main.run_node`` / ``spin``)
+        with ``code``."""
         self.finished = True
         self.exit_code = code
         stop = getattr(self, '_fd_stop', None)
@@ -559,351 +428,3 @@ class FdNode(Node):
             arr.status.append(st)
         if arr.status:
             self._diag_pub.publish(arr)
-
-
-# --------------------------------------------------------------------------------------------
-# Watchdog of one input
-# --------------------------------------------------------------------------------------------
-
-@dataclass
-class InputWatch:
-    """Age / sequence check of one input with hysteresis.
-
-    Stale when no fresh message arrived for ``timeout`` seconds (or when the node's QoS
-    deadline / liveliness events say so, :meth:`force_stale`); leaves the stale state only
-    after ``recover_count`` consecutive fresh messages. Times are node-clock seconds.
-
-    Sequence: a sample whose step is below the last one is refused (out of order or replayed)
-    while the input is fresh; while it is stale a lower step is taken as a restarted publisher
-    (its counter starts again at 0) and begins a new sequence. ``recovered_step`` is the step
-    of the sample that ended the last stale spell (reported on /diagnostics, so an observer
-    can count the fresh samples the recovery took without timing them).
-    """
-
-    name: str
-    timeout: float
-    recover_count: int
-    last_time: float | None = None
-    last_step: int = -1
-    stale: bool = True
-    fresh_run: int = 0
-    rejected: int = 0
-    reason: str = 'no message yet'
-    deadline_missed: int = 0
-    liveliness_lost: int = 0
-    stale_count: int = 0
-    recovered_step: int = -1
-    events: list[tuple[float, str]] = field(default_factory=list)
-    _reported: bool | None = None
-
-    def fresh(self, now: float, step: int | None = None) -> bool:
-        """Count one sample; returns False when it is refused by the sequence check."""
-        if step is not None and step < self.last_step:
-            if not self.stale:
-                self.rejected += 1  # out-of-order or replayed sample
-                return False
-            self.events.append((now, 'new sequence'))
-        if step is not None:
-            self.last_step = step
-        self.last_time = now
-        if self.stale:
-            self.fresh_run += 1
-            if self.fresh_run >= self.recover_count:
-                self.stale = False
-                self.fresh_run = 0
-                self.reason = ''
-                self.recovered_step = self.last_step
-                self.events.append((now, 'recovered'))
-        return True
-
-    def _go_stale(self, now: float, reason: str) -> None:
-        self.stale = True
-        self.fresh_run = 0
-        self.reason = reason
-        self.stale_count += 1
-        self.events.append((now, 'stale: ' + reason))
-
-    def check(self, now: float) -> bool:
-        """Return True when stale (and record the transition)."""
-        if not self.stale and (self.last_time is None or now - self.last_time > self.timeout):
-            self._go_stale(now, f'older than {self.timeout:g} s')
-        return self.stale
-
-    def force_stale(self, now: float, reason: str) -> None:
-        """Stale at once (QoS deadline missed, liveliness lost); recovery as usual."""
-        if not self.stale:
-            self._go_stale(now, reason)
-        else:
-            self.fresh_run = 0
-
-    def take_change(self) -> bool | None:
-        """The stale flag if it changed since the last call (first call: the flag), else
-        None."""
-        if self._reported is None or self._reported != self.stale:
-            self._reported = self.stale
-            return self.stale
-        return None
-
-
-def finite(values: Iterable[float]) -> bool:
-    return all(math.isfinite(v) for v in values)
-
-
-# --------------------------------------------------------------------------------------------
-# Security: fail closed
-# --------------------------------------------------------------------------------------------
-
-class SecurityError(FdError):
-    """DDS-Security was requested but cannot be provided: refuse to run (never insecure)."""
-
-
-_FALSE = ('', '0', 'false', 'no', 'off')
-
-
-def security_requested(env: dict[str, str] | None = None) -> bool:
-    """True when ``ROS_SECURITY_ENABLE`` asks for security in any spelling (rcl itself only
-    honours the exact string ``true``; anything else truthy would silently run insecure)."""
-    env = os.environ if env is None else env
-    return env.get('ROS_SECURITY_ENABLE', '').strip().lower() not in _FALSE
-
-
-def check_security_env(env: dict[str, str] | None = None) -> None:
-    """Refuse a security request that rcl would not honour or would honour only permissively.
-
-    Raises :class:`SecurityError` (one line) when ``ROS_SECURITY_ENABLE`` is truthy but not
-    exactly ``true``, when ``ROS_SECURITY_KEYSTORE`` is unset or not a directory, or when
-    ``ROS_SECURITY_STRATEGY`` is set to anything but ``Enforce``. With security requested and
-    no strategy set, ``Enforce`` is set here (rcl's default, Permissive, runs unsecured when an
-    enclave is missing).
-    """
-    real = os.environ if env is None else env
-    if not security_requested(real):
-        return
-    val = real.get('ROS_SECURITY_ENABLE', '')
-    if val != 'true':
-        raise SecurityError(f'security: ROS_SECURITY_ENABLE={val!r}: rcl enables DDS-Security '
-                            "only for the exact value 'true'; refusing to run unsecured")
-    ks = real.get('ROS_SECURITY_KEYSTORE', '')
-    if not ks or not os.path.isdir(ks):
-        raise SecurityError(f'security: ROS_SECURITY_ENABLE=true but ROS_SECURITY_KEYSTORE='
-                            f'{ks!r} is not a keystore directory (see SECURITY.md); refusing to '
-                            'run unsecured')
-    strategy = real.get('ROS_SECURITY_STRATEGY', '')
-    if strategy and strategy != 'Enforce':
-        raise SecurityError(f'security: ROS_SECURITY_STRATEGY={strategy!r}: fd runs secured only '
-                            "with 'Enforce' (Permissive falls back to no security)")
-    real['ROS_SECURITY_STRATEGY'] = 'Enforce'
-
-
-def security_failure(exc: BaseException) -> SecurityError:
-    """One-line :class:`SecurityError` for an rcl failure while security was requested."""
-    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    rest = ' '.join(str(exc).split()) if 'security libraries' in str(exc) else first
-    why = re.sub(r',? at /\S+:\d+', '', rest)
-    return SecurityError(f'security: ROS_SECURITY_ENABLE=true but the middleware cannot provide '
-                         f'DDS-Security ({why}); the PyPI Fast DDS wheel is built without it: '
-                         'use a system ROS 2 install (SECURITY.md) or unset ROS_SECURITY_ENABLE')
-
-
-_security_ok: bool = False
-
-
-def ensure_security_capable(context=None) -> None:
-    """Fail closed: when security is requested, prove that a secured participant can be
-    created (a throw-away node in a private Context) before any fd node exists.
-
-    Cost: nothing when ``ROS_SECURITY_ENABLE`` is unset; one extra participant otherwise.
-    """
-    global _security_ok
-    if _security_ok or not security_requested():
-        return
-    check_security_env()
-    ctx = rclpy.Context()
-    try:
-        rclpy.init(context=ctx)
-        n = rclpy.create_node('fd_security_preflight', context=ctx,
-                              enable_rosout=False, start_parameter_services=False)
-        n.destroy_node()
-    except FdError:
-        raise
-    except Exception as e:
-        raise security_failure(e) from None
-    finally:
-        rclpy.try_shutdown(context=ctx)
-    _security_ok = True
-
-
-def one_line(exc: BaseException) -> str:
-    """First line of an rcl/rclpy error without the C source locations."""
-    text = str(exc).strip()
-    first = text.splitlines()[0] if text else type(exc).__name__
-    return re.sub(r',? at /\S+:\d+', '', first)
-
-
-# --------------------------------------------------------------------------------------------
-# Executors and main()
-# --------------------------------------------------------------------------------------------
-
-def make_executor(kind: str, context=None):
-    """``events`` → rclpy.experimental.EventsExecutor (2-4x cheaper here); ``single`` →
-    SingleThreadedExecutor. The multi-threaded executor is deliberately not offered (it loses
-    messages and adds ~18 ms latency on these machines)."""
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
-
-
-def init_rclpy(args: list[str] | None = None, **kw: Any) -> None:
-    """``rclpy.init`` without rclpy's own SIGINT/SIGTERM handlers: the process handles them
-    itself (:func:`stop_signals`) and ends its spin loop, then closes in order.
-
-    rclpy's handler shuts the context down under a spinning EventsExecutor; on these wheels
-    that left a node busy at a full core and deaf to further SIGINTs after some lockstep
-    runs, so a process that must stop cleanly never lets it run."""
-    from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO, **kw)
-
-
-class Signals(list):
-    """The SIGINT/SIGTERM numbers a process received (:func:`stop_signals`); once
-    ``deferred`` (set by :func:`spin` when the node spins) they only end the spin loop,
-    before that they interrupt (a start-up stops at once) as Python's default does."""
-    deferred: bool = False
-
-
-@contextlib.contextmanager
-def stop_signals() -> Iterator[Signals]:
-    """While the block runs SIGINT and SIGTERM are recorded in the yielded :class:`Signals`
-    (raising KeyboardInterrupt until it is deferred); the handlers before it are restored
-    after. A signal during the close that follows the spin is recorded, not raised: the
-    close (a bag's flush, a drive's last state) completes."""
-    got = Signals()
-
-    def on_signal(signum: int, frame: Any) -> None:  # noqa: ARG001
-        got.append(signum)
-        if not got.deferred:
-            raise KeyboardInterrupt
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield got
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
-def spin(executor, *nodes: Node, context=None, signals: Sequence[int] = ()) -> None:
-    """Spin until shutdown, until a node calls :meth:`FdNode.finish` or until ``signals``
-    (the list of :func:`stop_signals`) is not empty.
-
-    ``executor.spin()`` of the EventsExecutor busy-waits a core and ignores SIGINT on these
-    wheels (measured: 100 % CPU, no exit); ``spin_until_future_complete`` with a timeout does
-    neither and, unlike ``spin_once``, serves many events per call. The timeout (0.2 s)
-    bounds the time from a signal to the end of the loop: Python runs the handler when the
-    call returns.
-    """
-    from rclpy.task import Future
-    stop = Future()
-    for n in nodes:
-        n._fd_stop = stop
-        if getattr(n, 'finished', False):
-            stop.set_result(True)
-    if isinstance(signals, Signals):
-        signals.deferred = True
-    while rclpy.ok(context=context) and not stop.done() and not signals:
-        executor.spin_until_future_complete(stop, timeout_sec=0.2)
-
-
-def check_discoverable() -> None:
-    """Raise :class:`FdError` when this process's DDS participant holds no discovery port
-    that peers on this machine reach (:mod:`fd_common.ddsports`): a node that nobody can
-    discover would otherwise wait silently. Fast DDS only (other RMWs use other ports)."""
-    if not os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp').startswith('rmw_fastrtps'):
-        return
-    from fd_common.ddsports import check_own_participant
-    why = check_own_participant()
-    if why:
-        raise FdError(why)
-
-
-def close_nodes(nodes: Sequence[Node]) -> None:
-    """``close()`` (flush, finalise) then destroy every node, last created first; a failing
-    close is reported in one line and does not stop the others."""
-    for n in reversed(list(nodes)):
-        closer = getattr(n, 'close', None)
-        if closer is not None:
-            try:
-                closer()
-            except Exception as e:  # pragma: no cover
-                print(f'error while closing {n.get_name()}: {e}', file=sys.stderr)
-        n.destroy_node()
-
-
-def run_nodes(build: Callable[[list[Node]], None], args: list[str] | None = None,
-              name: str = 'node', *, executor: str | None = None,
-              ready_name: str | None = None) -> int:
-    """The process main of every node process (one node, or a composed graph): init rclpy
-    without its signal handlers, ``build(nodes)`` (it appends each node as it is made, so a
-    start-up that fails half-way still closes what it made), spin until a signal, a node's
-    :meth:`FdNode.finish` or shutdown, then close in order; returns the exit code.
-
-    Start-up failures (a malformed ``--params-file``, security requested but unavailable, an
-    invalid parameter) print ``error: <node>: <reason>`` and return 2 without a traceback.
-    The executor is ``executor`` or the first node's ``executor`` parameter; the readiness
-    file is written under ``ready_name`` or the first node's name; a graph with a realtime
-    node runs at the realtime priority (:mod:`fd_common.sched`). The code is the highest
-    ``exit_code`` of the nodes.
-    """
-    nodes: list[Node] = []
-    code = 0
-
-    def label() -> str:
-        return nodes[0].get_name() if len(nodes) == 1 else name
-
-    with stop_signals() as signals:
-        try:
-            try:
-                check_security_env()
-                ensure_security_capable()   # fail closed before any participant exists
-                init_rclpy(args)
-            except FdError:
-                raise
-            except Exception as e:
-                if security_requested():
-                    raise security_failure(e) from None
-                raise FdError(f'cannot start: {one_line(e)}') from None
-            build(nodes)
-            check_discoverable()
-            mark_ready(ready_name or nodes[0].get_fully_qualified_name())
-            first = getattr(nodes[0], 'values', {}) if nodes else {}
-            ex = make_executor(executor or first.get('executor', 'events'))
-            for n in nodes:
-                ex.add_node(n)
-            sched.end_startup_boost()   # the nodes are up (kernels loaded, entities created)
-            if any(not getattr(n, 'lockstep', True) for n in nodes):
-                sched.realtime_priority()   # realtime: hold the rates against other work
-            sched.freeze_startup_heap()
-            spin(ex, *nodes, signals=signals)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        except FdError as e:
-            print(f'error: {label()}: {e}', file=sys.stderr)
-            code = 2
-        except Exception as e:
-            if not security_requested() or nodes:
-                raise
-            print(f'error: {name}: {security_failure(e)}', file=sys.stderr)
-            code = 2
-        else:
-            code = max([int(getattr(n, 'exit_code', 0) or 0) for n in nodes] + [0])
-        finally:
-            close_nodes(nodes)
-            rclpy.try_shutdown()
-    return code
-
-
-def run_node(factory: Callable[..., Node], args: list[str] | None = None,
-             name: str = 'node') -> int:
-    """The Jazzy ``main()`` of one node: :func:`run_nodes` with ``factory()``."""
-    return run_nodes(lambda out: out.append(factory()), args, name)

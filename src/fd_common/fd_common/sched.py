@@ -3,7 +3,7 @@ and the heap frozen once a node is up (:func:`freeze_startup_heap`).
 
 A launcher that restarts a node into a running graph (``fd_bringup.procs.NodeProcess.start``
 with ``boost=True``) gives the new process a higher priority for its start-up, and the node
-drops it once it is up (:func:`end_startup_boost`, called by ``fd_common.node.run_node``).
+drops it once it is up (:func:`end_startup_boost`, called by ``fd_common.main.run_node``).
 
 Every node runs in a session of its own, and with the kernel's autogroup scheduling
 (``/proc/sys/kernel/sched_autogroup_enabled``) a session competes with the others as one

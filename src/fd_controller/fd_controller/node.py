@@ -14,7 +14,7 @@ states of step k-1) are in.
 
 Realtime watchdog: ``plant/working_space`` is a watched stream (age checked every sample;
 with ``qos_watchdog``, the default, also QoS deadline and MANUAL_BY_TOPIC liveliness,
-``fd_common.node.watched_qos``): working spaces older than ``stale_timeout`` or a lost plant
+``fd_common.qos.watched_qos``): working spaces older than ``stale_timeout`` or a lost plant
 give zero demand at the next sample; the valve commands are published with the same profile
 for the drives' watchdogs.
 
@@ -35,8 +35,11 @@ from typing import Any
 import numpy as np
 from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox, decimation
-from fd_common.node import FdNode, InputWatch, run_node, stream_qos
+from fd_common.main import run_node
+from fd_common.node import FdNode
+from fd_common.qos import stream_qos
 from fd_common.schema import ParameterError
+from fd_common.watchdog import InputWatch
 
 from fd_controller.core import Controller, ControllerExtras
 from fd_controller.params import (

@@ -30,7 +30,7 @@ def test_runtime_law_change_is_accepted_validated_and_bumpless():
         io = rclpy.create_node('io', context=ctx)
         got: list[ValveCommand] = []
         io.create_subscription(ValveCommand, 'rr/valve_current', got.append, 100)
-        from fd_common.node import watched_qos
+        from fd_common.qos import watched_qos
         # a realtime node watches its inputs (deadline + MANUAL_BY_TOPIC liveliness): offer it
         pub = io.create_publisher(WorkingSpace, 'plant/working_space',
                                   watched_qos(0.05, 0.05))

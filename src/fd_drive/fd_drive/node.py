@@ -17,7 +17,7 @@ barrier waits for every command.
 Realtime watchdog: ``valve_current`` is a watched stream: a command older than
 ``stale_timeout`` (checked every exchange period) puts the drive into the safe state; with
 ``qos_watchdog`` (the default) a missed QoS deadline or a lost publisher (MANUAL_BY_TOPIC
-liveliness, see ``fd_common.node.watched_qos``) does so at once as well. ``friction_force``
+liveliness, see ``fd_common.qos.watched_qos``) does so at once as well. ``friction_force``
 is published with the same profile for the plant's watchdog. A refused (non-finite) command
 is not fresh and selects the safe current at once.
 
@@ -32,8 +32,11 @@ import math
 from typing import Any
 
 from fd_common.lockstep import StepInbox, decimation
-from fd_common.node import FdNode, InputWatch, run_node, stream_qos
+from fd_common.main import run_node
+from fd_common.node import FdNode
+from fd_common.qos import stream_qos
 from fd_common.schema import ParameterError
+from fd_common.watchdog import InputWatch
 
 from fd_drive.core.drive import Drive
 from fd_drive.params import (

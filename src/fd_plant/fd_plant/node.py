@@ -16,7 +16,7 @@ step k are in; the outputs are stamped k+1.
 
 Realtime watchdog: the four ``friction_force`` inputs are watched streams (age checked every
 step; with ``qos_watchdog``, the default, also QoS deadline and MANUAL_BY_TOPIC liveliness,
-``fd_common.node.watched_qos``): a killed or hung drive makes its corner stale within
+``fd_common.qos.watched_qos``): a killed or hung drive makes its corner stale within
 ``stale_timeout`` plus one step (zero force there, ``<corner>_friction`` WARN on
 /diagnostics); a restarted drive (its step counter starts again) rejoins after
 ``recover_count`` samples. ``plant/working_space`` is published with the same profile for
@@ -35,8 +35,11 @@ from typing import Any
 import numpy as np
 from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox
-from fd_common.node import QOS_CLOCK, FdNode, InputWatch, run_node, stream_qos
+from fd_common.main import run_node
+from fd_common.node import FdNode
+from fd_common.qos import QOS_CLOCK, stream_qos
 from fd_common.schema import ParameterError
+from fd_common.watchdog import InputWatch
 from rosgraph_msgs.msg import Clock
 
 from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, VehicleState, WorkingSpace

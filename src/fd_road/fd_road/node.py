@@ -12,7 +12,9 @@ from __future__ import annotations
 from typing import Any
 
 from fd_common.lockstep import decimation
-from fd_common.node import QOS_CLOCK, FdNode, run_node, stream_qos
+from fd_common.main import run_node
+from fd_common.node import FdNode
+from fd_common.qos import QOS_CLOCK, stream_qos
 from fd_common.schema import ParameterError
 from rosgraph_msgs.msg import Clock
 

@@ -31,16 +31,10 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from fd_common.main import check_discoverable, init_rclpy, make_executor, stop_signals
 from fd_common.msgtypes import message_class
-from fd_common.node import (
-    QOS_LATCHED,
-    FdNode,
-    check_discoverable,
-    init_rclpy,
-    make_executor,
-    stop_signals,
-    stream_qos,
-)
+from fd_common.node import FdNode
+from fd_common.qos import QOS_LATCHED, stream_qos
 from fd_common.repo import git_revision
 from fd_common.schema import FdError, ParameterError
 from fd_common.startup import mark_ready
@@ -343,7 +337,7 @@ class RecorderNode(FdNode):
 def main(args: list[str] | None = None) -> int:
     """``ros2 run fd_bringup recorder``: SIGINT/SIGTERM drain, then close (nothing lost).
 
-    The signals are only recorded (:func:`~fd_common.node.stop_signals`, deferred from the
+    The signals are only recorded (:func:`~fd_common.main.stop_signals`, deferred from the
     start, so one during the start-up still leaves a complete bag): the first ends the spin
     and starts the drain, a second ends the drain."""
     init_rclpy(args)

@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import rclpy
     from fd_common.msgtypes import message_class
-    from fd_common.node import QOS_CLOCK
+    from fd_common.qos import QOS_CLOCK
     from rclpy.executors import ExternalShutdownException
     from rosgraph_msgs.msg import Clock
 

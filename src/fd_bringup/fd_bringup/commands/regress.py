@@ -111,7 +111,8 @@ def run_controller(inp: dict[str, Any], timeout: float) -> tuple[dict[int, list]
     """Feed the recorded inputs to a fresh lockstep ControllerNode; returns its commands by
     step and the decimation."""
     import rclpy
-    from fd_common.node import make_executor, stream_qos
+    from fd_common.main import make_executor
+    from fd_common.qos import stream_qos
     from fd_controller.node import ControllerNode
 
     from fd_bringup import procs

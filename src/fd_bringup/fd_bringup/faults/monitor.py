@@ -21,7 +21,7 @@ class Monitor:
 
     def __init__(self, domain: int, lockstep: bool, topics: set[str]) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
-        from fd_common.node import QOS_CLOCK, stream_qos
+        from fd_common.qos import QOS_CLOCK, stream_qos
         from rcl_interfaces.msg import Log
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock

@@ -24,8 +24,10 @@ from collections import deque
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from fd_common.main import run_node
 from fd_common.msgtypes import message_class
-from fd_common.node import QOS_STREAM, FdNode, run_node, stream_qos, watched_qos
+from fd_common.node import FdNode
+from fd_common.qos import QOS_STREAM, stream_qos, watched_qos
 from fd_common.schema import ParameterError, ParamSpec
 
 RELAY_SPECS = [

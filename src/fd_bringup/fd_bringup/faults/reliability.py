@@ -63,7 +63,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     deadline and liveliness as well as by their age (the commands are always published with
     that QoS: it connects either way)."""
     from diagnostic_msgs.msg import DiagnosticArray
-    from fd_common.node import QOS_STREAM, watched_qos
+    from fd_common.qos import QOS_STREAM, watched_qos
 
     from fd_bringup.probe import Probe
     from fd_msgs.msg import DriveState, ValveCommand
@@ -436,13 +436,14 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     """The service fuzz of every node: road, plant, four drives, controller, recorder and
     lockstep master in one composed process (lockstep, idle: no clock), the fault relay in
     its own process."""
-    from fd_common.params import common_specs
+    from fd_common.params import node_schema
 
     from fd_bringup.faults.relay import RELAY_SPECS
     from fd_bringup.graph import describe
     from fd_bringup.master import master_specs
     from fd_bringup.probe import Probe
-    from fd_bringup.scenario import NODES, load_scenario, node_specs
+    from fd_bringup.registry import MODEL_NODES, node_specs
+    from fd_bringup.scenario import load_scenario
 
     own = domain is None
     if own:
@@ -461,10 +462,10 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     relay = procs.NodeProcess('/fault_relay', 'fd_bringup', 'fault_relay', [
         '-p', 'input:=/x', '-p', 'output:=/y', '-p', 'msg_type:=fd_msgs/msg/ValveCommand',
         '-p', 'time_mode:=realtime'], env=env, log_dir=work / 'logs')
-    specs = {fqn: node_specs(kind) for fqn, (kind, _p, _e) in NODES.items()}
+    specs = {fqn: node_specs(kind) for fqn, kind in MODEL_NODES.items()}
     specs['/recorder'] = node_specs('recorder')
     specs['/lockstep_master'] = master_specs()
-    specs['/fault_relay'] = list(common_specs(1000.0)) + list(RELAY_SPECS)
+    specs['/fault_relay'] = node_schema(1000.0, RELAY_SPECS)
     probe = Probe(domain, name='fd_param_fuzz')
     nodes: list[dict[str, Any]] = []
     alive = True
@@ -499,11 +500,12 @@ def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
               ) -> dict[str, Any]:
     """Every bad value of every node's schema through a parameters YAML → ScenarioError."""
     from fd_bringup.batch.engine import KIND_KEYS
-    from fd_bringup.scenario import NODES, ScenarioError, load_scenario, node_specs
+    from fd_bringup.registry import MODEL_NODES, node_specs
+    from fd_bringup.scenario import ScenarioError, load_scenario
     work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_yaml_'))
     work.mkdir(parents=True, exist_ok=True)
     pf = work / 'bad.yaml'
-    kinds = sorted({k for k, _p, _e in NODES.values()})
+    kinds = sorted(set(MODEL_NODES.values()))
     computed = {'time_mode', 'exchange_rate', 'seed'}   # set by the scenario loader itself
     cases = refused = 0
     failures: list[str] = []
@@ -556,7 +558,7 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
     realtime in this process; see the module docstring."""
     import numpy as np
     import rclpy
-    from fd_common.node import QOS_STREAM, watched_qos
+    from fd_common.qos import QOS_STREAM, watched_qos
     from fd_controller.node import ControllerNode
     from fd_drive.node import DriveNode
     from fd_plant.node import PlantNode

@@ -40,7 +40,8 @@ import yaml
 from fd_common.corners import CORNERS
 from fd_common.schema import FdError, ParameterError
 
-from fd_bringup.scenario import NODES, Scenario, flatten, node_specs
+from fd_bringup.registry import MODEL_NODES, node_specs
+from fd_bringup.scenario import Scenario, flatten
 
 
 class FaultError(FdError):
@@ -91,9 +92,9 @@ def _fqn(name: Any, where: str) -> str:
     n = str(name)
     if not n.startswith('/'):
         n = '/' + n
-    if n not in NODES:
+    if n not in MODEL_NODES:
         raise FaultError(f'{where}: node {name!r} is not a node of the graph '
-                         f'({", ".join(NODES)})')
+                         f'({", ".join(MODEL_NODES)})')
     return n
 
 
@@ -141,7 +142,7 @@ def parse_faults(raw: Any, scn: Scenario | None = None, *, mode: str = 'realtime
             vals = item['set']
             if not isinstance(vals, dict) or not vals:
                 raise FaultError(f'{w}: set must be a non-empty mapping of parameters')
-            fnode = NODES[f.target][0]
+            fnode = MODEL_NODES[f.target]
             specs = {s.name: s for s in node_specs(fnode)}
             ro = runtime_read_only(fnode)
             for name, v in flatten(vals).items():

@@ -173,8 +173,8 @@ class FoxgloveBridge(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run fd_bringup foxglove_bridge``; SIGINT/SIGTERM stop it."""
-    from fd_common.node import run_nodes
-    # the EventsExecutor, many events per call (fd_common.node.spin): spin_once serves one
+    from fd_common.main import run_nodes
+    # the EventsExecutor, many events per call (fd_common.main.spin): spin_once serves one
     # callback per wait and, at the graph's thousands of messages a second, would cost more
     # than the messages themselves
     return run_nodes(lambda out: out.append(FoxgloveBridge()), args, 'foxglove_bridge',

@@ -50,7 +50,7 @@ from fd_bringup.procs import cpu_seconds
 def _qos():
     """The lockstep stream QoS, or the variant named in ``FD_FLOOR_QOS`` (set by the
     options, inherited by the echo processes)."""
-    from fd_common.node import stream_qos
+    from fd_common.qos import stream_qos
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     q = copy.copy(stream_qos(True))     # a copy: the shared constant stays as it is
     v = os.environ.get('FD_FLOOR_QOS', '').split(',')
@@ -62,10 +62,10 @@ def _qos():
 
 
 def _serve(node, on_exit=None) -> None:
-    """Serve a floor process as the graph's nodes are served (``fd_common.node.spin`` on the
+    """Serve a floor process as the graph's nodes are served (``fd_common.main.spin`` on the
     EventsExecutor: many events per call) until SIGINT or SIGTERM, then shut down."""
     import rclpy
-    from fd_common.node import make_executor, spin
+    from fd_common.main import make_executor, spin
     from rclpy.executors import ExternalShutdownException
     ex = make_executor('events')
     ex.add_node(node)
@@ -102,7 +102,7 @@ def _echo(corner: str) -> None:
 def _rt_role(role: str) -> None:
     """One process of the realtime skeleton (see the module docstring)."""
     import rclpy
-    from fd_common.node import QOS_STREAM, watched_qos
+    from fd_common.qos import QOS_STREAM, watched_qos
 
     from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, ValveCommand, WorkingSpace
     rclpy.init()
@@ -201,7 +201,7 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
 
 def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, float]:
     import rclpy
-    from fd_common.node import make_executor
+    from fd_common.main import make_executor
     from rclpy.task import Future
 
     from fd_msgs.msg import DamperMotion, FrictionForce

@@ -28,8 +28,10 @@ Implementation. :class:`Drive` keeps its state in the float64 vector of
 ``output`` and ``advance`` are one call each of the compiled ``drive_output`` /
 ``drive_advance`` (substeps, pad history, coulomb/stribeck law), the same functions the batch
 engine's compiled loop calls; pads with velocity memory or the seven-parameter law evaluate
-their law in Python (:class:`~fd_drive.core.friction.FrictionPad`), and
-:class:`SharedSupplyDrives` runs in Python.
+their law in Python (:class:`~fd_drive.core.friction.FrictionPad`).
+:class:`SharedSupplyDrives` keeps its valves' states in the rows of one such matrix and
+integrates through the compiled ``shared_substeps``, built from the same per-valve pieces as
+the single drive's substeps (spool step, flow areas, secant conductance, chamber step).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ import numpy as np
 
 from . import kernel
 from .friction import FrictionPad
-from .hydraulics import bulk_modulus_at, conductance, flow_areas, orifice, spool_transition
+from .hydraulics import flow_areas, orifice, spool_transition
 from .params import DriveError, DriveParams
 from .static_map import static_pressure, static_supply_pressure
 
@@ -74,31 +76,35 @@ class DriveState:
     qrv_mean: float          # m^3/s, mean relief flow over the last advance
 
 
+def _state_field(i: int, doc: str) -> property:
+    """A float attribute stored in element ``i`` of the drive's (or valve's) kernel state
+    vector ``_st``."""
+    def get(self: Drive | _Valve) -> float:
+        return float(self._st[i])
+
+    def put(self: Drive | _Valve, value: float) -> None:
+        self._st[i] = value
+    return property(get, put, doc=doc)
+
+
 class _Valve:
-    """Spool + chamber of one valve (used by :class:`SharedSupplyDrives`)."""
+    """Spool + chamber of one valve (used by :class:`SharedSupplyDrives`); ``pa``, ``z``,
+    ``zd`` and the mean flows are views of the valve's row of the kernel state matrix."""
 
-    __slots__ = ('p', 'pa', 'z', 'zd', 'current', 'q1m', 'q3m', 'va', 'pad')
+    __slots__ = ('p', 'current', 'va', 'pad', '_st')
 
-    def __init__(self, p: DriveParams) -> None:
+    def __init__(self, p: DriveParams, st: np.ndarray) -> None:
         self.p = p
-        self.pa = 0.0
-        self.z = 0.0
-        self.zd = 0.0
+        self._st = st
         self.current = 0.0
-        self.q1m = 0.0
-        self.q3m = 0.0
         self.va = p.actuator_volume
         self.pad = FrictionPad(p)
 
-
-def _state_field(i: int, doc: str) -> property:
-    """A float attribute stored in element ``i`` of the drive's kernel state vector."""
-    def get(self: Drive) -> float:
-        return float(self._st[i])
-
-    def put(self: Drive, value: float) -> None:
-        self._st[i] = value
-    return property(get, put, doc=doc)
+    pa = _state_field(1, 'Actuator pressure [Pa] (gauge).')
+    z = _state_field(2, 'Spool position [m] (+ opens supply -> actuator).')
+    zd = _state_field(3, 'Spool velocity [m/s].')
+    q1m = _state_field(5, 'Mean supply -> actuator flow over the last advance [m^3/s].')
+    q3m = _state_field(6, 'Mean actuator -> tank flow over the last advance [m^3/s].')
 
 
 def _warm_up(d: Drive) -> None:
@@ -356,9 +362,14 @@ class SharedSupplyDrives:
             q.check()
         self.params = tuple(params_list)
         self.sp = self.params[0]
-        self.valves = [_Valve(q) for q in self.params]
-        self.n = len(self.valves)
-        self._spool_cache: dict[tuple[int, float], tuple[float, float, float, float]] = {}
+        self.n = len(self.params)
+        #: kernel arrays: per-valve state rows and constants, the supply vector
+        self._st = np.zeros((self.n, kernel.N_STATE))
+        self._kc = np.array([kernel.constants_array(q) for q in self.params])
+        self._kv = np.array([kernel.shared_valve_array(q) for q in self.params])
+        self._sup = kernel.supply_array(self.sp)
+        self.valves = [_Valve(q, self._st[j]) for j, q in enumerate(self.params)]
+        self._spool_cache: dict[float, np.ndarray] = {}
         self._relief = _ReliefWatch()
         self.reset(currents)
 
@@ -427,101 +438,39 @@ class SharedSupplyDrives:
         _check_dt(dt)
         if len(currents) != self.n:
             raise DriveError(f'currents: expected {self.n} values, got {len(currents)}')
-        sp = self.sp
         hmax = min(q.max_substep for q in self.params)
         n = max(1, math.ceil(dt / hmax - 1e-9))
         h = dt / n
         vals = self.valves
-        coeffs = []
+        zt = np.empty(self.n)
         for j, (v, i) in enumerate(zip(vals, currents)):
             i = float(i)
             _check_current(i)
             v.current = i
-            key = (j, h)
-            c = self._spool_cache.get(key)
-            if c is None:
-                c = spool_transition(v.p.spool_wn, v.p.spool_damping, h)
-                self._spool_cache[key] = c
-            coeffs.append(c)
-            v.q1m = v.q3m = 0.0
-        ps, t = self.ps, self.t
-        pc, qp, ikrv = sp.cracking_pressure, sp.pump_flow, 1.0 / sp.relief_gain
-        vh = sp.hose_volume
-        ideal = sp.ideal_supply
-        if ideal:
-            ps = pc
-        sqrv = 0.0
-        nv = self.n
-        hist_t: list[float] = []                    # substep times, for the pads' histories
-        hist_fn: list[list[float]] = [[] for _ in range(nv)]
-        for _ in range(n):
-            sum_g1 = 0.0
-            corr = 0.0
-            rhs = 0.0
-            parts = []
-            for j in range(nv):
-                v = vals[j]
-                p = v.p
-                u = p.underlap
-                if p.spool_model == 'second_order':
-                    p11, p12, p21, p22 = coeffs[j]
-                    zt = p.kz * v.current
-                    e = v.z - zt
-                    z = zt + p11 * e + p12 * v.zd
-                    zd = p21 * e + p22 * v.zd
-                    if z > u:
-                        z = u
-                        zd = min(zd, 0.0)
-                    elif z < -u:
-                        z = -u
-                        zd = max(zd, 0.0)
-                    v.z, v.zd = z, zd
-                else:
-                    v.z = max(-u, min(u, p.kz * v.current))
-                a1, a3 = flow_areas(v.z, p, p.leakage)
-                g1 = conductance(a1, ps - v.pa, p)
-                g3 = conductance(a3, v.pa - p.tank_pressure, p)
-                aa = h * bulk_modulus_at(v.pa, p) / v.va
-                m = 1.0 + aa * (g1 + g3)
-                ra = v.pa + aa * g3 * p.tank_pressure
-                parts.append((g1, g3, aa, m, ra))
-                sum_g1 += g1
-                corr += g1 * aa * g1 / m
-                rhs += g1 * ra / m
-            if ideal:
-                psn = pc
-                qrv = 0.0
-            else:
-                a_s = h * bulk_modulus_at(ps, sp) / vh
-                base = 1.0 + a_s * (sum_g1 - corr)
-                rhs = ps + a_s * (qp + rhs)
-                psn = rhs / base
-                if psn > pc:                       # relief open at the new pressure
-                    psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
-                    qrv = (psn - pc) * ikrv
-                else:
-                    qrv = 0.0
-            for j in range(nv):
-                v = vals[j]
-                g1, g3, aa, m, ra = parts[j]
-                pan = (ra + aa * g1 * psn) / m
-                v.q1m += g1 * (psn - pan)
-                v.q3m += g3 * (pan - v.p.tank_pressure)
-                v.pa = pan
-                hist_fn[j].append(v.p.pad_area * pan if pan > 0.0 else 0.0)
-            sqrv += qrv
-            ps = psn
-            t += h
-            hist_t.append(t)
-        self.ps, self.t = ps, t
+            zt[j] = v.p.kz * i
+        ts = np.empty(n)
+        fns = np.empty((self.n, n))
+        ps, t, sqrv = kernel.shared_substeps(n, h, self._kc, self._kv, self._st,
+                                             self.spool_coefficients(h), zt, self._sup,
+                                             self.ps, self.t, ts, fns)
+        self.ps, self.t = float(ps), float(t)
         self._qrvm = sqrv / n
-        for v in vals:
-            v.q1m /= n
-            v.q3m /= n
-        for v, fns in zip(vals, hist_fn):
-            v.pad.extend(hist_t, fns)
+        for v, fn in zip(vals, fns):
+            v.pad.extend(ts, fn)
             v.pad.trim(t)
-        self._relief.check(ps, sp, t)
+        self._relief.check(self.ps, self.sp, self.t)
+
+    def spool_coefficients(self, h: float) -> np.ndarray:
+        """Spool ZOH transitions of the valves for a substep ``h`` [s], one row
+        ``[p11, p12, p21, p22]`` per valve (as :meth:`advance` uses them)."""
+        c = self._spool_cache.get(h)
+        if c is None:
+            if len(self._spool_cache) > 64:
+                self._spool_cache.clear()
+            c = np.array([spool_transition(q.spool_wn, q.spool_damping, h)
+                          for q in self.params], dtype=float)
+            self._spool_cache[h] = c
+        return c
 
     @property
     def supply_power(self) -> float:

@@ -13,6 +13,10 @@ Substep scheme (see :mod:`fd_drive.core.drive`): per substep, the spool's exact
 zero-order-hold transition and end-stop clip; the orifice secant conductances frozen at the
 start of the substep; one linearly implicit Euler step of the two pressures with the relief
 valve solved exactly; the pad normal force A*PA*H(PA) recorded at the end of the substep.
+The per-valve pieces (:func:`spool_step`, :func:`valve_areas`, :func:`secant`,
+:func:`chamber_coefficients`, :func:`chamber_update`) and the supply's relief-valve step
+(:func:`supply_update`) serve both :func:`substeps` (one drive)
+and :func:`shared_substeps` (several valves on one supply, thesis §7.2).
 
 Array layouts
 -------------
@@ -28,6 +32,9 @@ normal-force history ``ht, hv`` (float64, capacity) and ``hidx`` (int64, 2)
     queried), ``hidx[1]`` the end. The live window is moved to the front of the buffer when
     the end is reached (:func:`hist_reserve`); the caller grows the buffer when even that
     leaves no room.
+shared supply (:func:`shared_substeps`)
+    per valve ``j``: ``c[j]``, state row ``st[j]`` (layout of ``st``), ``sp[j]``,
+    ``cv[j]`` (:func:`shared_valve_array`); the supply vector ``sup`` (:func:`supply_array`).
 friction ``fp`` (float64, :data:`N_FRICTION`)
     ``[law (0 coulomb, 1 stribeck), mu, mu_static, stribeck_velocity, stribeck_exponent,
     viscous_coefficient, v_eps, tau_l, delay_fn (0/1)]``.
@@ -36,6 +43,8 @@ friction ``fp`` (float64, :data:`N_FRICTION`)
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 try:  # numba is optional: without it the kernel runs as plain Python (same results path)
     from numba import njit as _njit
@@ -56,6 +65,76 @@ N_FRICTION = 9
 LAW_CODES = {'coulomb': 0.0, 'stribeck': 1.0}
 
 
+def _spool_step(second, p11, p12, p21, p22, zt, u, z, zd):
+    """One substep of the spool: exact ZOH transition towards ``zt`` [m] then the end stops
+    at ``+-u`` (second order), or ``zt`` clipped (static); returns ``(z, zd)``."""
+    if second:
+        e = z - zt
+        z = zt + p11 * e + p12 * zd
+        zd = p21 * e + p22 * zd
+        if z > u:
+            z = u
+            if zd > 0.0:
+                zd = 0.0
+        elif z < -u:
+            z = -u
+            if zd < 0.0:
+                zd = 0.0
+    else:
+        z = u if zt > u else (-u if zt < -u else zt)
+    return z, zd
+
+
+def _valve_areas(z, u, k, kuu, leak, kls, cr):
+    """Flow areas times ``cr = sqrt(2/rho)``, ``(a1, a3)``, of the supply and tank lands at
+    spool ``z`` [m] (Eryilmaz-Wilson leakage law on the closing land when ``leak``); ``kuu``
+    is ``k*u^2``, the numerator of the closing land."""
+    if leak:
+        if z >= 0.0:
+            a1 = k * (u + z)
+            a3 = kuu / (u + kls * z)
+        else:
+            a1 = kuu / (u - kls * z)
+            a3 = k * (u - z)
+    else:
+        a1 = k * (u + z)
+        a3 = k * (u - z)
+    return a1 * cr, a3 * cr
+
+
+def _secant(a, d, x, p0, s0):
+    """Secant conductance Q/dP of an orifice of ``a = area*sqrt(2/rho)`` at the pressure
+    drop ``d = |dP|`` [Pa]: ``a/sqrt(d)``, smoothed below ``p0`` with ``x = dP/p0`` (either
+    sign) and ``s0 = sqrt(p0)``."""
+    if d >= p0:
+        return a / math.sqrt(d)
+    return a * (1.25 - 0.25 * x * x) / s0
+
+
+def _chamber_coefficients(aa, g1, g3, pa, pt):
+    """``(m, ra)`` of the chamber's linearly implicit step, ``PA_new = (ra + aa*g1*Ps_new)
+    / m``, with ``aa = h*B/Va``."""
+    m = 1.0 + aa * (g1 + g3)
+    ra = pa + aa * g3 * pt
+    return m, ra
+
+
+def _chamber_update(aa, m, ra, g1, psn):
+    """New actuator pressure [Pa] for the new supply pressure ``psn`` [Pa]."""
+    return (ra + aa * g1 * psn) / m
+
+
+def _supply_update(rhs, base, a_s, ikrv, pc):
+    """``(Ps_new, Qrv)`` of the supply's linearly implicit step ``base*Ps_new = rhs`` (with
+    ``a_s = h*B/Vhose``), the relief valve (``Qrv = (Ps - pc)/krv`` above ``pc``) solved
+    exactly at the new pressure."""
+    psn = rhs / base
+    if psn > pc:                       # relief open at the new pressure
+        psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
+        return psn, (psn - pc) * ikrv
+    return psn, 0.0
+
+
 def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp, ikrv, ideal,
               dyn_b, va, vh, ca, cs, second, area, b_base, patm, pd, afa,
               ps, pa, z, zd, t, ts_out, fn_out):
@@ -66,65 +145,30 @@ def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp,
     """
     s0 = math.sqrt(p0)
     ip0 = 1.0 / p0
-    uu = u * u
+    kuu = k * (u * u)
     sq1 = 0.0
     sq3 = 0.0
     sqrv = 0.0
     if ideal:
         ps = pc
     for i in range(n):
-        # spool (exact ZOH, then end stops)
-        if second:
-            e = z - zt
-            z = zt + p11 * e + p12 * zd
-            zd = p21 * e + p22 * zd
-            if z > u:
-                z = u
-                if zd > 0.0:
-                    zd = 0.0
-            elif z < -u:
-                z = -u
-                if zd < 0.0:
-                    zd = 0.0
-        else:
-            z = u if zt > u else (-u if zt < -u else zt)
-        # flow areas (Eryilmaz-Wilson leakage law on the closing land)
-        if leak:
-            if z >= 0.0:
-                a1 = k * (u + z)
-                a3 = k * uu / (u + kls * z)
-            else:
-                a1 = k * uu / (u - kls * z)
-                a3 = k * (u - z)
-        else:
-            a1 = k * (u + z)
-            a3 = k * (u - z)
-        a1 *= cr
-        a3 *= cr
+        z, zd = spool_step(second, p11, p12, p21, p22, zt, u, z, zd)
+        a1, a3 = valve_areas(z, u, k, kuu, leak, kls, cr)
         # secant conductances Q/dP, frozen over the substep (smoothed below p0)
         d = ps - pa
         if d < 0.0:
             d = -d
-        if d >= p0:
-            g1 = a1 / math.sqrt(d)
-        else:
-            d *= ip0
-            g1 = a1 * (1.25 - 0.25 * d * d) / s0
+        g1 = secant(a1, d, d * ip0, p0, s0)
         d = pa - pt
         if d < 0.0:
             d = -d
-        if d >= p0:
-            g3 = a3 / math.sqrt(d)
-        else:
-            d *= ip0
-            g3 = a3 * (1.25 - 0.25 * d * d) / s0
+        g3 = secant(a3, d, d * ip0, p0, s0)
         if dyn_b:
             ca = _bulk(pa, b_base, patm, pd, afa) / va
         aa = h * ca
-        m = 1.0 + aa * (g1 + g3)
-        ra = pa + aa * g3 * pt
+        m, ra = chamber_coefficients(aa, g1, g3, pa, pt)
         if ideal:
-            pan = (ra + aa * g1 * pc) / m
+            pan = chamber_update(aa, m, ra, g1, pc)
             psn = pc
             qrv = 0.0
         else:
@@ -133,13 +177,8 @@ def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp,
             a_s = h * cs
             base = 1.0 + a_s * g1 * (1.0 - aa * g1 / m)
             rhs = ps + a_s * (qp + g1 * ra / m)
-            psn = rhs / base
-            if psn > pc:                       # relief open at the new pressure
-                psn = (rhs + a_s * ikrv * pc) / (base + a_s * ikrv)
-                qrv = (psn - pc) * ikrv
-            else:
-                qrv = 0.0
-            pan = (ra + aa * g1 * psn) / m
+            psn, qrv = supply_update(rhs, base, a_s, ikrv, pc)
+            pan = chamber_update(aa, m, ra, g1, psn)
         sq1 += g1 * (psn - pan)
         sq3 += g3 * (pan - pt)
         sqrv += qrv
@@ -159,6 +198,12 @@ def _bulk(pressure, base, patm, pd, afa):
 
 
 _bulk = _compile(_bulk)
+spool_step = _compile(_spool_step)
+valve_areas = _compile(_valve_areas)
+secant = _compile(_secant)
+chamber_coefficients = _compile(_chamber_coefficients)
+chamber_update = _compile(_chamber_update)
+supply_update = _compile(_supply_update)
 substeps = _compile(_substeps)
 
 
@@ -306,6 +351,129 @@ def _drive_advance(st, c, sp, zt, n, h, ht, hv, hidx, tau):
 
 drive_output = _compile(_drive_output)
 drive_advance = _compile(_drive_advance)
+
+
+# ------------------------------------------------------------------ shared supply
+def _shared_substeps(n, h, c, cv, st, sp, zt, sup, ps, t, ts_out, fn_out):
+    """Integrate ``n`` substeps of ``h`` [s] of ``nv = c.shape[0]`` valves on one supply
+    (pump + relief + supply line); returns ``(ps, t, sqrv)``.
+
+    Valve ``j`` has the constants ``c[j]`` (:func:`constants_array` of its DriveParams) and
+    ``cv[j]`` (:func:`shared_valve_array`), the state row ``st[j]`` (``pa, z, zd`` and the
+    means ``q1, q3`` are used and updated; the ``ps, t, qrv`` entries are left alone), the
+    spool transition ``sp[j]`` and the target ``zt[j]`` [m]. ``sup`` is
+    :func:`supply_array` of the supply's DriveParams. ``ts_out[i]`` and ``fn_out[j, i]``
+    receive the time [s] and valve j's pad normal force [N] after substep i; ``sqrv`` is the
+    sum of the relief flows used [m^3/s].
+
+    Per substep and valve the pieces of :func:`substeps`: :func:`spool_step`,
+    :func:`valve_areas`, :func:`secant`, :func:`chamber_coefficients`; then the arrow-shaped
+    system of the supply and the chambers eliminated in valve order, :func:`supply_update`
+    (relief valve solved exactly) and :func:`chamber_update` of every chamber. The arguments
+    of the pieces keep the rounding of the shared circuit's former Python code (``k*u*u``,
+    ``dP/p0``, ``h*B/V``), which differs in the last bits from that of :func:`substeps`
+    (``k*(u*u)``, ``|dP|*(1/p0)``, ``h*(B/V)``).
+    """
+    nv = c.shape[0]
+    pc = sup[0]
+    qp = sup[1]
+    ikrv = sup[2]
+    ideal = sup[3] != 0.0
+    vh = sup[5]
+    g1v = np.empty(nv)
+    g3v = np.empty(nv)
+    aav = np.empty(nv)
+    mv = np.empty(nv)
+    rav = np.empty(nv)
+    s0 = np.empty(nv)
+    for j in range(nv):
+        s0[j] = math.sqrt(c[j, 3])
+        st[j, 5] = 0.0
+        st[j, 6] = 0.0
+    sqrv = 0.0
+    if ideal:
+        ps = pc
+    for i in range(n):
+        sum_g1 = 0.0
+        corr = 0.0
+        rhs = 0.0
+        for j in range(nv):
+            cj = c[j]
+            u = cj[0]
+            p0 = cj[3]
+            pt = cj[6]
+            pa = st[j, 1]
+            z, zd = spool_step(cj[16] != 0.0, sp[j, 0], sp[j, 1], sp[j, 2], sp[j, 3], zt[j], u,
+                               st[j, 2], st[j, 3])
+            st[j, 2] = z
+            st[j, 3] = zd
+            a1, a3 = valve_areas(z, u, cj[1], cv[j, 0], cj[4] != 0.0, cj[5], cj[2])
+            dp = ps - pa
+            g1 = secant(a1, abs(dp), dp / p0, p0, s0[j])
+            dp = pa - pt
+            g3 = secant(a3, abs(dp), dp / p0, p0, s0[j])
+            if cj[11] != 0.0:
+                b = _bulk(pa, cj[18], cj[19], cj[20], cj[21])
+            else:
+                b = cv[j, 1]
+            aa = h * b / cj[12]
+            m, ra = chamber_coefficients(aa, g1, g3, pa, pt)
+            g1v[j] = g1
+            g3v[j] = g3
+            aav[j] = aa
+            mv[j] = m
+            rav[j] = ra
+            sum_g1 += g1
+            corr += g1 * aa * g1 / m
+            rhs += g1 * ra / m
+        if ideal:
+            psn = pc
+            qrv = 0.0
+        else:
+            if sup[4] != 0.0:
+                b = _bulk(ps, sup[7], sup[8], sup[9], sup[10])
+            else:
+                b = sup[6]
+            a_s = h * b / vh
+            base = 1.0 + a_s * (sum_g1 - corr)
+            rhs = ps + a_s * (qp + rhs)
+            psn, qrv = supply_update(rhs, base, a_s, ikrv, pc)
+        for j in range(nv):
+            g1 = g1v[j]
+            pan = chamber_update(aav[j], mv[j], rav[j], g1, psn)
+            st[j, 5] += g1 * (psn - pan)
+            st[j, 6] += g3v[j] * (pan - c[j, 6])
+            st[j, 1] = pan
+            fn_out[j, i] = c[j, 17] * pan if pan > 0.0 else 0.0
+        sqrv += qrv
+        ps = psn
+        t += h
+        ts_out[i] = t
+    for j in range(nv):
+        st[j, 5] /= n
+        st[j, 6] /= n
+    return ps, t, sqrv
+
+
+shared_substeps = _compile(_shared_substeps)
+
+
+def shared_valve_array(p):
+    """The row ``cv[j]`` of :func:`shared_substeps` for a valve's DriveParams ``p``:
+    ``[k*u*u, B]`` (the closing land's numerator, the bulk modulus of the constant models)."""
+    from .hydraulics import bulk_modulus_at
+    k = p.discharge_coefficient * math.pi * p.valve_bore
+    return np.array([k * p.underlap * p.underlap, float(bulk_modulus_at(0.0, p))])
+
+
+def supply_array(p):
+    """The supply vector ``sup`` of :func:`shared_substeps` for the supply's DriveParams
+    ``p``: ``[pc, qp, 1/krv, ideal, dyn_b, Vhose, B (constant models), b_base, patm, pd,
+    air_fraction_atm]``."""
+    from .hydraulics import bulk_modulus_at
+    c = constants(p)
+    return np.array([c[7], c[8], c[9], float(c[10]), float(c[11]), c[13],
+                     float(bulk_modulus_at(0.0, p)), c[18], c[19], c[20], c[21]])
 
 
 def constants(p) -> tuple:

@@ -23,7 +23,10 @@
   just before each per-node 1 kHz run: ``lockstep_floor_per_node_1khz`` is the highest
   real-time factor at 1 kHz that rclpy processes reach here, the ceiling of
   ``lockstep_rtf_per_node_1khz``, and ``lockstep_per_node_1khz_of_floor`` the median share of
-  it the graph reaches (a figure that varies less with the machine's speed); and the
+  it the graph reaches (a figure that varies less with the machine's speed); the per-node
+  500 Hz graph with the recorder (the main job's configuration), right after the same graph
+  without it in each round (``lockstep_rtf_per_node_500hz_recorded``, and
+  ``lockstep_per_node_500hz_recorded_of_unrecorded`` the median ratio of the two); and the
   realtime skeleton (``ipc_floor --realtime``: seven timer-driven processes publishing the
   realtime graph's messages with its QoS and doing nothing else),
   ``realtime_floor_cpu_cores``, the least CPU of a per-node realtime graph of rclpy
@@ -51,11 +54,17 @@ from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
 
 
-def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path) -> float:
-    """Sim time over the master's wall time from t_0 to the last step (start-up excluded)."""
+def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path, *,
+                 record: bool = False) -> float:
+    """Sim time over the master's wall time from t_0 to the last step (start-up excluded);
+    ``record``: with the recorder, as the main job (``fdsim run``, the demo) runs it."""
+    from fd_bringup.commands.run import recorder_params, run_metadata
     scn = load_scenario('full_car_random_50', duration=duration, exchange_rate=rate)
-    res = run_graph(scn, mode='lockstep', process_model=process_model,
-                    out_dir=out / f'lockstep-{process_model}-{int(rate)}')
+    run_dir = out / f'lockstep-{process_model}-{int(rate)}{"-recorded" if record else ""}'
+    rec = (recorder_params(run_dir, run_metadata(scn, 'lockstep', process_model))
+           if record else None)
+    res = run_graph(scn, mode='lockstep', process_model=process_model, out_dir=run_dir,
+                    record=rec)
     return res.rtf
 
 
@@ -364,6 +373,7 @@ def main(argv: list[str]) -> int:
     # per-node 1 kHz run; the median of the rounds is the figure, the rounds are kept
     runs: dict[str, list[float]] = {}
     of_floor: list[float] = []
+    of_unrec: list[float] = []     # recorded / unrecorded per-node 500 Hz, same round
     for r in range(args.repeat):
         for pm in ('composed', 'per-node'):
             for rate in (500.0, 1000.0):
@@ -387,9 +397,20 @@ def main(argv: list[str]) -> int:
                 if floor:
                     of_floor.append(v / floor)
                 log(f'bench: {key} = {v:.2f}')
+                if pm == 'per-node' and rate == 500.0:
+                    # the main job's configuration, right after the same graph unrecorded
+                    rkey = key + '_recorded'
+                    log(f'bench: [{r + 1}/{args.repeat}] {rkey} ...')
+                    vr = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}', record=True)
+                    runs.setdefault(rkey, []).append(vr)
+                    of_unrec.append(vr / v if v else float('nan'))
+                    log(f'bench: {rkey} = {vr:.2f}')
     for k, vals in runs.items():
         fig[k] = float(np.median(vals))
         fig[f'{k}_rounds'] = vals
+    if of_unrec:   # what the recorder costs the per-node graph, same round
+        fig['lockstep_per_node_500hz_recorded_of_unrecorded'] = float(np.median(of_unrec))
+        fig['lockstep_per_node_500hz_recorded_of_unrecorded_rounds'] = of_unrec
     if of_floor:   # the per-node figure as a share of the floor measured just before it
         fig['lockstep_per_node_1khz_of_floor'] = float(np.median(of_floor))
         fig['lockstep_per_node_1khz_of_floor_rounds'] = of_floor

@@ -14,12 +14,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .iso2631 import AnalysisError
+from .metrics import CORNERS
 
 __all__ = ['figure', 'plot_time_traces', 'plot_psd_comparison', 'plot_phase_plane',
            'plot_spring_normal_force', 'plot_transmissibility', 'plot_psd_loglog',
            'plot_corner_gains', 'plot_force_velocity']
 
-_CORNER_NAMES = ('FL', 'FR', 'RL', 'RR')
+_CORNER_NAMES = tuple(c.upper() for c in CORNERS)
 _DPI = 110
 
 

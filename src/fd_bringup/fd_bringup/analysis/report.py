@@ -466,7 +466,7 @@ def verdict(metrics: Mapping[str, float], static_load: Sequence[float | None] | 
     for k in ('wk_rms_cg_acc', 'vdv_cg_acc'):
         if k in metrics:
             out[k] = float(metrics[k])
-    corners = [c for c in ('fl', 'fr', 'rl', 'rr') if f'rms_ws_{c}' in metrics] or \
+    corners = [c for c in mt.CORNERS if f'rms_ws_{c}' in metrics] or \
         [k[len('rms_ws_'):] for k in metrics if k.startswith('rms_ws_')]
     tyre = {c: metrics[f'rms_tyre_force_{c}'] for c in corners
             if f'rms_tyre_force_{c}' in metrics}
@@ -474,7 +474,7 @@ def verdict(metrics: Mapping[str, float], static_load: Sequence[float | None] | 
         out['max_rms_dynamic_tyre_force'] = float(max(tyre.values()))
         loads = list(static_load) if isinstance(static_load, (list, tuple)) else None
         if loads and len(loads) == 4:
-            ratios = [tyre[c] / loads[i] for i, c in enumerate(('fl', 'fr', 'rl', 'rr'))
+            ratios = [tyre[c] / loads[i] for i, c in enumerate(mt.CORNERS)
                       if c in tyre and loads[i]]
             if ratios:
                 out['max_dynamic_to_static_tyre_load'] = float(max(ratios))

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from fd_common.corners import CORNERS
 
 from fd_bringup import procs
 from fd_bringup.cli import parser
@@ -109,7 +110,7 @@ def _rt_counters(box: list) -> dict[str, list[tuple[float, int]]]:
 
 #: what the shipped Foxglove layout shows (src/fd_bringup/foxglove/fd_layout.json)
 FOXGLOVE_TOPICS = ['/viz/car', '/plant/working_space', '/plant/state', '/controller/status'] + [
-    f'/{c}/{t}' for c in ('fl', 'fr', 'rl', 'rr') for t in ('friction_force', 'valve_current')]
+    f'/{c}/{t}' for c in CORNERS for t in ('friction_force', 'valve_current')]
 
 
 def foxglove_client(port: int, topics: list[str], stop: threading.Event,

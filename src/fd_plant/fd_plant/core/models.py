@@ -43,6 +43,7 @@ import numpy as np
 import scipy.linalg
 
 from fd_plant.core.params import (
+    CORNER_NAMES,
     FullCarParams,
     OneDofParams,
     PlantError,
@@ -284,10 +285,9 @@ def linear_model(params: OneDofParams | QuarterCarParams | FullCarParams) -> Lin
 
 def output_names(params: OneDofParams | QuarterCarParams | FullCarParams) -> list[str]:
     """Names of the rows of ``C``/``D`` from :func:`state_space` (e.g. ``tyre_force[rr]``)."""
-    corners = ('fl', 'fr', 'rl', 'rr')
     out = []
     for name, length in OUTPUT_BLOCKS:
-        out += [f'{name}[{c}]' for c in corners] if length == 4 else [name]
+        out += [f'{name}[{c}]' for c in CORNER_NAMES] if length == 4 else [name]
     qn = _Q_NAMES[_describe(params).name]
     out += list(qn) + [f'{s}_dot' for s in qn] + [f'{s}_ddot' for s in qn]
     return out

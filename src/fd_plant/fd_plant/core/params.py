@@ -36,6 +36,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from fd_common.corners import CORNERS
 from fd_common.schema import (
     FdError,
     ParameterError,
@@ -54,7 +55,7 @@ __all__ = [
     'FULL_C_PASSIVE', 'FULL_C_RESIDUAL', 'TYRE_MODELS', 'GRAVITY', 'static_tyre_loads',
 ]
 
-CORNER_NAMES = ('fl', 'fr', 'rl', 'rr')
+CORNER_NAMES = CORNERS
 """Corner order used by every 4-array of the package."""
 
 MODEL_NAMES = ('one_dof', 'quarter_car', 'full_car')

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from fd_bringup.studies import catalog as studies
-from fd_bringup.studies import thesis as st
+from fd_bringup.studies import pilot_rig as st
 from fd_bringup.studies import thesis_report as tr
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fd_bringup.batch import engine as batch
 from fd_bringup.studies import catalog as studies
-from fd_bringup.studies import thesis as st
+from fd_bringup.studies import sliding_mode as st
 from fd_controller.core.laws import relay_smc
 
 

@@ -6,6 +6,7 @@ import math
 
 import pytest
 from fd_bringup.studies import catalog as studies
+from fd_bringup.studies import common
 
 QC_KEYS = ('passive', 'b=2.5,z1=0,z2=0', 'b=2.5,z1=0.2,z2=0', 'b=2.5,z1=0,z2=0.2',
            'b=2.5,z1=0.2,z2=0.2')
@@ -122,12 +123,12 @@ def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
     with pytest.raises(Exception, match='SECTION.PARAM=VALUE'):
         studies.parse_set(['friction_memory=velocity_sign'])
     seen = []
-    real = studies.run_jobs
+    real = common.run_jobs
 
     def spy(jobs, *a, **kw):
         seen.extend(jobs)
         return real(jobs, *a, **kw)
-    monkeypatch.setattr(studies, 'run_jobs', spy)
+    monkeypatch.setattr(common, 'run_jobs', spy)
     text = io.StringIO()
     res = studies.run_study('pilot-rig', out=str(tmp_path / 'p'), jobs=1, quick=True,
                             progress=False, text=text,

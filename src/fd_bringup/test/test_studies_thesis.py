@@ -10,8 +10,10 @@ import os
 import numpy as np
 import pytest
 from fd_bringup.batch import engine as batch
+from fd_bringup.studies import car_tests as ct
 from fd_bringup.studies import catalog as studies
-from fd_bringup.studies import thesis as st
+from fd_bringup.studies import four_poster as fp
+from fd_bringup.studies import sliding_mode as sm
 from fd_bringup.studies import thesis_report as tr
 
 THESIS = '/work/shared/thesis/friction-damper-thesis.txt'
@@ -42,7 +44,7 @@ def test_registered():
 def test_four_poster_layout(quick_results):
     res = quick_results[0]['thesis-four-poster']
     groups = ['single_3mm', 'single_5mm', 'single_7mm', 'bounce', 'pitch'] + \
-        [f'roll_{a * 1e3:g}mm' for a in st.ROLL_AMPS] + [f'c_{c:g}' for c in st.C_VALUES]
+        [f'roll_{a * 1e3:g}mm' for a in fp.ROLL_AMPS] + [f'c_{c:g}' for c in fp.C_VALUES]
     assert set(groups) <= set(res)
     for g in groups:
         n = len(res[g]['freq_hz'])
@@ -55,8 +57,8 @@ def test_four_poster_layout(quick_results):
 
 def test_car_tests_layout(quick_results):
     res = quick_results[0]['thesis-car-tests']
-    assert set(res['cases']) == set(st.CAR_CASES)
-    assert set(res['sensitivity']) == set(st.SENS_CASES) | {'nominal'}
+    assert set(res['cases']) == set(ct.CAR_CASES)
+    assert set(res['sensitivity']) == set(ct.SENS_CASES) | {'nominal'}
     for c in list(res['cases'].values()) + list(res['sensitivity'].values()):
         assert all(math.isfinite(v) for v in c['body_wheel'])
     assert set(res['white_noise']) >= {'passive', 'X'}
@@ -78,10 +80,10 @@ def test_sliding_mode_layout(quick_results):
 def test_step_input_is_the_initial_condition(tmp_path):
     """The free response of §4.4 as a base held at -x0: the passive 1-DOF relative motion is
     x0 e^(-zeta w t) (cos wd t + zeta w / wd sin wd t)."""
-    path = st._step_csv(str(tmp_path / 'step.csv'), 0.2)
+    path = sm._step_csv(str(tmp_path / 'step.csv'), 0.2)
     road = {'mode': 'csv', 'csv_path': path, 'csv_kind': 'time', 'pattern': 'single',
             'single_corner': 'rr', 'enforce_limits': False}
-    v, ov = st._smc_ov('one_dof', None, road)
+    v, ov = sm._smc_ov('one_dof', None, road)
     run = batch.simulate(batch.load('quarter_car_random_50', v, ov, duration=1.0))
     t = np.asarray(run['t'])
     m, k, zeta = 165.0, 12000.0, 0.25
@@ -89,21 +91,21 @@ def test_step_input_is_the_initial_condition(tmp_path):
     wd = w * math.sqrt(1 - zeta ** 2)
     x = 0.2 * np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta * w / wd * np.sin(wd * t))
     # (the plant's output of step 0 precedes the first road sample, so it starts at sample 1)
-    ws = np.asarray(run['working_space'])[1:, st.RR]
+    ws = np.asarray(run['working_space'])[1:, fp.RR]
     assert np.max(np.abs(ws - x[1:])) < 1e-3 * 0.2
 
 
 def _passive_single(f, amp=0.003, pattern='single'):
-    job = st._car_sine_job(f, pattern, amp, 'passive', 2.0, 3, 1.0)
+    job = fp.car_sine_job(f, pattern, amp, 'passive', 2.0, 3, 1.0)
     run = batch.simulate(batch.load(job.scenario, job.variant, job.overrides,
                                     duration=job.duration))
-    return st.red_car(run, **job.reduce_args)
+    return fp.red_car(run, **job.reduce_args)
 
 
 def test_wheel_hop_peak_at_model_frequency():
     """Single-wheel shaking: the RR wheel acceleration ratio is larger at the rear axle's
     wheel-hop frequency (from M and K) than well below or above it."""
-    mm = st.model_frequencies()
+    mm = fp.model_frequencies()
     fh = [f for f, d in zip(mm['freq_hz'], mm['dominant']) if d == 'axle_bounce'][0]
     r = [_passive_single(f)['rr']['wheel_road'] for f in (0.6 * fh, fh, min(1.5 * fh, 24.0))]
     assert r[1] > r[0] and r[1] > r[2]
@@ -112,7 +114,7 @@ def test_wheel_hop_peak_at_model_frequency():
 def test_body_peak_at_model_body_frequency():
     """Bounce input: the RR body/road acceleration ratio at the most responsive body mode
     (bounce, roll or pitch, from M and K) exceeds its value 25 % below and above it."""
-    mm = st.model_frequencies()
+    mm = fp.model_frequencies()
     fb = [f for f, d in zip(mm['freq_hz'], mm['dominant']) if d in ('bounce', 'pitch', 'roll')]
     assert len(fb) == 3
     resp = {f: _passive_single(f, pattern='bounce')['rr']['body_road'] for f in fb}
@@ -123,38 +125,38 @@ def test_body_peak_at_model_body_frequency():
 
 def test_passive_linearity_3_5_7mm():
     """The passive model is linear: responses scale with the input amplitude."""
-    rs = [_passive_single(3.0, a) for a in st.FP_AMPS]
+    rs = [_passive_single(3.0, a) for a in fp.FP_AMPS]
     ratios = [r['rr']['body_wheel'] for r in rs]
     assert max(ratios) - min(ratios) < 1e-3 * ratios[0]
-    for a, r in zip(st.FP_AMPS, rs):
-        assert r['rr']['ws_rms'] / rs[0]['rr']['ws_rms'] == pytest.approx(a / st.FP_AMPS[0],
+    for a, r in zip(fp.FP_AMPS, rs):
+        assert r['rr']['ws_rms'] / rs[0]['rr']['ws_rms'] == pytest.approx(a / fp.FP_AMPS[0],
                                                                           rel=1e-3)
 
 
 def test_helpers_on_known_signals():
     t = np.linspace(0.0, 2.0, 2001)
-    assert st.harmonic_content(np.sin(2 * np.pi * 3 * t), t, 3.0) < 1e-9
+    assert fp.harmonic_content(np.sin(2 * np.pi * 3 * t), t, 3.0) < 1e-9
     x = np.sin(2 * np.pi * 3 * t) + 0.1 * np.sin(2 * np.pi * 9 * t)
-    assert st.harmonic_content(x, t, 3.0) == pytest.approx(0.1, rel=1e-6)
-    assert st.local_maxima([1, 2, 3, 4, 5], [0, 2, 1, 3, 0]) == [2.0, 4.0]
+    assert fp.harmonic_content(x, t, 3.0) == pytest.approx(0.1, rel=1e-6)
+    assert fp.local_maxima([1, 2, 3, 4, 5], [0, 2, 1, 3, 0]) == [2.0, 4.0]
     decay = np.exp(-t) * np.cos(2 * np.pi * 2 * t)
     # extrema at t_k = (k pi - atan(1/(4 pi)))/(4 pi), k = 1..8 inside (0, 2), all above
     # e^-2 = 0.135 > 10 % of the peak
-    assert st.count_oscillations(decay, 0.1) == 8
-    assert st.count_oscillations(decay, 0.3) == 4    # e^-t_k > 0.3: t_k < 1.20
+    assert ct.count_oscillations(decay, 0.1) == 8
+    assert ct.count_oscillations(decay, 0.3) == 4    # e^-t_k > 0.3: t_k < 1.20
 
 
 def test_rig_inputs(tmp_path):
-    path = st.white_noise_csv(str(tmp_path / 'n.csv'), 20.0)
+    path = ct.white_noise_csv(str(tmp_path / 'n.csv'), 20.0)
     z = np.loadtxt(path, delimiter=',', skiprows=1)
-    assert np.sqrt(np.mean(z[:, 1] ** 2)) == pytest.approx(st.WHITE_NOISE_RMS, rel=1e-6)
+    assert np.sqrt(np.mean(z[:, 1] ** 2)) == pytest.approx(ct.WHITE_NOISE_RMS, rel=1e-6)
     spec = np.abs(np.fft.rfft(z[:, 1])) ** 2
     f = np.fft.rfftfreq(len(z), z[1, 0] - z[0, 0])
     # 2nd-order low-pass at 25 Hz: the band 100-200 Hz carries far less than 0-25 Hz
     assert spec[(f > 100) & (f < 200)].mean() < 0.01 * spec[f < 25].mean()
-    b = np.loadtxt(st.offset_bump_csv(str(tmp_path / 'b.csv'), 0.2), delimiter=',',
+    b = np.loadtxt(ct.offset_bump_csv(str(tmp_path / 'b.csv'), 0.2), delimiter=',',
                    skiprows=1)
-    assert b[:, 1].min() >= 0.0 and b[:, 1].max() < st.OFFSET_BUMP_HEIGHT
+    assert b[:, 1].min() >= 0.0 and b[:, 1].max() < ct.OFFSET_BUMP_HEIGHT
 
 
 # ============================================================================ report

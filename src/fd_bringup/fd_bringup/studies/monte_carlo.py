@@ -47,7 +47,7 @@ import numpy as np
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
-from fd_bringup.studies.catalog import Ctx, _f, _jobs, _table, _write_csv
+from fd_bringup.studies.common import Ctx, fmt, run_batch, table, write_csv
 
 __all__ = ['CONTROLLERS', 'FIGURES', 'ISO_CLASSES', 'SPEED_RANGE', 'MU_NOMINAL', 'MU_SPREAD',
            'DEFAULT_N', 'DEFAULT_DURATION', 'DEFAULT_SEED', 'Case', 'draw_cases',
@@ -264,7 +264,7 @@ def study_monte_carlo(ctx: Ctx) -> dict[str, Any]:
                 seed=case.seed, reduce=red_monte_carlo, reduce_args={'t_start': t_start},
                 label=f'{i}:{name}')
             for i, case in enumerate(cases) for name, variant, ctrl in CONTROLLERS]
-    res = _jobs(ctx, jobs, 'monte carlo')
+    res = run_batch(ctx, jobs, 'monte carlo')
     k = len(CONTROLLERS)
     values = {name: {fig: [float(res[i * k + j][fig]) for i in range(n)] for fig in FIGURES}
               for j, name in enumerate(names)}
@@ -272,10 +272,10 @@ def study_monte_carlo(ctx: Ctx) -> dict[str, Any]:
     rows = [[i, case.iso_class, case.speed, case.mu, case.seed, name]
             + [values[name][fig][i] for fig in FIGURES]
             for i, case in enumerate(cases) for name in names]
-    files = [_write_csv(os.path.join(ctx.out, 'monte_carlo_cases.csv'),
-                        ['case', 'iso_class', 'speed_m_s', 'mu', 'seed', 'controller',
-                         'comfort_wk_rms_m_s2', 'road_holding_rms_n', 'working_space_rms_m'],
-                        rows)]
+    files = [write_csv(os.path.join(ctx.out, 'monte_carlo_cases.csv'),
+                       ['case', 'iso_class', 'speed_m_s', 'mu', 'seed', 'controller',
+                        'comfort_wk_rms_m_s2', 'road_holding_rms_n', 'working_space_rms_m'],
+                       rows)]
     files.append(_plot(os.path.join(ctx.out, 'monte_carlo.png'), summary, names, n))
     res_ = summary['results']
     text = [f'Monte Carlo: {n} cases (seed {seed}), {duration:g} s runs (figures from '
@@ -289,11 +289,11 @@ def study_monte_carlo(ctx: Ctx) -> dict[str, Any]:
         for c in summary['ranking'][key]:
             e = res_[c][key]
             r = e['ratio_to_passive']
-            body.append([str(e['rank']), c, _f(scale * e['mean']),
-                         f'{_f(scale * e["ci95"][0])}..{_f(scale * e["ci95"][1])}',
-                         _f(r['mean']), f'{_f(r["ci95"][0])}..{_f(r["ci95"][1])}',
+            body.append([str(e['rank']), c, fmt(scale * e['mean']),
+                         f'{fmt(scale * e["ci95"][0])}..{fmt(scale * e["ci95"][1])}',
+                         fmt(r['mean']), f'{fmt(r["ci95"][0])}..{fmt(r["ci95"][1])}',
                          f'{100 * e["wins"]:.0f} %'])
-        text.append(_table(f'{key}: {desc}', hdr, body))
+        text.append(table(f'{key}: {desc}', hdr, body))
     ctx.text.write('\n'.join(text))
     return {'n': n, 'seed': seed, 'duration_s': duration, 't_start_s': t_start,
             'scenario': SCENARIO, 'controllers': names,

@@ -94,7 +94,7 @@ def _at(freqs: Sequence[float], y: Sequence[float], f: float) -> float:
 
 
 def _peaks_in(freqs: Sequence[float], y: Sequence[float], lo: float, hi: float) -> list[float]:
-    from fd_bringup.studies.thesis import local_maxima
+    from fd_bringup.studies.four_poster import local_maxima
     return [f for f in local_maxima(freqs, y) if lo <= f <= hi]
 
 
@@ -525,7 +525,7 @@ def c524_lockup(r: R) -> tuple[bool, str]:
     """§5.4 lock-up: with stiction, lock-up near full cancellation (0.8 <= b*mu <= 1.25) at
     some frequency, where the same law without the static excess locks less than half as
     often; no lock-up of either at low gains (b*mu <= 0.5)."""
-    from fd_bringup.studies.thesis import LOCK_MIN
+    from fd_bringup.studies.pilot_rig import LOCK_MIN
     d = r['pilot-rig-lockup']
     mu, bs, freqs = float(d['mu']), list(d['b']), list(d['stiction'])
 
@@ -662,7 +662,7 @@ def c622(r: R) -> tuple[bool, str]:
 def _resonance(f: Sequence[float], y: np.ndarray) -> tuple[float, float]:
     """(frequency, value) of the largest interior local maximum (a resonance peak, not the
     end of the range), or of the largest value when the curve has none."""
-    from fd_bringup.studies.thesis import local_maxima
+    from fd_bringup.studies.four_poster import local_maxima
     pk = local_maxima(f, y)
     if not pk:
         i = int(np.argmax(y))
@@ -1079,7 +1079,7 @@ def catalogue() -> list[Finding]:
           'reaches the sliding surface for the second time and subsequently starts sliding '
           'onto it, heading towards the origin O"',
           (sm + 'fig4_13-14_phase_plane_free_1dof.png', sm + 'fig4_phase_plane.csv'),
-          c414_phase, 'sliding band and x tolerance (thesis.PHASE_BAND, PHASE_X_TOL: team '
+          c414_phase, 'sliding band and x tolerance (sliding_mode.PHASE_BAND, PHASE_X_TOL: team '
           'choice), c1 = 0.2 s (not in the thesis), drive dynamics and the back-pressure floor'),
         F(('Figure 4.15',), '§4.4', '"starting from point C, the response has an exponential '
           'first order decay ... the decay being dependent on the sliding surface coefficient"',
@@ -1088,8 +1088,8 @@ def catalogue() -> list[Finding]:
         F(('Figure 4.18',), '§4.4', '"the steady-state response does not present any sliding '
           'mode behaviour" (1-DOF, 3 cm / 1 Hz; the project\'s forced phase plane)',
           (sm + 'fig4_18_phase_plane_forced_1dof.png', sm + 'fig4_phase_plane.csv'),
-          c418_phase, 'what counts as sliding (band, thesis.T_SLIDE: team choice), the supply '
-          'level (the relay\'s A*PAmax; "a higher control action ... the clamping of the '
+          c418_phase, 'what counts as sliding (band, sliding_mode.T_SLIDE: team choice), the '
+          'supply level (the relay\'s A*PAmax; "a higher control action ... the clamping of the '
           'mass"), c1 and drive dynamics'),
         F(('Figure 4.21',), '§4.5', '"the first part of the trajectory (A-B) is governed by the '
           'high-frequency pole of the wheel-hop resonance ... making a loop in the phase plane. '

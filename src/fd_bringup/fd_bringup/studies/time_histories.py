@@ -29,16 +29,8 @@ import numpy as np
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
-from fd_bringup.studies.catalog import (
-    QC_CONTROLLERS,
-    RR,
-    SWEEP_AMPLITUDE,
-    Ctx,
-    _jobs,
-    _table,
-    _write_csv,
-    sine_timing,
-)
+from fd_bringup.studies.common import RR, Ctx, run_batch, sine_timing, table, write_csv
+from fd_bringup.studies.quarter_car import QC_CONTROLLERS, SWEEP_AMPLITUDE
 
 #: Frequency of the sine time trends [Hz]: §7.5 states 1.5 Hz for figs 7.9-7.12; the
 #: captions of figs 5.7-5.10 with theirs are lost, the same 1.5 Hz is used (team choice).
@@ -203,7 +195,7 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
     fc_ctrl = (('passive', 'passive'), ('semi_active', None))
     keys_fc = [(inp, c) for inp, _, _ in fc for c, _ in fc_ctrl]
     jobs += [_fc_job(scn, v, f, settle, periods, sig) for _, scn, sig in fc for _, v in fc_ctrl]
-    res = _jobs(ctx, jobs, 'time histories')
+    res = run_batch(ctx, jobs, 'time histories')
     nb = len(bench)
     qc = {lab: r for (lab, _), r in zip(bench, res[:nb])}
     rq = {lab: r for (lab, _), r in zip(rnd_ctrl, res[nb:nb + 2])}
@@ -220,8 +212,8 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
     for inp, d in full.items():
         for c, r in d.items():
             rows += _trace_rows(f'fig7_9-12 {inp} {c}', r)
-    files.append(_write_csv(os.path.join(ctx.out, 'time_histories.csv'),
-                            ['case', 't_s', *TRACE_COLUMNS], rows))
+    files.append(write_csv(os.path.join(ctx.out, 'time_histories.csv'),
+                           ['case', 't_s', *TRACE_COLUMNS], rows))
     # --- figs 5.7-5.10
     fig, axes = figure(2, 2, (10.0, 6.4))
     for ax, (lab, r) in zip(axes, qc.items()):
@@ -292,16 +284,16 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
         'full_car': {inp: {c: r['measures'] for c, r in d.items()} for inp, d in full.items()},
         'files': [os.path.basename(x) for x in files]}
     nf = out['normal_force']
-    ctx.text.write(_table(f'Figs 5.7-5.10: normal force Fn, {SWEEP_AMPLITUDE * 100:g} cm sine '
-                          f'{f:g} Hz', ['controller', 'rise idx', 'fall idx', 'jerk idx',
-                                        f'>{HF_CUT:g} Hz share', 'sharp steps', 'off share'],
-                          [[k, f'{v["fn"]["rise_index"]:.2f}', f'{v["fn"]["fall_index"]:.2f}',
-                            f'{v["fn"]["jerk_index"]:.2f}', f'{v["fn"]["hf_share"]:.3f}',
-                            f'{v["fn"]["step_share"]:.3f}', f'{v["fn_off_share"]:.2f}']
-                           for k, v in nf.items()]) + '\n')
-    ctx.text.write(_table(f'Figs 7.9-7.12: semi-active smoothness at {f:g} Hz',
-                          ['input/signal', 'jerk idx', f'>{HF_CUT:g} Hz share'],
-                          [[f'{inp} {s}', f'{m["jerk_index"]:.2f}', f'{m["hf_share"]:.3f}']
-                           for inp, d in out['full_car'].items()
-                           for s, m in d['semi_active'].items()]))
+    ctx.text.write(table(f'Figs 5.7-5.10: normal force Fn, {SWEEP_AMPLITUDE * 100:g} cm sine '
+                         f'{f:g} Hz', ['controller', 'rise idx', 'fall idx', 'jerk idx',
+                                       f'>{HF_CUT:g} Hz share', 'sharp steps', 'off share'],
+                         [[k, f'{v["fn"]["rise_index"]:.2f}', f'{v["fn"]["fall_index"]:.2f}',
+                           f'{v["fn"]["jerk_index"]:.2f}', f'{v["fn"]["hf_share"]:.3f}',
+                           f'{v["fn"]["step_share"]:.3f}', f'{v["fn_off_share"]:.2f}']
+                          for k, v in nf.items()]) + '\n')
+    ctx.text.write(table(f'Figs 7.9-7.12: semi-active smoothness at {f:g} Hz',
+                         ['input/signal', 'jerk idx', f'>{HF_CUT:g} Hz share'],
+                         [[f'{inp} {s}', f'{m["jerk_index"]:.2f}', f'{m["hf_share"]:.3f}']
+                          for inp, d in out['full_car'].items()
+                          for s, m in d['semi_active'].items()]))
     return out

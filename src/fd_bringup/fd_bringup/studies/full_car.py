@@ -1,0 +1,155 @@
+"""Chapter 7 full-car study: ``thesis-full-car`` (tables 7.1-7.2, figures 7.1-7.8: the 7-DOF
+car, multivariable balance logic against passive), with its reductions.
+
+No rclpy here; SI units in every JSON value and CSV column (the printed tables use cm where
+the thesis does).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.common import (
+    RL,
+    RR,
+    Ctx,
+    curves_png,
+    fmt,
+    run_batch,
+    sine_timing,
+    stats,
+    table,
+    write_csv,
+)
+
+
+# ============================================================================ reductions
+# Module-level so that spawn workers can import them ('fd_bringup.studies.full_car:<name>').
+def red_full_random(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, Any]:
+    """Table 7.1 entry: CG acceleration and displacement; the input is the front-left road
+    displacement and its acceleration (numerical derivative of the road rate)."""
+    m = from_time(run['t'], t_start)
+    out = stats(run['cg_acc'][m], 'cg_acc')
+    out.update(stats(run['cg_disp'][m], 'cg_disp'))
+    t = np.asarray(run['t'])
+    acc_in = np.gradient(np.asarray(run['road_rate'])[:, 0], t)
+    inp = stats(acc_in[m], 'cg_acc')
+    inp.update(stats(run['road'][m, 0], 'cg_disp'))
+    out['input'] = inp
+    return out
+
+
+def red_full_bump(run: Mapping[str, Any]) -> dict[str, float]:
+    """Table 7.2 entry: rear-right and rear-left corner acceleration peaks."""
+    a = np.asarray(run['corner_acc'])
+    return {'rr_max_acc': float(a[:, RR].max()), 'rr_min_acc': float(a[:, RR].min()),
+            'rl_max_acc': float(a[:, RL].max()), 'rl_min_acc': float(a[:, RL].min())}
+
+
+def red_full_sine(run: Mapping[str, Any], t_start: float) -> dict[str, float]:
+    """RMS responses of a full-car sine run (about the mean, window t >= t_start)."""
+    m = from_time(run['t'], t_start)
+    return {'cg_acc': rms(run['cg_acc'][m], remove_mean=True),
+            'cg_disp': rms(run['cg_disp'][m], remove_mean=True),
+            'pitch': rms(run['pitch'][m], remove_mean=True),
+            'roll': rms(run['roll'][m], remove_mean=True),
+            'rr_acc': rms(run['corner_acc'][m, RR], remove_mean=True),
+            'rr_ws': rms(run['working_space'][m, RR], remove_mean=True),
+            'rr_tyre_force': rms(run['tyre_force'][m, RR], remove_mean=True)}
+
+
+# ============================================================================ full car
+def study_full_car(ctx: Ctx) -> dict[str, Any]:
+    """Tables 7.1-7.2 and figures 7.1-7.8 (road-following and roll sine sweeps)."""
+    if ctx.quick:
+        rnd_dur, rnd_t0, bump_dur = 1.5, 0.5, 1.2
+        freqs = [1.5, 3.0]
+        settle, periods, win = 0.5, 2, 0.5
+    else:
+        rnd_dur, rnd_t0, bump_dur = 8.0, 4.0, 3.0
+        freqs = [1.0 + 0.5 * i for i in range(9)]
+        settle, periods, win = 3.0, 4, 3.0
+    ctrl = (('passive', 'passive'), ('semi_active', None))
+    jobs: list[Job] = []
+    for _, v in ctrl:
+        jobs.append(Job('full_car_random_50', v, duration=rnd_dur, reduce=red_full_random,
+                        reduce_args={'t_start': rnd_t0}))
+    for _, v in ctrl:
+        jobs.append(Job('full_car_bump_rr_20', v, duration=bump_dur, reduce=red_full_bump))
+    sweeps = (('road_following', 'full_car_road_sine_2cm'), ('roll', 'full_car_roll_sine_2cm'))
+    for _, scn in sweeps:
+        for _, v in ctrl:
+            for f in freqs:
+                dur, t0 = sine_timing(f, settle, periods, win)
+                jobs.append(Job(scn, v, {'road': {'frequency': f}}, duration=dur,
+                                reduce=red_full_sine, reduce_args={'t_start': t0}))
+    res = run_batch(ctx, jobs, 'full car')
+    keys6 = ('rms_cg_acc', 'max_cg_acc', 'min_cg_acc', 'rms_cg_disp', 'max_cg_disp',
+             'min_cg_disp')
+    rnd = {'input': {k: res[0]['input'][k] for k in keys6}}
+    for i, (name, _) in enumerate(ctrl):
+        rnd[name] = {k: res[i][k] for k in keys6}
+    bump = {name: res[2 + i] for i, (name, _) in enumerate(ctrl)}
+    nf = len(freqs)
+    curves: dict[str, dict[str, dict[str, list[float]]]] = {}
+    i0 = 4
+    for sname, _ in sweeps:
+        curves[sname] = {}
+        for name, _ in ctrl:
+            rs = res[i0:i0 + nf]
+            i0 += nf
+            curves[sname][name] = {k: [r[k] for r in rs] for k in rs[0]}
+    rows = []
+    for sname in curves:
+        for name, c in curves[sname].items():
+            for j, f in enumerate(freqs):
+                rows.append([sname, name, f] + [c[k][j] for k in c])
+    ck = list(next(iter(curves['roll'].values())))
+    files = [write_csv(os.path.join(ctx.out, 'full_car_sine_sweeps.csv'),
+                       ['input', 'controller', 'freq_hz'] + [f'rms_{k}' for k in ck], rows)]
+    trows = [['random', name] + [e[k] for k in keys6] for name, e in rnd.items()]
+    trows += [['bump', name] + [e[k] for k in ('rr_max_acc', 'rr_min_acc', 'rl_max_acc',
+                                             'rl_min_acc')] for name, e in bump.items()]
+    files.append(write_csv(os.path.join(ctx.out, 'full_car_tables.csv'),
+                           ['test', 'controller', 'c1', 'c2', 'c3', 'c4', 'c5', 'c6'], trows))
+    files.append(curves_png(
+        os.path.join(ctx.out, 'fig7_1-4_road_following.png'),
+        'Road-following 2 cm sine, 50 km/h: RMS responses (figs 7.1-7.4)',
+        [('cg_acc', 'CG acceleration [m/s$^2$]'), ('cg_disp', 'CG displacement [m]'),
+         ('pitch', 'pitch [rad]'), ('rr_tyre_force', 'RR dynamic tyre force [N]')],
+        freqs, curves['road_following']))
+    files.append(curves_png(
+        os.path.join(ctx.out, 'fig7_5-8_roll.png'),
+        'Pure roll 2 cm sine: RMS responses (figs 7.5-7.8)',
+        [('roll', 'roll [rad]'), ('rr_acc', 'RR corner acceleration [m/s$^2$]'),
+         ('rr_ws', 'RR working space [m]'), ('rr_tyre_force', 'RR dynamic tyre force [N]')],
+        freqs, curves['roll']))
+    t1 = table('Table 7.1: RMS and peak CG acceleration and displacement, random input 50 km/h',
+               ['controller', 'RMS acc [m/s2]', 'max [m/s2]', 'min [m/s2]', 'RMS disp [cm]',
+                'max [cm]', 'min [cm]'],
+               [[n, fmt(e['rms_cg_acc']), fmt(e['max_cg_acc']), fmt(e['min_cg_acc']),
+                 fmt(100 * e['rms_cg_disp'], 2), fmt(100 * e['max_cg_disp'], 2),
+                 fmt(100 * e['min_cg_disp'], 2)] for n, e in rnd.items()])
+    t2 = table('Table 7.2: peak acceleration for the bump under the rear-right wheel (20 km/h)',
+               ['controller', 'max peak [m/s2]', 'min peak [m/s2]'],
+               [[f'{n} (right)', fmt(e['rr_max_acc']), fmt(e['rr_min_acc'])]
+                for n, e in bump.items()]
+               + [[f'{n} (left)', fmt(e['rl_max_acc']), fmt(e['rl_min_acc'])]
+                  for n, e in bump.items()])
+    t3 = table('Road-following sine (2 cm): RMS CG acceleration [m/s2]',
+               ['f [Hz]', 'passive', 'semi_active'],
+               [[f'{f:g}', fmt(curves['road_following']['passive']['cg_acc'][j]),
+                 fmt(curves['road_following']['semi_active']['cg_acc'][j])]
+                for j, f in enumerate(freqs)])
+    t4 = table('Roll sine (2 cm): RMS roll angle [mrad]', ['f [Hz]', 'passive', 'semi_active'],
+               [[f'{f:g}', fmt(1e3 * curves['roll']['passive']['roll'][j], 2),
+                 fmt(1e3 * curves['roll']['semi_active']['roll'][j], 2)]
+                for j, f in enumerate(freqs)])
+    ctx.text.write(t1 + '\n' + t2 + '\n' + t3 + '\n' + t4)
+    return {'random': rnd, 'bump': bump}

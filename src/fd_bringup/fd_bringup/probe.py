@@ -16,6 +16,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 
 
+def seconds(t: Any) -> float:
+    """A ``builtin_interfaces/Time`` (a header stamp, a /clock tick) in seconds."""
+    return t.sec + t.nanosec * 1e-9
+
+
 class Probe:
     """Private Context + node + executor; everything it creates is torn down by close()."""
 

@@ -13,6 +13,7 @@ from fd_common.corners import CORNERS
 
 from fd_bringup.faults.expectations import Expect
 from fd_bringup.faults.report import FaultRecord
+from fd_bringup.probe import seconds
 
 
 class Monitor:
@@ -70,7 +71,7 @@ class Monitor:
         return time.monotonic() - (self.t0 if self.t0 is not None else time.monotonic())
 
     def _on_clock(self, msg: Any) -> None:
-        self.sim = msg.clock.sec + msg.clock.nanosec * 1e-9
+        self.sim = seconds(msg.clock)
 
     def level(self, name: str) -> int | None:
         return self.diag_level.get(name)
@@ -119,7 +120,7 @@ class Monitor:
             if not self.lockstep:
                 # when the node logged it (its clock is the system clock in realtime), not
                 # when this reader was matched with the node's rosout writer and got it
-                age = time.time() - (msg.stamp.sec + msg.stamp.nanosec * 1e-9)
+                age = time.time() - seconds(msg.stamp)
                 now -= min(max(age, 0.0), now - (rec.restarted or 0.0))
             rec.up = now
 

@@ -48,10 +48,6 @@ from fd_bringup import procs
 # Stale command -> safe state
 # --------------------------------------------------------------------------------------------
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | None = None,
                          stale_timeout: float = 0.05, command_rate: float = 100.0,
                          on_time: float = 0.2, log: Callable[[str], None] = print,
@@ -65,7 +61,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     from diagnostic_msgs.msg import DiagnosticArray
     from fd_common.qos import QOS_STREAM, watched_qos
 
-    from fd_bringup.probe import Probe
+    from fd_bringup.probe import Probe, seconds
     from fd_msgs.msg import DriveState, ValveCommand
 
     own = domain is None
@@ -125,7 +121,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                 if recovered_at is None:
                     for _, s in states[n0:]:
                         if not s.safe_state:
-                            recovered_at = _stamp(s)
+                            recovered_at = seconds(s.header.stamp)
                             break
                 if recovered_at is not None and len(sent) * period >= on_time:
                     break
@@ -140,8 +136,8 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             # the same when the commands reached the drive later than its timeout although
             # they were sent in time (a loaded machine delays the delivery): the drive vented
             # while commands were still flowing
-            early = [_stamp(s) for _, s in states[n0:]
-                     if s.safe_state and recovered_at < _stamp(s) < sent[-1]]
+            early = [seconds(s.header.stamp) for _, s in states[n0:]
+                     if s.safe_state and recovered_at < seconds(s.header.stamp) < sent[-1]]
             if (late > 0.5 * stale_timeout or early) and disturbed < 3 * n:
                 disturbed += 1
                 log(f'trial {k}: the command source was {late * 1e3:.0f} ms late; repeated'
@@ -157,13 +153,13 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             # the first safe state after the recovery: the drive's reaction to the stop
             def vented(n0=n0, recovered_at=recovered_at):
                 return next((s for _, s in states[n0:]
-                             if s.safe_state and _stamp(s) > recovered_at), None)
+                             if s.safe_state and seconds(s.header.stamp) > recovered_at), None)
             if not probe.spin_until(lambda: vented() is not None, 2.0 + stale_timeout):
                 trials.append({'trial': k, 'ok': False, 'why': 'no safe state after the stop'})
                 k += 1
                 continue
             first = vented()
-            t_safe = _stamp(first)
+            t_safe = seconds(first.header.stamp)
 
             def reports(nd0=nd0):
                 """From the drive's command reports since the trial began (the periodic

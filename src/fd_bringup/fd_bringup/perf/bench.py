@@ -51,7 +51,7 @@ from fd_common.corners import CORNERS
 from fd_bringup import procs
 from fd_bringup.cli import parser
 from fd_bringup.graph import run_graph
-from fd_bringup.probe import BackgroundProbe
+from fd_bringup.probe import BackgroundProbe, seconds
 from fd_bringup.scenario import load_scenario
 
 
@@ -292,22 +292,19 @@ def realtime_summary(res: dict[str, Any], diagnostics: list, boxes: dict[str, li
     def windowed(topic: str) -> list:
         return boxes[topic][n0.get(topic, 0):n1.get(topic, 0)]
 
-    def stamp(m) -> float:
-        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-
-    wsd = {int(m.step): stamp(m) for _, m in ws}
+    wsd = {int(m.step): seconds(m.header.stamp) for _, m in ws}
     lat_ctrl = []
     changes = []
     prev = None
     for _, m in windowed('/fl/valve_current'):
         t_ws = wsd.get(int(m.step))
         if t_ws is not None:
-            lat_ctrl.append(stamp(m) - t_ws)
+            lat_ctrl.append(seconds(m.header.stamp) - t_ws)
         if prev is not None and abs(float(m.current) - prev) > 1e-9:
-            changes.append((stamp(m), float(m.current)))
+            changes.append((seconds(m.header.stamp), float(m.current)))
         prev = float(m.current)
     lat_drive = []
-    ds = [(stamp(m), float(m.current)) for _, m in windowed('/fl/drive_state')]
+    ds = [(seconds(m.header.stamp), float(m.current)) for _, m in windowed('/fl/drive_state')]
     j = 0
     for t_c, cur in changes:
         while j < len(ds) and ds[j][0] < t_c:

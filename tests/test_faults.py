@@ -178,6 +178,37 @@ BAD_SCHEDULES = [
 ]
 
 
+def test_a_graph_that_comes_partly_up_is_named_not_waited_out(monkeypatch):
+    """The realtime readiness wait gives up once no stream has turned fresh for
+    ``STUCK_FACTOR * ready_timeout`` while others are, naming the ones that never came (a
+    drive whose command subscription never matched), instead of waiting its whole limit."""
+    from fd_bringup.faults.injector import FaultInjector
+
+    class Mon:
+        t0 = 0.0
+        sim = 0.0
+
+        def level(self, name):
+            return 2 if name == '/fr/drive: command' else 0
+
+    class Alive:
+        pid = 1
+
+        def poll(self):
+            return None
+
+    # the processes keep using CPU: start-up is advancing, only the match never completes
+    monkeypatch.setattr(procs, 'cpu_seconds', lambda pid: time.monotonic())
+    inj = object.__new__(FaultInjector)
+    inj.monitor, inj.mode, inj.ready_timeout, inj.faults = Mon(), 'realtime', 0.05, []
+    t0 = time.monotonic()
+    with pytest.raises(FaultError, match=r'partly up: /fr/drive: command never fresh'):
+        inj._wait_ready({'/fr/drive': Alive()})
+    # bounded by the stuck rule, far inside READY_LIMIT_FACTOR * ready_timeout; no timing
+    # is asserted beyond that it ended
+    assert time.monotonic() - t0 >= FaultInjector.STUCK_FACTOR * inj.ready_timeout
+
+
 @pytest.mark.parametrize('label,raw,needle', BAD_SCHEDULES, ids=[b[0] for b in BAD_SCHEDULES])
 def test_bad_fault_schedules_are_one_line_errors(label, raw, needle):
     scn = load_scenario('full_car_random_50', duration=10.0, mode='realtime')

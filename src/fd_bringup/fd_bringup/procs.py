@@ -3,7 +3,8 @@
 * :func:`allocate_domain` hands out a ROS_DOMAIN_ID that no other run on this machine holds
   (an ``flock`` per domain), so parallel test runs and CI never see each other;
 * :func:`ros_env` is the environment every fd process gets: localhost-only discovery and the
-  Fast DDS profile that limits UDP to 127.0.0.1 plus shared memory;
+  Fast DDS profile that limits traffic to UDP on 127.0.0.1 (no shared memory: see the
+  profile's comment);
 * :class:`NodeProcess` starts a node executable exactly as ``ros2 run`` would
   (``<install>/lib/<pkg>/<exe>``) in its own process group and always cleans it up.
 """

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+from pathlib import Path
 
 import pytest
 from fd_common.ddsports import (
@@ -127,6 +128,42 @@ def test_a_real_participant_passes_and_one_whose_ports_are_taken_is_named(tmp_pa
         assert why is not None and 'may not discover it' in why, why
     finally:
         procs.release_domain(d)
+
+
+def test_the_localhost_profile_opens_no_shared_memory_port(tmp_path, monkeypatch):
+    """The project's profile carries UDP on loopback only: a participant leaves no
+    shared-memory port (``/dev/shm/fastrtps_port<N>``, N one of its domain's ports) that a
+    killed process would leave behind for the next run in the domain."""
+    import rclpy
+    from fd_bringup import procs
+    shm = Path('/dev/shm')
+    if not shm.is_dir():
+        pytest.skip('no /dev/shm here')
+    profile = procs.DDS_PROFILE
+    text = profile.read_text()
+    assert '<type>UDPv4</type>' in text and '<type>SHM</type>' not in text
+    assert '<useBuiltinTransports>false</useBuiltinTransports>' in text
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
+    monkeypatch.setenv('FASTDDS_DEFAULT_PROFILES_FILE', str(profile))
+    monkeypatch.setenv('FD_LOCK_DIR', str(tmp_path))
+    d = procs.allocate_domain(60, 101)
+    lo, hi = domain_ports(d)
+
+    def shm_ports() -> set[str]:
+        return {f.name for f in shm.glob('fastrtps_port*')
+                if f.name[13:].isdigit() and lo <= int(f.name[13:]) <= hi}
+
+    before = shm_ports()
+    ctx = rclpy.Context()
+    try:
+        rclpy.init(context=ctx, domain_id=d)
+        node = rclpy.create_node('fd_shm_check', context=ctx)
+        during = shm_ports()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        procs.release_domain(d)
+    assert during - before == set(), sorted(during - before)
 
 
 def test_posix_cksum_matches_the_standard_check_values():

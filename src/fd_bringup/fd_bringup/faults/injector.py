@@ -109,6 +109,7 @@ class FaultInjector:
     """
 
     READY_LIMIT_FACTOR = 10.0
+    STUCK_FACTOR = 2.0
 
     def __init__(self, scn: Scenario, faults: list[Fault], *, mode: str, domain: int,
                  out_dir: Path, log: Callable[[str], None] = print,
@@ -176,13 +177,17 @@ class FaultInjector:
         """Waits for the graph to carry traffic, bounded by progress: it gives up when the
         processes have used no CPU for ``ready_timeout`` seconds (a hung start-up), and in any
         case after ``READY_LIMIT_FACTOR * ready_timeout`` (nodes that run but never publish),
-        so a loaded machine's slow start-up cannot eat the window."""
+        so a loaded machine's slow start-up cannot eat the window. A graph that came partly
+        up and then stopped advancing (no stream turned fresh for ``STUCK_FACTOR *
+        ready_timeout`` while others are) is reported at once with the streams that never
+        came: an incomplete match is named, not waited out."""
         mon = self.monitor
         assert mon is not None
         names = [f'/plant: {c}_friction' for c in CORNERS] + ['/controller: working_space'] + \
             [f'/{c}/drive: command' for c in CORNERS]
-        t0 = since = time.monotonic()
+        t0 = since = grown = time.monotonic()
         cpu_seen = -1.0
+        seen: set[str] = set()
         while True:
             for n, p in running.items():
                 if p.poll() is not None:
@@ -194,6 +199,18 @@ class FaultInjector:
             elif all(mon.level(n) == 0 for n in names):
                 break
             now = time.monotonic()
+            fresh = {n for n in names if mon.level(n) == 0}
+            if not fresh <= seen:
+                seen |= fresh
+                grown = now
+            if seen and self.mode != 'lockstep' and \
+                    now - grown > self.STUCK_FACTOR * self.ready_timeout:
+                missing = [n for n in names if n not in fresh]
+                raise FaultError(
+                    f'graph partly up: {", ".join(missing)} never fresh in '
+                    f'{now - grown:.0f} s while {len(seen)} other stream(s) were (a '
+                    f'publisher and subscriber that never matched, or a node that never '
+                    f'publishes)')
             cpu = sum(c for c in (procs.cpu_seconds(p.pid) for p in running.values()
                                   if getattr(p, 'pid', None) is not None) if c == c)
             if cpu > cpu_seen + 0.02:

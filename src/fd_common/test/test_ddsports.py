@@ -135,6 +135,7 @@ def test_the_localhost_profile_opens_no_shared_memory_port(tmp_path, monkeypatch
     shared-memory port (``/dev/shm/fastrtps_port<N>``, N one of its domain's ports) that a
     killed process would leave behind for the next run in the domain."""
     import rclpy
+
     from fd_bringup import procs
     shm = Path('/dev/shm')
     if not shm.is_dir():

@@ -23,11 +23,30 @@ def test_setup_is_idempotent_and_says_so():
 
 
 @pytest.mark.parametrize('cmd', ['setup', 'env', 'test', 'demo', 'run', 'replay', 'regress',
-                                 'report', 'study', 'bench', 'reliability'])
+                                 'report', 'study', 'bench', 'reliability', 'faults'])
 def test_every_command_has_help(cmd):
     out = _run(cmd, '--help', timeout=120)
     assert out.returncode == 0, (cmd, out.stderr[-500:])
     assert 'usage' in (out.stdout + out.stderr).lower()
+
+
+def test_every_verb_is_one_module_of_commands():
+    import importlib
+
+    from fd_bringup.cli import COMMANDS
+    for cmd, (module, _) in COMMANDS.items():
+        assert module == f'fd_bringup.commands.{cmd}', (cmd, module)
+        assert callable(importlib.import_module(module).main)
+
+
+def test_faults_verb_refuses_a_bad_schedule_in_one_line(tmp_path):
+    bad = tmp_path / 'f.yaml'
+    bad.write_text('- {at: 1.0, kind: kill, target: /nobody}\n')
+    out = _run('faults', '--scenario', 'full_car_random_50', '--faults', str(bad), timeout=120)
+    assert out.returncode == 2, out.stderr[-500:]
+    err = out.stderr.strip().splitlines()
+    assert err and err[-1].startswith('error: fdsim faults:'), out.stderr[-500:]
+    assert 'Traceback' not in out.stderr
 
 
 def test_top_level_help_comes_from_python_and_lists_every_command():

@@ -29,7 +29,7 @@ setup(
         'console_scripts': [
             'lockstep_master = fd_bringup.master:main',
             'recorder = fd_bringup.bag.recorder:main',
-            'replay = fd_bringup.bag.replay:main',
+            'replay = fd_bringup.commands.replay:main',
             'composed = fd_bringup.composed:main',
             'fdsim = fd_bringup.cli:main',
             'fault_relay = fd_bringup.faults.relay:main',

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import sys
 
@@ -14,17 +13,19 @@ COMMANDS = {
              'lockstep, recorded, with a report'),
     'run': ('fd_bringup.commands.run', 'bring up the node graph for one scenario (--list shows '
             'them), in your ROS domain'),
-    'replay': ('fd_bringup.bag.replay', 'republish a recorded bag (with its /clock)'),
+    'replay': ('fd_bringup.commands.replay', 'republish a recorded bag (with its /clock)'),
     'regress': ('fd_bringup.commands.regress', 'replay-driven regression of the controller '
                 'against a recorded bag'),
     'report': ('fd_bringup.commands.report', 'comfort metrics, plots and report.md for a run '
                'directory or a bag'),
-    'study': ('fd_bringup.studies.catalog', 'reproduce a thesis study with the batch engine '
+    'study': ('fd_bringup.commands.study', 'reproduce a thesis study with the batch engine '
               '(--list shows them)'),
-    'bench': ('fd_bringup.perf.bench', 'benchmarks (lockstep/realtime graph, batch engine); '
+    'bench': ('fd_bringup.commands.bench', 'benchmarks (lockstep/realtime graph, batch engine); '
               '--json for one object'),
-    'reliability': ('fd_bringup.faults.reliability', 'watchdog, fault-injection, fuzz and '
+    'reliability': ('fd_bringup.commands.reliability', 'watchdog, fault-injection, fuzz and '
                     'bag-durability trials'),
+    'faults': ('fd_bringup.commands.faults', 'run one scenario with a fault schedule (its own '
+               'or --faults FILE) and write the fault report'),
 }
 
 #: what the shell front does itself (before Python can run)
@@ -84,11 +85,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f'fdsim {cmd}: interrupted', file=sys.stderr)
         return 130
-
-
-def parser(prog: str, description: str) -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(prog=f'ros2_ws/fdsim {prog}', description=description,
-                                   formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
 if __name__ == '__main__':

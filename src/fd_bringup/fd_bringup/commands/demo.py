@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from fd_bringup import procs
-from fd_bringup.cli import parser
+from fd_bringup.commands import parser
 from fd_bringup.commands.run import (
     DEFAULT_SCENARIO,
     add_domain_options,

@@ -22,7 +22,7 @@ from fd_common.schema import FdError
 
 from fd_bringup.analysis.run_arrays import run_meta
 from fd_bringup.bag import bagio
-from fd_bringup.cli import parser
+from fd_bringup.commands import parser
 
 
 class RegressError(FdError):

@@ -15,7 +15,7 @@ from typing import Any
 
 from fd_bringup.analysis.run_arrays import load_run_arrays
 from fd_bringup.bag import bagio
-from fd_bringup.cli import parser
+from fd_bringup.commands import parser
 
 
 def _args(argv: list[str]):

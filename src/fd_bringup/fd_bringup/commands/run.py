@@ -12,7 +12,7 @@ from typing import Any
 from fd_common.repo import git_revision
 
 from fd_bringup import procs
-from fd_bringup.cli import parser
+from fd_bringup.commands import parser
 from fd_bringup.graph import RunResult, run_graph
 from fd_bringup.live import liveview
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario

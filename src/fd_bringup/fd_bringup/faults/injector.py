@@ -1,5 +1,5 @@
 """Fault injection for a running graph: the injector, the processes it kills and restarts,
-and a run with faults (``python -m fd_bringup.faults.injector``).
+and a run with faults (``ros2_ws/fdsim faults``: :mod:`fd_bringup.commands.faults`).
 
 The schedule comes from :mod:`fd_bringup.faults.schedule`; the monitor
 (:mod:`fd_bringup.faults.monitor`) decides from each fault's expectations
@@ -29,13 +29,12 @@ from pathlib import Path
 from typing import Any
 
 from fd_common.corners import CORNERS
-from fd_common.schema import FdError
 
 from fd_bringup import procs
 from fd_bringup.faults.expectations import expectation
 from fd_bringup.faults.monitor import Monitor
 from fd_bringup.faults.report import FaultRecord, fault_report, report_table
-from fd_bringup.faults.schedule import Fault, FaultError, load_fault_file, parse_faults, topic_table
+from fd_bringup.faults.schedule import Fault, FaultError, parse_faults, topic_table
 from fd_bringup.scenario import Scenario
 
 RELAY_PREFIX = '/fault'
@@ -362,40 +361,3 @@ def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: st
     if print_table:
         log(report_table(rep))
     return res, rep
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m fd_bringup.faults.injector --scenario S [--faults F.yaml] [--mode realtime]``."""
-    import argparse
-    import sys
-
-    from fd_bringup.faults import report, schedule
-    from fd_bringup.scenario import load_scenario
-    ap = argparse.ArgumentParser(prog='fd_bringup.faults.injector',
-                                 description='\n'.join((__doc__, schedule.__doc__,
-                                                        report.__doc__)),
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--scenario', required=True)
-    ap.add_argument('--variant', default=None)
-    ap.add_argument('--faults', default=None, help='YAML with a fault list (default: the '
-                    "scenario's fdsim.faults)")
-    ap.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime')
-    ap.add_argument('--duration', type=float, default=None)
-    ap.add_argument('--out', default=None)
-    args = ap.parse_args(argv)
-    try:
-        scn = load_scenario(args.scenario, variant=args.variant, duration=args.duration,
-                            mode=args.mode)
-        raw = load_fault_file(args.faults) if args.faults else scn.meta.get('faults')
-        faults = parse_faults(raw, scn, mode=args.mode, where=args.faults or scn.name)
-        out = Path(args.out) if args.out else procs.REPO / 'runs' / \
-            f'{scn.name}-faults-{time.strftime("%Y%m%d-%H%M%S")}'
-        run_with_faults(scn, faults, mode=args.mode, out_dir=out)
-    except FdError as e:
-        print(f'error: faults: {e}', file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == '__main__':
-    raise SystemExit(main())

@@ -1,4 +1,5 @@
-"""``fdsim bench [--json]``: measured figures of the graph and the batch engine.
+"""The benchmarks of the graph and the batch engine (:func:`run_bench`; the command line is
+``ros2_ws/fdsim bench``, :mod:`fd_bringup.commands.bench`). The figures:
 
 * lockstep real-time factor, composed and per-node, at 500 Hz and 1 kHz exchange (sim time
   over the wall time between the first and the last ``/clock`` tick, start-up excluded):
@@ -42,6 +43,7 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +51,6 @@ import numpy as np
 from fd_common.corners import CORNERS
 
 from fd_bringup import procs
-from fd_bringup.cli import parser
 from fd_bringup.graph import run_graph
 from fd_bringup.probe import BackgroundProbe, seconds
 from fd_bringup.scenario import load_scenario
@@ -335,51 +336,39 @@ def realtime_summary(res: dict[str, Any], diagnostics: list, boxes: dict[str, li
     return out
 
 
-def main(argv: list[str]) -> int:
-    ap = parser('bench', __doc__)
-    ap.add_argument('--json', action='store_true', help='print one JSON object on stdout')
-    ap.add_argument('--quick', action='store_true', help='short runs (noisier figures)')
-    ap.add_argument('--repeat', type=int, default=None,
-                    help='rounds of the lockstep figures, median reported (default 3; '
-                    '--quick: 1)')
-    ap.add_argument('--smoke', action='store_true',
-                    help='a check of the command, not a benchmark: one 1 s composed lockstep '
-                    'run, one realtime run too short for its measuring window (its figures '
-                    'come out unmeasured) and a short batch run')
-    ap.add_argument('--out', default=None)
-    args = ap.parse_args(argv)
-    out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('bench-%Y%m%d-%H%M%S')
-    dur = 2.0 if args.quick else 6.0
-    if args.repeat is None:
-        args.repeat = 1 if args.quick else 3
-    if args.repeat < 1:
-        ap.error('--repeat must be at least 1')
-
-    def log(s: str) -> None:
-        print(s, file=sys.stderr)
-
+def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
+              smoke: bool = False, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Every figure of this module's docstring, measured into ``out`` (one folder per
+    round); ``quick``: short runs, one round unless ``repeat``; ``smoke``: a check of the
+    command, not a benchmark (one 1 s composed lockstep run, a realtime run too short for
+    its window, a short batch run). Figures that could not be measured are ``None``."""
+    dur = 2.0 if quick else 6.0
+    if repeat is None:
+        repeat = 1 if quick else 3
+    if repeat < 1:
+        raise ValueError(f'repeat must be at least 1, got {repeat}')
     fig: dict[str, Any] = {'machine': {'cores': os.cpu_count(), 'load_avg': os.getloadavg()}}
-    if args.smoke:
+    if smoke:
         fig['smoke'] = True
         fig['lockstep_rtf_composed_500hz'] = lockstep_rtf('composed', 500.0, 1.0, out)
         fig.update(realtime_figures(2.0, out, window=8.0))
         from fd_bringup.batch.engine import bench_batch
         fig.update(bench_batch(seconds=0.2, repeats=1))
-        return _report(fig, out, args.json, log)
+        return fig
     # the lockstep figures: ``repeat`` rounds, each running every configuration once (so a
     # slow spell of the machine spreads over all of them), the floor just before each
     # per-node 1 kHz run; the median of the rounds is the figure, the rounds are kept
     runs: dict[str, list[float]] = {}
     of_floor: list[float] = []
     of_unrec: list[float] = []     # recorded / unrecorded per-node 500 Hz, same round
-    for r in range(args.repeat):
+    for r in range(repeat):
         for pm in ('composed', 'per-node'):
             for rate in (500.0, 1000.0):
                 key = (f'lockstep_rtf_{pm.replace("-", "_")}_'
                        f'{"1khz" if rate == 1000 else "500hz"}')
                 floor = None
                 if pm == 'per-node' and rate == 1000.0:
-                    log(f'bench: [{r + 1}/{args.repeat}] lockstep floor (empty rclpy '
+                    log(f'bench: [{r + 1}/{repeat}] lockstep floor (empty rclpy '
                         'processes, the per-node exchange) ...')
                     fl = ipc_floor()
                     for k, v in fl.items():
@@ -389,7 +378,7 @@ def main(argv: list[str]) -> int:
                             fig[k] = v
                     floor = fl.get('lockstep_floor_per_node_1khz')
                     log(f'bench: lockstep_floor_per_node_1khz = {floor}')
-                log(f'bench: [{r + 1}/{args.repeat}] {key} ...')
+                log(f'bench: [{r + 1}/{repeat}] {key} ...')
                 v = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}')
                 runs.setdefault(key, []).append(v)
                 if floor:
@@ -398,7 +387,7 @@ def main(argv: list[str]) -> int:
                 if pm == 'per-node' and rate == 500.0:
                     # the main job's configuration, right after the same graph unrecorded
                     rkey = key + '_recorded'
-                    log(f'bench: [{r + 1}/{args.repeat}] {rkey} ...')
+                    log(f'bench: [{r + 1}/{repeat}] {rkey} ...')
                     vr = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}', record=True)
                     runs.setdefault(rkey, []).append(vr)
                     of_unrec.append(vr / v if v else float('nan'))
@@ -422,13 +411,13 @@ def main(argv: list[str]) -> int:
     # kept as ``<key>_rounds``
     rounds: dict[str, list[dict[str, Any]]] = {}
     configs = [('per-node', True, ''), ('per-node', False, '_age_watchdog')]
-    for r in range(args.repeat):
+    for r in range(repeat):
         # once: the composed graph, and the per-node graph with the Foxglove live view
         # watched by a client showing the shipped layout (``_foxglove``)
         for pm, qw, suffix in configs + ([('composed', True, '_composed'),
                                           ('per-node', True, '_foxglove')] if r == 0 else []):
             foxglove = suffix == '_foxglove'
-            log(f'bench: [{r + 1}/{args.repeat}] realtime, {pm}'
+            log(f'bench: [{r + 1}/{repeat}] realtime, {pm}'
                 f'{"" if qw else ", qos_watchdog:=false"}'
                 f'{", Foxglove live view watched" if foxglove else ""} ...')
             rounds.setdefault(suffix, []).append(realtime_figures(
@@ -450,19 +439,14 @@ def main(argv: list[str]) -> int:
         fig.update(bench_batch())
     except ImportError as e:  # pragma: no cover
         log(f'bench: batch engine not available ({e})')
-    return _report(fig, out, args.json, log)
+    return fig
 
 
-def _report(fig: dict[str, Any], out: Path, as_json: bool, log: Any) -> int:
-    """Write ``bench.json`` and print the figures (unmeasured ones as ``null``/None)."""
+def write_figures(fig: dict[str, Any], out: Path) -> Path:
+    """Write ``out/bench.json`` (the machine's load at the end and the date added)."""
     fig['machine']['load_avg_end'] = os.getloadavg()
     fig['machine']['date'] = time.strftime('%Y-%m-%d %H:%M')
     out.mkdir(parents=True, exist_ok=True)
-    (out / 'bench.json').write_text(json.dumps(fig, indent=1, default=float))
-    log(f'bench: figures written to {out / "bench.json"}')
-    if as_json:
-        print(json.dumps(fig, indent=1, default=float))
-    else:
-        for k, v in fig.items():
-            print(f'{k:40s} {v}')
-    return 0
+    path = out / 'bench.json'
+    path.write_text(json.dumps(fig, indent=1, default=float))
+    return path

@@ -1,11 +1,8 @@
-"""``ros2_ws/fdsim study NAME``: the thesis studies, reproduced with the batch engine.
-
-Each study builds on the shipped scenarios (with parameter overrides), runs its jobs in
-parallel (:mod:`fd_bringup.batch.sweep`), prints its table(s) laid out like the thesis tables,
-writes CSV and PNG files into ``--out`` (default ``runs/study-<name>``) and with ``--json``
-prints one JSON object on stdout (everything else goes to stderr). ``--quick`` runs a short
-variant (for tests). ``--list`` lists the studies. Which of the thesis ambiguities each
-study depends on is in ``src/fd_bringup/STUDIES.md``.
+"""The thesis studies, reproduced with the batch engine: the table of studies
+(:data:`STUDIES`: name -> (function, one-line description)) and :func:`run_study`, which runs
+one and writes its JSON; ``ros2_ws/fdsim study NAME`` (:mod:`fd_bringup.commands.study`) is
+the command line. Which of the thesis ambiguities each study depends on is in
+``src/fd_bringup/STUDIES.md``.
 
 The studies live in one module per study family (:mod:`~fd_bringup.studies.quarter_car`,
 :mod:`~fd_bringup.studies.pilot_rig`, :mod:`~fd_bringup.studies.full_car`,
@@ -31,10 +28,9 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from fd_bringup.studies.common import Ctx
 
-__all__ = ['STUDIES', 'main', 'run_study']
+__all__ = ['STUDIES', 'parse_set', 'run_study', 'study_dir']
 
 
-# ============================================================================ CLI
 def _lazy(module: str, name: str) -> Callable[[Ctx], dict[str, Any]]:
     """A study defined in ``module`` (imported when it runs)."""
     def run(ctx: Ctx) -> dict[str, Any]:
@@ -110,6 +106,11 @@ def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     return out
 
 
+def study_dir(name: str, out: str | None = None) -> str:
+    """Where study ``name`` writes its files: ``out``, else ``runs/study-<name>``."""
+    return out or os.path.join('runs', f'study-{name}')
+
+
 def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
               quick: bool = False, progress: bool = True,
               text: TextIO | None = None,
@@ -130,7 +131,7 @@ def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
     from fd_bringup.studies.common import Ctx
     if name not in STUDIES:
         raise batch.BatchError(f'unknown study {name!r} (studies: {", ".join(STUDIES)})')
-    out_dir = out or os.path.join('runs', f'study-{name}')
+    out_dir = study_dir(name, out)
     os.makedirs(out_dir, exist_ok=True)
     ctx = Ctx(out=out_dir, jobs=jobs, quick=quick, progress=progress,
               text=sys.stdout if text is None else text, overrides=overrides,
@@ -141,50 +142,3 @@ def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
     with open(os.path.join(out_dir, f'{name}.json'), 'w') as fh:
         json.dump(clean, fh, indent=1, allow_nan=False)
     return clean
-
-
-def main(argv: list[str]) -> int:
-    from fd_bringup.cli import parser
-    ap = parser('study', 'Reproduce a thesis study with the batch engine.\n\nstudies:\n'
-                + '\n'.join(f'  {k:24s} {d}' for k, (_, d) in STUDIES.items()))
-    ap.add_argument('name', nargs='?', help='study name (see --list)')
-    ap.add_argument('--list', action='store_true', help='list the studies and exit')
-    ap.add_argument('--json', action='store_true',
-                    help='print one JSON object on stdout (tables go to stderr)')
-    ap.add_argument('--out', default=None, help='output folder (default runs/study-NAME)')
-    ap.add_argument('--jobs', type=int, default=None,
-                    help='worker processes (default: all CPUs)')
-    ap.add_argument('--scheduler', default=None, metavar='tcp://HOST:8786',
-                    help='run the sweeps on an existing Dask cluster (default: a local '
-                         'cluster of --jobs processes)')
-    ap.add_argument('--quick', action='store_true', help='short variant (for tests)')
-    ap.add_argument('--n', type=int, default=None,
-                    help='monte-carlo: number of random cases')
-    ap.add_argument('--seed', type=int, default=None,
-                    help='monte-carlo: seed of the case generator')
-    ap.add_argument('--duration', type=float, default=None,
-                    help='monte-carlo: simulated time of each run [s]')
-    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
-    ap.add_argument('--set', action='append', default=[], metavar='SECTION.PARAM=VALUE',
-                    help='parameter override for every run of the study (repeatable), e.g. '
-                         'drive.friction_memory=velocity_sign or controller.signal_chain=thesis')
-    a = ap.parse_args(argv)
-    if a.list or not a.name:
-        for k, (_, d) in STUDIES.items():
-            print(f'{k:24s} {d}')
-        return 0 if a.list else 2
-    text = sys.stderr if a.json else sys.stdout
-    opts = {k: v for k, v in (('n', a.n), ('seed', a.seed), ('duration', a.duration))
-            if v is not None}
-    res = run_study(a.name, out=a.out, jobs=a.jobs, quick=a.quick,
-                    progress=not a.no_progress, text=text, overrides=parse_set(a.set),
-                    scheduler=a.scheduler, options=opts)
-    out_dir = a.out or os.path.join('runs', f'study-{a.name}')
-    print(f'study {a.name}: results in {out_dir}', file=sys.stderr)
-    if a.json:
-        print(json.dumps(res, allow_nan=False))
-    return 0
-
-
-if __name__ == '__main__':
-    raise SystemExit(main(sys.argv[1:]))

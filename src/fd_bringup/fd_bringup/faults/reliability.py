@@ -161,12 +161,14 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             first = vented()
             t_safe = seconds(first.header.stamp)
 
-            def reports(nd0=nd0):
+            def reports(nd0=nd0, first_step=steps[0]):
                 """From the drive's command reports since the trial began (the periodic
                 ones repeat the status of the moment): the step of the command that ended
                 the stale spell (the number of fresh commands the recovery took, counted
                 without timing them), then the reason and the drive's own age of its newest
-                command when it went stale again."""
+                command when it went stale again. A recovery report that names a step
+                before this trial's first command belongs to an earlier (repeated) attempt
+                whose report a loaded machine delivered late, and is skipped."""
                 rstep = None
                 for _, arr in diags[nd0:]:
                     for st in arr.status:
@@ -174,7 +176,8 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                             continue
                         kv = {v.key: v.value for v in st.values}
                         if rstep is None:
-                            if st.level == b'\x00' and 'recovered_at_step' in kv:
+                            if st.level == b'\x00' and 'recovered_at_step' in kv and \
+                                    int(kv['recovered_at_step']) >= first_step:
                                 rstep = int(kv['recovered_at_step'])
                         elif st.level != b'\x00':
                             return rstep, (kv.get('reason', ''), float(kv.get('age', 'nan')))

@@ -28,6 +28,7 @@ import yaml
 from fd_common.corners import CORNERS
 from fd_common.lockstep import decimation
 from fd_common.schema import FdError
+from fd_common.security import ensure_security_capable
 from fd_common.startup import READY_DIR_ENV, read_progress, read_result, ready_file
 
 from fd_bringup import procs
@@ -62,7 +63,7 @@ class RunResult:
 def ready_topics(record: bool, law: str = '', signal_chain: str = 'project') -> str:
     """Readiness conditions of a lockstep graph (``law``: the controller's, whose extra
     inputs must be matched before t_0: their publishers skip messages nobody subscribes)."""
-    from fd_controller.params import needs_plant_state, needs_pressure
+    from fd_controller.params import needs_plant_state, needs_pressure  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
     extra = 1 if record else 0
     items = [('road/profile', 1, 1 + extra), ('/clock', 1, 2),
              ('plant/working_space', 1, 2 + extra)]
@@ -171,7 +172,6 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     before any node starts when DDS-Security is unavailable
     (``fd_common.security.ensure_security_capable``).
     """
-    from fd_common.security import ensure_security_capable
     if log is None:
         def log(text: str) -> None:   # progress goes to stderr: stdout may carry --json
             print(text, file=sys.stderr)

@@ -33,6 +33,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from fd_common.lockstep import decimation, decode_matching, matching_missing
 from fd_common.main import run_node
 from fd_common.node import FdNode
+from fd_common.params import node_schema
 from fd_common.qos import (
     MATCHING_TOPIC,
     QOS_CLOCK,
@@ -76,7 +77,6 @@ MASTER_SPECS = [
 
 def master_specs() -> list[ParamSpec]:
     """Every parameter of the master: the common ones and :data:`MASTER_SPECS`."""
-    from fd_common.params import node_schema
     return node_schema(500.0, MASTER_SPECS)
 
 

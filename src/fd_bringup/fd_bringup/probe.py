@@ -11,8 +11,10 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
-from fd_common.qos import QOS_STREAM
+from fd_common.qos import QOS_STREAM, stream_qos
+from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile
 
 
@@ -84,8 +86,6 @@ def set_parameters(probe: Probe, node_fqn: str, values: dict[str, Any],
     """Set parameters of a running node through its parameter service; returns the
     SetParametersResult list (successful, reason), or raises TimeoutError. ``atomic`` uses
     set_parameters_atomically (one result for all)."""
-    from rcl_interfaces.srv import SetParameters, SetParametersAtomically
-    from rclpy.parameter import Parameter
 
     srv = SetParametersAtomically if atomic else SetParameters
     name = 'set_parameters_atomically' if atomic else 'set_parameters'
@@ -107,8 +107,6 @@ def set_parameters(probe: Probe, node_fqn: str, values: dict[str, Any],
 def get_parameters(probe: Probe, node_fqn: str, names: list[str],
                    timeout: float = 10.0) -> list[Any]:
     """Current values of parameters of a running node (python values)."""
-    from rcl_interfaces.srv import GetParameters
-    from rclpy.parameter import parameter_value_to_python
 
     cli = probe.node.create_client(GetParameters, f'{node_fqn}/get_parameters')
     try:
@@ -127,7 +125,6 @@ def observer_qos(lockstep: bool, depth: int = 20000) -> QoSProfile:
     Python thread may fall far behind a lockstep graph running several times faster than
     real time, and what DDS has received waits in the reader's queue (the queue's depth is
     the reader's own; it does not have to match the writers')."""
-    from fd_common.qos import stream_qos
     base = stream_qos(lockstep)
     return QoSProfile(history=base.history, depth=max(base.depth, depth),
                       reliability=base.reliability, durability=base.durability)

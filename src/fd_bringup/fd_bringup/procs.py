@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import functools
 import os
@@ -134,7 +135,6 @@ def _die_with_parent() -> None:
     """In the child before exec: SIGTERM when the launching process dies (even by SIGKILL),
     so a killed bring-up never leaves orphan nodes (PR_SET_PDEATHSIG survives the exec)."""
     try:
-        import ctypes
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
         libc.prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG = 1
     except OSError:  # pragma: no cover - not Linux

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from ament_index_python.packages import get_package_share_directory
 from fd_common.corners import CORNERS
 from fd_common.lockstep import decimation
 from fd_common.schema import (
@@ -53,6 +54,7 @@ from fd_common.schema import (
     ParameterError,
     flatten,
     nest,
+    specs_of,
     validate_mapping,
 )
 
@@ -72,7 +74,6 @@ def scenario_dir() -> Path:
     if here.is_dir():
         return here
     try:
-        from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory('fd_bringup')) / 'config' / 'scenarios'
     except Exception:  # pragma: no cover
         return here
@@ -216,7 +217,7 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
         if abs(d['command_rate'] - controller_rate) > 1e-9:
             raise ScenarioError(f'{where}: /{c}/drive: command_rate {d["command_rate"]} Hz must '
                                 f'equal the controller rate {controller_rate} Hz')
-    from fd_plant.params import ws_decimation
+    from fd_plant.params import ws_decimation  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
     try:
         ws_decim = ws_decimation(nodes['/plant'])
     except ParameterError as e:
@@ -225,7 +226,7 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
         raise ScenarioError(f'{where}: /plant: ws_publish_rate '
                             f'{nodes["/plant"]["ws_publish_rate"]:g} Hz must give a sample at '
                             f'every controller step ({controller_rate:g} Hz)')
-    from fd_controller.params import needs_plant_state, needs_pressure
+    from fd_controller.params import needs_plant_state, needs_pressure  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
     law = ctrl['law']
     if needs_plant_state(law, str(ctrl.get('signal_chain', 'project'))) and \
             nodes['/plant']['state_decimation'] != 1:
@@ -319,8 +320,7 @@ def load_scenario(name_or_path: str, *, variant: str | None = None,
         if kind == 'controller':
             # the inverse static map must use the drives' parameters: mirror the ones the
             # scenario sets for the drives unless the controller section sets them itself
-            from fd_common.schema import specs_of
-            from fd_drive.core.params import DriveParams
+            from fd_drive.core.params import DriveParams  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
             for s in specs_of(DriveParams):
                 if s.name in drive_values:
                     merged.setdefault('drive.' + s.name, drive_values[s.name])

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 
 def _actions(context, *args, **kwargs):  # noqa: ARG001 - launch's OpaqueFunction signature
-    from fd_bringup.launch_table import launch_nodes
-    from launch.actions import EmitEvent, ExecuteProcess, RegisterEventHandler
-    from launch.event_handlers import OnProcessExit
-    from launch.events import Shutdown
-    from launch_ros.actions import Node
+    from fd_bringup.launch_table import launch_nodes  # noqa: PLC0415 (test_launch: only __future__ at the top)
+    from launch.actions import EmitEvent, ExecuteProcess, RegisterEventHandler  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
+    from launch.event_handlers import OnProcessExit  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
+    from launch.events import Shutdown  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
+    from launch_ros.actions import Node  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
 
     def arg(name: str) -> str:
         return context.launch_configurations.get(name, '')
@@ -27,7 +27,7 @@ def _actions(context, *args, **kwargs):  # noqa: ARG001 - launch's OpaqueFunctio
     actions = []
     for e in entries:
         if e.exe == 'composed':
-            from launch_ros.substitutions import ExecutableInPackage
+            from launch_ros.substitutions import ExecutableInPackage  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
             action = ExecuteProcess(cmd=[ExecutableInPackage(e.exe, e.pkg), *e.arguments],
                                     name='composed', output='screen')
         else:
@@ -42,8 +42,8 @@ def _actions(context, *args, **kwargs):  # noqa: ARG001 - launch's OpaqueFunctio
 
 
 def generate_launch_description():
-    from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+    from launch import LaunchDescription  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction  # noqa: PLC0415 (launch/launch_ros: absent from the wheels env)
 
     return LaunchDescription([
         DeclareLaunchArgument('scenario', default_value='full_car_random_50',

@@ -5,6 +5,7 @@ import json
 import math
 
 import pytest
+from fd_bringup.commands import study as study_cmd
 from fd_bringup.studies import catalog as studies
 from fd_bringup.studies import common
 
@@ -98,9 +99,9 @@ def test_drive_response_and_tuning(tmp_path):
 
 
 def test_cli_json_and_list(tmp_path, capsys):
-    assert studies.main(['--list']) == 0
+    assert study_cmd.main(['--list']) == 0
     assert 'pilot-rig' in capsys.readouterr().out
-    rc = studies.main(['pilot-rig', '--quick', '--json', '--jobs', '1', '--no-progress',
+    rc = study_cmd.main(['pilot-rig', '--quick', '--json', '--jobs', '1', '--no-progress',
                        '--out', str(tmp_path / 'p')])
     assert rc == 0
     cap = capsys.readouterr()

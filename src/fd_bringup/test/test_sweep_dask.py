@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from fd_bringup.batch import sweep
 from fd_bringup.batch.sweep import Job, run_jobs
+from fd_bringup.commands import study as study_cmd
 from fd_bringup.studies import catalog as studies
 from fd_bringup.studies import monte_carlo as studies_mc
 
@@ -154,7 +155,7 @@ def test_monte_carlo_short_run_on_the_cluster(cluster, tmp_path):
 
 
 def test_monte_carlo_cli_json(tmp_path, capsys):
-    rc = studies.main(['monte-carlo', '--n', '2', '--duration', '0.6', '--seed', '5',
+    rc = study_cmd.main(['monte-carlo', '--n', '2', '--duration', '0.6', '--seed', '5',
                        '--jobs', '1', '--json', '--no-progress', '--out', str(tmp_path)])
     assert rc == 0
     cap = capsys.readouterr()

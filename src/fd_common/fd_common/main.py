@@ -14,9 +14,13 @@ from typing import Any
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from fd_common import sched
+from fd_common.ddsports import check_own_participant
 from fd_common.schema import FdError
 from fd_common.security import (
     check_security_env,
@@ -33,7 +37,6 @@ def make_executor(kind: str, context=None):
     SingleThreadedExecutor. The multi-threaded executor is deliberately not offered (it loses
     messages and adds ~18 ms latency on these machines)."""
     if kind == 'events':
-        from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
 
@@ -45,7 +48,6 @@ def init_rclpy(args: list[str] | None = None, **kw: Any) -> None:
     rclpy's handler shuts the context down under a spinning EventsExecutor; on these wheels
     that left a node busy at a full core and deaf to further SIGINTs after some lockstep
     runs, so a process that must stop cleanly never lets it run."""
-    from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO, **kw)
 
 
@@ -87,7 +89,6 @@ def spin(executor, *nodes: Node, context=None, signals: Sequence[int] = ()) -> N
     bounds the time from a signal to the end of the loop: Python runs the handler when the
     call returns.
     """
-    from rclpy.task import Future
     stop = Future()
     for n in nodes:
         n._fd_stop = stop
@@ -105,7 +106,6 @@ def check_discoverable() -> None:
     discover would otherwise wait silently. Fast DDS only (other RMWs use other ports)."""
     if not os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp').startswith('rmw_fastrtps'):
         return
-    from fd_common.ddsports import check_own_participant
     why = check_own_participant()
     if why:
         raise FdError(why)

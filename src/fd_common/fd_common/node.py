@@ -16,6 +16,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -27,6 +28,7 @@ from rclpy.event_handler import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import qos_policy_name_from_kind
 
 from fd_common import intra
 from fd_common.descriptors import descriptor, param_value
@@ -335,7 +337,6 @@ class FdNode(Node):
                                         event_callbacks=cbs)
 
     def _incompatible(self, topic: str, e: Any) -> None:
-        from rclpy.qos import qos_policy_name_from_kind
         try:
             policy = qos_policy_name_from_kind(e.last_policy_kind)
         except Exception:  # pragma: no cover
@@ -373,13 +374,13 @@ class FdNode(Node):
             self.set_status(key, DiagnosticStatus.OK, f'{watch.name} fresh: {fresh_text}',
                             recovered_after=watch.recover_count,
                             recovered_at_step=watch.recovered_step,
+                            recovered_from_step=watch.recovered_from_step,
                             stale_count=watch.stale_count, rejected=watch.rejected)
         return stale
 
     # time and stamps --------------------------------------------------------------------
     def stamp_for_step(self, step: int):
         """Stamp of exchange step ``step`` in lockstep (exact integer nanoseconds), else now."""
-        from builtin_interfaces.msg import Time
         if self.lockstep:
             ns = step * self.exchange_dt_ns
             return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from fd_common.schema import ParamSpec
 
 
@@ -53,6 +55,5 @@ def node_schema(default_rate: float, specs) -> list[ParamSpec]:
 
 def with_read_only(specs: list[ParamSpec], names) -> list[ParamSpec]:
     """``specs`` with the named entries made read-only at runtime (safety-critical)."""
-    import dataclasses
     names = set(names)
     return [dataclasses.replace(s, read_only=True) if s.name in names else s for s in specs]

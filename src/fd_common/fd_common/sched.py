@@ -14,6 +14,7 @@ needs CAP_SYS_NICE (without it the start-up runs unboosted); raising one is alwa
 
 from __future__ import annotations
 
+import gc
 import os
 
 #: Nice value of a boosted start-up.
@@ -98,6 +99,5 @@ def freeze_startup_heap() -> None:
     ``stale_timeout``, so its consumers took its stream for stale. Frozen, a full collection
     walks only what was allocated since.
     """
-    import gc
     gc.collect()
     gc.freeze()

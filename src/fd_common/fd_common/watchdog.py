@@ -21,8 +21,10 @@ class InputWatch:
     Sequence: a sample whose step is below the last one is refused (out of order or replayed)
     while the input is fresh; while it is stale a lower step is taken as a restarted publisher
     (its counter starts again at 0) and begins a new sequence. ``recovered_step`` is the step
-    of the sample that ended the last stale spell (reported on /diagnostics, so an observer
-    can count the fresh samples the recovery took without timing them).
+    of the sample that ended the last stale spell and ``recovered_from_step`` the step of the
+    first sample of the run of fresh ones that ended it (both reported on /diagnostics, so an
+    observer can count the samples the recovery took without timing them: a deadline event
+    during the run restarts it, and the run then begins later).
     """
 
     name: str
@@ -38,6 +40,8 @@ class InputWatch:
     liveliness_lost: int = 0
     stale_count: int = 0
     recovered_step: int = -1
+    recovered_from_step: int = -1
+    run_start_step: int = -1
     events: list[tuple[float, str]] = field(default_factory=list)
     _reported: bool | None = None
 
@@ -53,11 +57,14 @@ class InputWatch:
         self.last_time = now
         if self.stale:
             self.fresh_run += 1
+            if self.fresh_run == 1:
+                self.run_start_step = self.last_step
             if self.fresh_run >= self.recover_count:
                 self.stale = False
                 self.fresh_run = 0
                 self.reason = ''
                 self.recovered_step = self.last_step
+                self.recovered_from_step = self.run_start_step
                 self.events.append((now, 'recovered'))
         return True
 

@@ -5,7 +5,7 @@ them from the scenario's drive section, so controller and drives agree)."""
 from __future__ import annotations
 
 from fd_common.params import node_schema, with_read_only
-from fd_common.schema import ParamSpec, specs_of
+from fd_common.schema import ParamSpec, build, specs_of
 from fd_drive.core.params import DriveParams
 
 from fd_controller.core import ControllerParams
@@ -41,7 +41,6 @@ def needs_pressure(law: str) -> bool:
 def build_controller(values: dict) -> tuple[ControllerParams, DriveParams]:
     """Controller parameters and the drive parameters of its inverse map, from the node's
     flat values (used by the node and the batch engine alike)."""
-    from fd_common.schema import build
     cp = build(ControllerParams, values)
     dp = build(DriveParams, {k[len(DRIVE_PREFIX):]: v for k, v in values.items()
                              if k.startswith(DRIVE_PREFIX)})

@@ -3,10 +3,12 @@
 
 from __future__ import annotations
 
-from fd_common.params import node_schema, with_read_only
-from fd_common.schema import ParamSpec, specs_of
+import dataclasses
 
-from fd_drive.core.params import DriveParams
+from fd_common.params import node_schema, with_read_only
+from fd_common.schema import ParamSpec, build, specs_of
+
+from fd_drive.core.params import DriveParams, split_supply
 
 #: safety-critical: changing them at runtime would change the current-to-force scale under a
 #: running controller
@@ -46,11 +48,8 @@ def node_specs() -> list[ParamSpec]:
 def effective_drive_params(values: dict) -> DriveParams:
     """The DriveParams a drive runs with: the configured values, the supply share and the
     injected faults (pump failure, air in the oil, friction change) applied."""
-    import dataclasses
 
-    from fd_common.schema import build
 
-    from fd_drive.core.params import split_supply
 
     p = build(DriveParams, values)
     if values.get('supply_mode', 'per_corner') == 'split':

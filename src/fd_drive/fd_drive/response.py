@@ -135,9 +135,9 @@ def frequency_response(params: DriveParams, freqs: Sequence[float], bias_current
 
 
 def _plot(results: dict[float, dict[str, Any]], path: str, title: str) -> None:
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 (backend set for the CLI's plot only, not on import)
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415 (must follow matplotlib.use('Agg'))
 
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
     for bar, r in results.items():

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fd_common.params import node_schema
-from fd_common.schema import ParamSpec, specs_of
+from fd_common.schema import ParamSpec, build, specs_of
 
 from fd_road.core import RoadModel, RoadParams
 
@@ -22,5 +22,4 @@ def node_specs() -> list[ParamSpec]:
 
 def build_road(values: dict) -> RoadModel:
     """The road model of the node's flat values (node and batch engine alike)."""
-    from fd_common.schema import build
     return RoadModel(build(RoadParams, values))

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 from fd_common.corners import CORNERS
+from fd_plant.core import static_tyre_loads
+from fd_plant.params import build_model_params
 
 from fd_bringup.bag.layout import BagError
 from fd_bringup.bag.reader import decode, iterate, read_run_metadata, resolve, topic_counts
@@ -57,8 +59,6 @@ def plant_loads_and_damping(plant: dict[str, Any]) -> dict[str, Any]:
     where there is no tyre) and the viscous damping rate of each corner [N*s/m] (the
     passive damper, or the residual damping beside a friction damper); ``{}`` when the
     parameters do not build a plant model."""
-    from fd_plant.core import static_tyre_loads
-    from fd_plant.params import build_model_params
     model = plant.get('model')
     if model not in ('full_car', 'quarter_car', 'one_dof'):
         return {}

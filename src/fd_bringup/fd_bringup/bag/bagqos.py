@@ -14,6 +14,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+
 if TYPE_CHECKING:
     from rclpy.qos import QoSProfile
 
@@ -22,14 +31,6 @@ __all__ = ['qos', 'profile', 'to_bag', 'from_bag']
 
 def qos(*, reliable: bool = True, transient_local: bool = False, depth: int = 100):
     """A rosbags QoS record (what a bag stores as a topic's offered QoS)."""
-    from rosbags.interfaces import (
-        Qos,
-        QosDurability,
-        QosHistory,
-        QosLiveliness,
-        QosReliability,
-        QosTime,
-    )
     zero = QosTime(0, 0)          # 0 = the RMW default (no deadline / lifespan / lease)
     return Qos(QosHistory.KEEP_LAST, int(depth),
                QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
@@ -39,7 +40,12 @@ def qos(*, reliable: bool = True, transient_local: bool = False, depth: int = 10
 
 def profile(*, reliable: bool, transient_local: bool, depth: int) -> QoSProfile:
     """A keep-last rclpy profile with the given reliability, durability and depth."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import (  # noqa: PLC0415 (pure: bag.writer imports this, no rclpy)
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=int(depth),
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
@@ -49,7 +55,7 @@ def profile(*, reliable: bool, transient_local: bool, depth: int) -> QoSProfile:
 
 def to_bag(q: QoSProfile, depth: int = 100) -> Any:
     """The rosbags QoS record of the rclpy profile ``q``."""
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy  # noqa: PLC0415 (pure: bag.writer imports this, no rclpy)
     return qos(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
                transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                depth=depth)
@@ -58,7 +64,6 @@ def to_bag(q: QoSProfile, depth: int = 100) -> Any:
 def from_bag(records: Sequence[Any], min_depth: int = 1) -> QoSProfile:
     """The rclpy profile of a bag topic's first stored QoS record (reliable, volatile,
     depth 100 when the bag stores none), with a depth of at least ``min_depth``."""
-    from rosbags.interfaces import QosDurability, QosReliability
     reliable, durable, depth = True, False, 100
     if records:
         r = records[0]

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rosbags.rosbag2 import Reader
+
 from fd_bringup.bag.layout import (
     CUSTOM_KEY,
     METADATA_TOPIC,
@@ -106,7 +108,6 @@ def find_bags(path: str | os.PathLike) -> list[Path]:
 
 
 def _open_reader(part: Path):
-    from rosbags.rosbag2 import Reader
     try:
         r = Reader(part)
         r.open()

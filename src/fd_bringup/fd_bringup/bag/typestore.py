@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from fd_common.repo import find_repo
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from fd_bringup.bag.layout import BagError
 
@@ -32,7 +33,6 @@ def msg_dirs(pkg: str = 'fd_msgs') -> list[Path]:
 @lru_cache(maxsize=1)
 def typestore():
     """rosbags typestore of ROS 2 Jazzy with fd_msgs registered from their ``.msg`` files."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
     dirs = msg_dirs('fd_msgs')
     if not dirs:
@@ -53,7 +53,6 @@ def ensure_type(msgtype: str, topic: str = '?'):
         return ts
     parts = msgtype.split('/')
     if len(parts) == 3 and parts[1] == 'msg':
-        from rosbags.typesys import get_types_from_msg
         for d in msg_dirs(parts[0]):
             f = d / f'{parts[2]}.msg'
             if f.is_file():
@@ -87,7 +86,6 @@ def bag_typestore(connections: Sequence[Any]):
 
 @lru_cache(maxsize=32)
 def _typestore_of(key: tuple[tuple[str, str, str], ...]):
-    from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
     types: dict[str, Any] = {}
     for msgtype, fmt, data in key:
         if fmt == 'MSG' and data:

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+
 from fd_bringup.bag.bagqos import qos
 from fd_bringup.bag.layout import (
     BAG_VERSION,
@@ -73,7 +75,6 @@ class SegmentedWriter:
                  segment_duration: float = 1.0, custom_data: dict[str, str] | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  compression: str = 'none') -> None:
-        from rosbags.rosbag2 import StoragePlugin
         self.root = Path(path)
         if compression not in COMPRESSIONS:
             raise BagError(f'compression {compression!r} is not one of {", ".join(COMPRESSIONS)}')
@@ -127,7 +128,6 @@ class SegmentedWriter:
         return f'{SEGMENT_PREFIX}{i:05d}'
 
     def _open_segment(self) -> None:
-        from rosbags.rosbag2 import Writer
         self.index += 1
         w = Writer(self.root / self.seg_name(self.index), version=BAG_VERSION,
                    storage_plugin=self._plugin)
@@ -201,14 +201,12 @@ class SegmentedWriter:
         (messages in time order per segment, segments in order; the topics' types, stored
         definitions and offered QoS kept); returns its path. The top-level metadata.yaml
         is replaced atomically before the segments are removed."""
-        from rosbags.rosbag2 import Reader, Writer
         tmp = self.root / '.merging'
         shutil.rmtree(tmp, ignore_errors=True)
         w = Writer(tmp, version=BAG_VERSION, storage_plugin=self._plugin)
         if self.compression == 'zstd':
             # MCAP chunk compression: the file stays one plain MCAP that ros2 bag, Foxglove
             # and rosbags read without a decompression step
-            from rosbags.rosbag2 import CompressionFormat, CompressionMode
             w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         for k, v in self.custom_data.items():
             w.set_custom_data(k, v)

@@ -9,11 +9,17 @@ import threading
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from fd_common.corners import CORNERS
+from fd_common.qos import QOS_CLOCK, stream_qos
+from rcl_interfaces.msg import Log
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
 from fd_bringup.faults.expectations import Expect
 from fd_bringup.faults.report import FaultRecord
-from fd_bringup.probe import seconds
+from fd_bringup.probe import Probe, seconds
+from fd_msgs.msg import ControllerStatus, DriveState, VehicleState, WorkingSpace
 
 
 class Monitor:
@@ -21,14 +27,7 @@ class Monitor:
     need, and decides detection / safe / rejoin times."""
 
     def __init__(self, domain: int, lockstep: bool, topics: set[str]) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray
-        from fd_common.qos import QOS_CLOCK, stream_qos
-        from rcl_interfaces.msg import Log
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock
 
-        from fd_bringup.probe import Probe
-        from fd_msgs.msg import ControllerStatus, DriveState, VehicleState, WorkingSpace
 
         types = {'plant/state': VehicleState, 'plant/working_space': WorkingSpace,
                  'controller/status': ControllerStatus}

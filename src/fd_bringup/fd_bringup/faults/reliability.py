@@ -70,6 +70,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix='fd_wd_'))
     rate = 500.0
     recover = 5
+    QUIET = 0.3     # [s] the drive's own time in the safe state before a trial starts
     proc = procs.NodeProcess('/wd/drive', 'fd_drive', 'drive', [
         '-p', 'time_mode:=realtime', '-p', f'stale_timeout:={stale_timeout}',
         '-p', f'recover_count:={recover}', '-p', f'command_rate:={command_rate}',
@@ -92,6 +93,27 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                                 60.0):
             raise RuntimeError(f'drive did not come up: {proc.last_error()}')
         period = 1.0 / command_rate
+
+        def settle(t_last: float) -> None:
+            """Wait until the drive is in the safe state by its own newest report, stamped
+            ``QUIET`` s past the timeout of the last command sent (``t_last``): a command a
+            loaded machine still had in flight would otherwise end the next trial's stale
+            spell before its own commands, or find the drive already fresh. States come
+            in order from the drive's one writer, so the newest received is the newest
+            sent. Bounded by the drive's progress: it gives up when no state comes for 5 s
+            (or after 60 s of states that never settle: the trial then says why)."""
+            def quiet() -> bool:
+                if not states:
+                    return False
+                s = states[-1][1]
+                return s.safe_state and seconds(s.header.stamp) > t_last + stale_timeout + QUIET
+            for _ in range(30):
+                if probe.spin_until(quiet, 2.0 + stale_timeout + QUIET):
+                    return
+                n_before = len(states)
+                if not probe.spin_until(lambda n=n_before: len(states) > n, 5.0):
+                    return      # the drive stopped reporting: the trial will say so
+
         step = 0
         k = -1 if warmup else 0
         disturbed = 0
@@ -144,10 +166,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
                     if not early else
                     f'trial {k}: the commands reached the drive too late (it vented '
                     f'{sent[-1] - early[0]:.3f} s before the last one); repeated')
-                n1 = len(states)    # back to the safe state first: the trial starts from it
-                probe.spin_until(lambda n1=n1: any(s.safe_state for _, s in states[n1:]),
-                                 2.0 + stale_timeout)
-                probe.spin_for(0.05)
+                settle(sent[-1])    # back to the safe state first: the trial starts from it
                 continue
             t_last = sent[-1]
             # the first safe state after the recovery: the drive's reaction to the stop
@@ -163,33 +182,36 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
 
             def reports(nd0=nd0, first_step=steps[0]):
                 """From the drive's command reports since the trial began (the periodic
-                ones repeat the status of the moment): the step of the command that ended
-                the stale spell (the number of fresh commands the recovery took, counted
-                without timing them), then the reason and the drive's own age of its newest
-                command when it went stale again. A recovery report that names a step
-                before this trial's first command belongs to an earlier (repeated) attempt
-                whose report a loaded machine delivered late, and is skipped."""
-                rstep = None
+                ones repeat the status of the moment): the steps of the first and the last
+                command of the run of fresh ones that ended the stale spell (so the
+                commands the recovery took are counted, not timed; a deadline event in
+                the run restarts it, and it then begins later), then the reason and the
+                drive's own age of its newest command when it went stale again. A recovery
+                report that names a step before this trial's first command belongs to an
+                earlier (repeated) attempt whose report a loaded machine delivered late,
+                and is skipped."""
+                run = None
                 for _, arr in diags[nd0:]:
                     for st in arr.status:
                         if not st.name.endswith(': command'):
                             continue
                         kv = {v.key: v.value for v in st.values}
-                        if rstep is None:
+                        if run is None:
                             if st.level == b'\x00' and 'recovered_at_step' in kv and \
                                     int(kv['recovered_at_step']) >= first_step:
-                                rstep = int(kv['recovered_at_step'])
+                                end = int(kv['recovered_at_step'])
+                                run = (int(kv.get('recovered_from_step', first_step)), end)
                         elif st.level != b'\x00':
-                            return rstep, (kv.get('reason', ''), float(kv.get('age', 'nan')))
-                return rstep, None
+                            return run, (kv.get('reason', ''), float(kv.get('age', 'nan')))
+                return run, None
             # the reports are sparse: a sample lost on a loaded machine is sent again only
             # after the writer's next heartbeat (seconds), so the wait is long; it ends when
             # the report is in
             probe.spin_until(lambda: reports()[1] is not None, 15.0)
-            rstep, stale = reports()
+            run, stale = reports()
             reason, age = stale or ('', None)
-            recovery_cmds = (sum(1 for st in steps if st <= rstep) if rstep is not None
-                             else None)
+            recovery_cmds = (sum(1 for st in steps if run[0] <= st <= run[1])
+                             if run is not None else None)
             lat = t_safe - t_last
             bound = stale_timeout + 1.0 / rate
             trials.append({'trial': k, 'ok': (lat <= bound and first.current < 0
@@ -200,7 +222,7 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
             k += 1
             # a quiet spell before the next trial: a command still in flight (a loaded
             # machine delivers late) must not count towards the next recovery
-            probe.spin_for(0.3)
+            settle(t_last)
     finally:
         sched.set_nice(nice_before, all_threads=True)
         probe.close()

@@ -41,7 +41,7 @@ from fd_common.corners import CORNERS
 from fd_common.schema import FdError, ParameterError
 
 from fd_bringup.registry import MODEL_NODES, node_specs
-from fd_bringup.scenario import Scenario, flatten
+from fd_bringup.scenario import Scenario, _read_yaml, flatten
 
 
 class FaultError(FdError):
@@ -77,13 +77,13 @@ def topic_table() -> dict[str, tuple[str, str]]:
 
 def runtime_read_only(kind: str) -> set[str]:
     """Names a running node of ``kind`` refuses to change (schema + node safety set)."""
-    from fd_common.node import FdNode
+    from fd_common.node import FdNode  # noqa: PLC0415 (pure module: node modules import rclpy)
     ro = {s.name for s in node_specs(kind) if s.read_only} | set(FdNode.RUNTIME_READ_ONLY)
     if kind == 'drive':
-        from fd_drive.node import RUNTIME_READ_ONLY
+        from fd_drive.node import RUNTIME_READ_ONLY  # noqa: PLC0415 (pure module: node modules import rclpy)
         ro |= set(RUNTIME_READ_ONLY)
     elif kind == 'controller':
-        from fd_controller.node import RUNTIME_READ_ONLY
+        from fd_controller.node import RUNTIME_READ_ONLY  # noqa: PLC0415 (pure module: node modules import rclpy)
         ro |= set(RUNTIME_READ_ONLY)
     return ro
 
@@ -195,7 +195,6 @@ def describe_fault(f: Fault) -> str:
 def load_fault_file(path: str | Path) -> Any:
     """The fault list of a YAML file: a list, or a mapping with ``faults`` or
     ``fdsim.faults``."""
-    from fd_bringup.scenario import _read_yaml
     p = Path(path)
     try:
         text = p.read_text()

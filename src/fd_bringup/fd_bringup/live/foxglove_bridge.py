@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from fd_common.main import run_nodes
 from fd_common.msgtypes import message_class
 from fd_common.schema import ParameterError
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -173,7 +174,6 @@ class FoxgloveBridge(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run fd_bringup foxglove_bridge``; SIGINT/SIGTERM stop it."""
-    from fd_common.main import run_nodes
     # the EventsExecutor, many events per call (fd_common.main.spin): spin_once serves one
     # callback per wait and, at the graph's thousands of messages a second, would cost more
     # than the messages themselves

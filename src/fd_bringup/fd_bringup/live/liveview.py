@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 from fd_common.schema import FdError
 
+from fd_bringup import procs
 from fd_bringup.bag import bagio
 from fd_bringup.live.viz_geometry import (
     CORNERS,
@@ -186,7 +187,7 @@ class LiveView:
         host = check_bind(host, allow_remote)
         check_port(port)
         try:
-            import foxglove
+            import foxglove  # noqa: PLC0415 (optional foxglove-sdk: a one-line error when missing)
         except ImportError:
             raise LiveViewError('the foxglove-sdk package is not installed (it is in '
                                 'ros2_ws/requirements.lock: run ros2_ws/fdsim setup)') from None
@@ -512,7 +513,6 @@ def bridge_ros_args(opts: LiveViewOptions, plant: Mapping[str, Any] | None = Non
 def start_bridge(opts: LiveViewOptions, plant: Mapping[str, Any] | None, *, env: dict[str, str],
                  log_dir: Path) -> Any:
     """Start the ``foxglove_bridge`` node process (a :class:`fd_bringup.procs.NodeProcess`)."""
-    from fd_bringup import procs
     p = procs.NodeProcess('/foxglove_bridge', 'fd_bringup', 'foxglove_bridge',
                           bridge_ros_args(opts, plant), env=env, log_dir=log_dir)
     return p.start()
@@ -532,7 +532,6 @@ def serving(opts: LiveViewOptions | None, plant: Mapping[str, Any] | None,
     if opts is None:
         yield domain
         return
-    from fd_bringup import procs
     if log is None:
         def log(text: str) -> None:
             print(text, file=sys.stderr)

@@ -39,19 +39,27 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
+import rclpy
 from fd_common.corners import CORNERS
+from fd_common.main import make_executor, spin
+from fd_common.qos import QOS_STREAM, stream_qos, watched_qos
+from fd_common.startup import READY_DIR_ENV, mark_ready
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from rclpy.task import Future
 
+from fd_bringup.graph import StartupWatch
 from fd_bringup.procs import cpu_seconds
+from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, ValveCommand, WorkingSpace
 
 
 def _qos():
     """The lockstep stream QoS, or the variant named in ``FD_FLOOR_QOS`` (set by the
     options, inherited by the echo processes)."""
-    from fd_common.qos import stream_qos
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     q = copy.copy(stream_qos(True))     # a copy: the shared constant stays as it is
     v = os.environ.get('FD_FLOOR_QOS', '').split(',')
     if 'best_effort' in v:
@@ -64,9 +72,6 @@ def _qos():
 def _serve(node, on_exit=None) -> None:
     """Serve a floor process as the graph's nodes are served (``fd_common.main.spin`` on the
     EventsExecutor: many events per call) until SIGINT or SIGTERM, then shut down."""
-    import rclpy
-    from fd_common.main import make_executor, spin
-    from rclpy.executors import ExternalShutdownException
     ex = make_executor('events')
     ex.add_node(node)
     try:
@@ -81,9 +86,7 @@ def _serve(node, on_exit=None) -> None:
 
 
 def _echo(corner: str) -> None:
-    import rclpy
 
-    from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
     node = rclpy.create_node(f'echo_{corner}')
     q = _qos()
@@ -101,10 +104,7 @@ def _echo(corner: str) -> None:
 
 def _rt_role(role: str) -> None:
     """One process of the realtime skeleton (see the module docstring)."""
-    import rclpy
-    from fd_common.qos import QOS_STREAM, watched_qos
 
-    from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, ValveCommand, WorkingSpace
     rclpy.init()
     name, _, corner = role.partition(':')
     node = rclpy.create_node(f'rt_{name}_{corner}' if corner else f'rt_{name}')
@@ -148,7 +148,6 @@ def _rt_role(role: str) -> None:
         ticks[0] += 1
     node.create_timer(1.0 / rate, on_timer)
     t0 = time.monotonic()
-    from fd_common.startup import mark_ready
     mark_ready(role)
     _serve(node, on_exit=lambda: print(json.dumps(
         {'role': role, 'rate': ticks[0] / (time.monotonic() - t0), 'set_rate': rate}),
@@ -157,11 +156,8 @@ def _rt_role(role: str) -> None:
 
 def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object]:
     """CPU of the seven-process realtime skeleton over ``window`` seconds."""
-    import tempfile
 
-    from fd_common.startup import READY_DIR_ENV
 
-    from fd_bringup.graph import StartupWatch
     roles = ['road', 'plant', *[f'drive:{c}' for c in CORNERS], 'controller']
     ready = Path(tempfile.mkdtemp(prefix='fd_floor_ready_'))
     env = {**os.environ, READY_DIR_ENV: str(ready)}
@@ -200,11 +196,7 @@ def realtime_floor(window: float = 8.0, warmup: float = 4.0) -> dict[str, object
 
 
 def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, float]:
-    import rclpy
-    from fd_common.main import make_executor
-    from rclpy.task import Future
 
-    from fd_msgs.msg import DamperMotion, FrictionForce
     rclpy.init()
     node = rclpy.create_node('hub')
     q = _qos()

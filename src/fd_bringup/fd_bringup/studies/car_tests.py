@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from scipy.signal import butter, sosfilt
 
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.batch.sweep import Job
@@ -57,7 +58,6 @@ def white_noise_csv(path: str, duration: float, level: float = WHITE_NOISE_RMS,
                     fc: float = RIG_BANDWIDTH, rate: float = 1000.0, seed: int = 7) -> str:
     """The rig's pseudo-random input of §3.6.4: white noise through a 2nd-order Butterworth
     low-pass at ``fc`` [Hz], scaled to the RMS ``level`` [m], written as time rows ``t, z``."""
-    from scipy.signal import butter, sosfilt
     n = int(round(duration * rate)) + 1
     rng = np.random.default_rng(seed)
     sos = butter(2, fc, fs=rate, output='sos')

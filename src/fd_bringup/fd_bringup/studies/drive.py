@@ -7,11 +7,15 @@ No rclpy here; SI units in every JSON value and CSV column.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from typing import Any
 
 import numpy as np
+from fd_drive.core import Drive, DriveParams, static_pressure, static_supply_pressure
+from fd_drive.core import power as pw
+from fd_drive.response import bench_params, frequency_response
 
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import map_parallel
@@ -20,7 +24,6 @@ from fd_bringup.studies.common import Ctx, fmt, table, write_csv
 
 # ============================================================================ drive response
 def _bode_case(item: tuple[float, bool, list[float], int]) -> dict[str, Any]:
-    from fd_drive.response import bench_params, frequency_response
     bar, quick, freqs, cycles = item
     p = bench_params(bar * 1e5)
     r = frequency_response(p, freqs, 0.0, 0.03, cycles=cycles,
@@ -32,8 +35,6 @@ def _bode_case(item: tuple[float, bool, list[float], int]) -> dict[str, Any]:
 
 def study_drive_response(ctx: Ctx) -> dict[str, Any]:
     """Figure 4.8 (static pressure gain) and figures 6.13-6.17 (current -> pressure Bode)."""
-    from fd_drive.core import DriveParams, static_pressure, static_supply_pressure
-    from fd_drive.response import bench_params
     n = 21 if ctx.quick else 101
     cur = np.linspace(-1.0, 1.0, n)
     cases = {'appendix_d_60bar': DriveParams(),
@@ -120,10 +121,7 @@ def valve_power_run(underlap: float, ps: float, *, freq: float = 2.0, duration: 
     amplitude at ``freq`` [Hz] (spool over +-u) for ``duration`` s. Returns the mean power
     dissipated in the valve lands [W], the mean leakage (actuator -> tank) flow and the
     largest supply flow [m^3/s], and the mean actuator pressure [Pa] over the sine."""
-    import dataclasses
 
-    from fd_drive.core import Drive, DriveParams
-    from fd_drive.core import power as pw
     p = dataclasses.replace(DriveParams(), underlap=underlap, cracking_pressure=ps)
     d = Drive(p, current=0.0)
     n0 = int(round(settle / dt))
@@ -145,8 +143,6 @@ def valve_power_run(underlap: float, ps: float, *, freq: float = 2.0, duration: 
 def study_power(ctx: Ctx) -> dict[str, Any]:
     """§5.2, eqs 5.10-5.11: pump power per damper from the supply parameters, and the power
     the underlapped valve dissipates against the underlap (eq. 4.30), drive core alone."""
-    from fd_drive.core import DriveParams
-    from fd_drive.core import power as pw
     p = DriveParams()
     eta = pw.pump_efficiency()
     est = {}

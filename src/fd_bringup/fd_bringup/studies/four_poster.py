@@ -13,8 +13,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from fd_plant.core.models import linear_model, modal_analysis
+from fd_plant.core.params import params_from_flat
 
 from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.common import (
     RL,
@@ -60,10 +63,7 @@ def _wheel_acc(run: Mapping[str, Any], c: int) -> np.ndarray:
 def model_frequencies(scenario: str = CAR, variant: str | None = 'passive') -> dict[str, Any]:
     """Undamped natural frequencies [Hz] of the scenario's plant (K phi = w^2 M phi), with the
     dominant coordinate of each mode (body z/pitch/roll or a wheel)."""
-    from fd_plant.core.models import modal_analysis
-    from fd_plant.core.params import params_from_flat
 
-    from fd_bringup.batch import engine as batch
     flat = batch.load(scenario, variant).nodes['/plant']
     model = str(flat['model'])
     p = params_from_flat(model, flat)
@@ -73,7 +73,6 @@ def model_frequencies(scenario: str = CAR, variant: str | None = 'passive') -> d
     names = {'full_car': ('bounce', 'wheel_fl', 'wheel_fr', 'axle_bounce', 'pitch', 'roll',
                           'axle_roll'),
              'quarter_car': ('body', 'wheel'), 'one_dof': ('body',)}[model]
-    from fd_plant.core.models import linear_model
     mass = np.diag(linear_model(p).mass)
     dom = [names[int(np.argmax(mass * modes[:, i] ** 2))] for i in range(len(freqs))]
     return {'freq_hz': [float(f) for f in freqs], 'dominant': dom}

@@ -43,7 +43,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
+from fd_bringup.analysis.metrics import comfort_metrics
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
@@ -157,7 +159,6 @@ def _quadratic_mean(metrics: Mapping[str, float], prefix: str) -> float:
 
 def red_monte_carlo(run: Mapping[str, Any], t_start: float = RUN_IN) -> dict[str, float]:
     """The three figures of one run (see the module docstring) over ``t >= t_start``."""
-    from fd_bringup.analysis.metrics import comfort_metrics
     m = comfort_metrics(run['t'], {'cg_acc': run['cg_acc'],
                                    'working_space': run['working_space'],
                                    'tyre_force': run['tyre_force']}, t_start=t_start)
@@ -170,7 +171,6 @@ def red_monte_carlo(run: Mapping[str, Any], t_start: float = RUN_IN) -> dict[str
 def _mean_ci(x: np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, float, float, float]:
     """(mean, low, high, standard deviation) of ``x``: Student-t interval of the mean
     (``[mean, mean]`` for one value or no spread)."""
-    from scipy import stats
     x = np.asarray(x, dtype=float)
     mean = float(x.mean())
     if x.size < 2:

@@ -13,7 +13,9 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from fd_drive.core import DriveParams
 
+from fd_bringup.analysis import plots
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
@@ -75,7 +77,6 @@ def study_pilot_rig(ctx: Ctx) -> dict[str, Any]:
     rows += [[f'balance_logic b={b_nom:g}', f, a] for f, a in zip(freqs, bl)]
     rows += [[f'b={b:g} at 1.5 Hz', 1.5, a] for b, a in zip(bs, ratio_b)]
     write_csv(os.path.join(ctx.out, 'pilot_rig.csv'), ['case', 'freq_hz', 'acc_ratio'], rows)
-    from fd_bringup.analysis import plots
     plots.plot_transmissibility(
         os.path.join(ctx.out, 'fig5_21_pilot_rig.png'),
         {'passive': (freqs, passive), f'balance logic b={b_nom:g}': (freqs, bl)},
@@ -200,7 +201,6 @@ def red_lockup(run: Mapping[str, Any], freq: float, t_start: float, corner: int 
 
 def _dyn_mu(ctx: Ctx) -> float:
     """The dynamic friction coefficient the runs use (a study-wide ``--set drive.mu``)."""
-    from fd_drive.core import DriveParams
     return float((ctx.overrides or {}).get('drive', {}).get('mu', DriveParams().mu))
 
 
@@ -211,7 +211,6 @@ def _lockup_job(f: float, b: float, mu_static: float, settle: float, periods: in
     ov = _pilot_overrides(PILOT_AMPLITUDE, f, b)
     ov['drive'] = {**ov['drive'], 'friction_model': 'seven_parameter', 'mu_static': mu_static,
                    **(drive or {})}
-    from fd_drive.core import DriveParams
     k = float(ov['drive'].get('tangential_stiffness', k_tang if k_tang is not None
                               else DriveParams().tangential_stiffness))
     return Job('quarter_car_random_50', None, ov, duration=dur, reduce=red_lockup,

@@ -14,8 +14,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from scipy.integrate import trapezoid
+from scipy.optimize import minimize
 
-from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.analysis import plots
+from fd_bringup.analysis.metrics import from_time, performance_index, rms
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job, map_parallel
 from fd_bringup.studies.common import RR, Ctx, fmt, run_batch, sine_timing, stats, table, write_csv
@@ -156,7 +159,6 @@ def study_transmissibility(ctx: Ctx) -> dict[str, Any]:
             rows.append([label, f, c['acc'][j], c['ws'][j], c['tyre_force'][j]])
     files = [write_csv(os.path.join(ctx.out, 'transmissibility.csv'),
                        ['case', 'freq_hz', 'acc_ratio', 'ws_ratio', 'tyre_force_ratio'], rows)]
-    from fd_bringup.analysis import plots
     quantities = (('acc', 'body acceleration', 'rms(x1_ddot)/rms(z0_ddot) [-]'),
                   ('ws', 'working space', 'rms(x1-x2)/rms(z0) [-]'),
                   ('tyre_force', 'dynamic tyre force', 'rms(Ft)/(kt rms(z0)) [-]'))
@@ -194,7 +196,6 @@ def _terms(run: Mapping[str, Any], t_start: float) -> tuple[np.ndarray, ...]:
 def performance_terms(run: Mapping[str, Any], t_start: float) -> tuple[float, float, float]:
     """The three integrals of J (eq 5.9) with unit weights: tyre deflection squared
     [m^2 s], working space to the fourth [m^4 s], body acceleration squared [m^2/s^3]."""
-    from scipy.integrate import trapezoid
     t, x1, x2, z0, acc = _terms(run, t_start)
     return (float(trapezoid((x2 - z0) ** 2, t)), float(trapezoid((x1 - x2) ** 4, t)),
             float(trapezoid(acc ** 2, t)))
@@ -202,9 +203,7 @@ def performance_terms(run: Mapping[str, Any], t_start: float) -> tuple[float, fl
 
 def _tune_case(item: dict[str, Any]) -> dict[str, Any]:
     """One optimisation of J(b, z1, z2) for one road and mu (runs in a worker)."""
-    from scipy.optimize import minimize
 
-    from fd_bringup.analysis.metrics import performance_index
     scn, dur, t0, mu, maxfev = (item['scenario'], item['duration'], item['t_start'],
                                 item['mu'], item['maxfev'])
     drive = {'drive': {'mu': mu}}

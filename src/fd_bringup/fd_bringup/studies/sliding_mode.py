@@ -12,9 +12,11 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+from fd_controller.core.laws import relay_smc
 
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.analysis.plots import figure
+from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.common import RR, Ctx, fmt, merged, run_batch, table, write_csv
 
@@ -122,7 +124,6 @@ def sliding_surface(c1: float, surface: str = 'thesis') -> Callable[[Any, Any], 
     """The relay law's switching function sigma(x, v) as the controller computes it
     (:func:`fd_controller.core.laws.relay_smc` with the controller's ``c1`` and
     ``smc_surface``), elementwise over arrays of x [m] and v [m/s]."""
-    from fd_controller.core.laws import relay_smc
 
     def sigma(x: Any, v: Any) -> np.ndarray:
         xs, vs = np.broadcast_arrays(np.asarray(x, float), np.asarray(v, float))
@@ -371,7 +372,6 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
     }
     # the line of the phase planes: the relay law's own c1 and surface, as the SMC runs get
     # them (scenario defaults and study-wide --set overrides)
-    from fd_bringup.batch import engine as batch
     v_smc, ov_smc = _smc_ov('one_dof', 'relay_smc', free_road)
     cpar = batch.load('quarter_car_random_50', v_smc,
                       merged(ctx.overrides, ov_smc)).nodes['/controller']

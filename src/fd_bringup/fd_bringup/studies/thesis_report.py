@@ -24,6 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from fd_bringup.analysis.report import _jsonable
+from fd_bringup.studies.catalog import STUDIES
+from fd_bringup.studies.four_poster import local_maxima
+from fd_bringup.studies.pilot_rig import LOCK_MIN
+
 #: The studies ``thesis`` runs, in order (sub-folder = study name).
 SUBSTUDIES = ('thesis-four-poster', 'thesis-sliding-mode', 'thesis-car-tests',
               'thesis-quarter-car', 'thesis-transmissibility', 'pilot-rig', 'pilot-rig-lockup',
@@ -94,7 +99,6 @@ def _at(freqs: Sequence[float], y: Sequence[float], f: float) -> float:
 
 
 def _peaks_in(freqs: Sequence[float], y: Sequence[float], lo: float, hi: float) -> list[float]:
-    from fd_bringup.studies.four_poster import local_maxima
     return [f for f in local_maxima(freqs, y) if lo <= f <= hi]
 
 
@@ -525,7 +529,6 @@ def c524_lockup(r: R) -> tuple[bool, str]:
     """§5.4 lock-up: with stiction, lock-up near full cancellation (0.8 <= b*mu <= 1.25) at
     some frequency, where the same law without the static excess locks less than half as
     often; no lock-up of either at low gains (b*mu <= 0.5)."""
-    from fd_bringup.studies.pilot_rig import LOCK_MIN
     d = r['pilot-rig-lockup']
     mu, bs, freqs = float(d['mu']), list(d['b']), list(d['stiction'])
 
@@ -662,7 +665,6 @@ def c622(r: R) -> tuple[bool, str]:
 def _resonance(f: Sequence[float], y: np.ndarray) -> tuple[float, float]:
     """(frequency, value) of the largest interior local maximum (a resonance peak, not the
     end of the range), or of the largest value when the curve has none."""
-    from fd_bringup.studies.four_poster import local_maxima
     pk = local_maxima(f, y)
     if not pk:
         i = int(np.argmax(y))
@@ -1462,8 +1464,6 @@ def rebuild(out: str, timing: Mapping[str, float] | None = None, quick: bool = F
 
 def study_thesis(ctx: Any) -> dict[str, Any]:
     """Run every thesis study (each in parallel) into sub-folders and write the report."""
-    from fd_bringup.analysis.report import _jsonable
-    from fd_bringup.studies.catalog import STUDIES
     results: dict[str, Any] = {}
     timing: dict[str, float] = {}
     for name in SUBSTUDIES:

@@ -37,6 +37,7 @@ see :attr:`DriveParams.kz`. For a voltage-driven valve read "A" as "V".
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -258,7 +259,6 @@ def split_supply(p: DriveParams, n: int = 4) -> DriveParams:
     relief flow). This is exact when the ``n`` valves draw alike; otherwise use
     :class:`~fd_drive.core.drive.SharedSupplyDrives`.
     """
-    import dataclasses
 
     if n < 1:
         raise DriveError(f'n: {n!r} valves on a supply must be >= 1')

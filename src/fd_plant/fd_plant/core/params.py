@@ -48,6 +48,8 @@ from fd_common.schema import (
     validate_mapping,
 )
 
+from fd_plant.core.sensor import SensorParams
+
 __all__ = [
     'PlantError', 'OneDofParams', 'QuarterCarParams', 'FullCarParams', 'PRESETS',
     'MODEL_NAMES', 'CORNER_NAMES', 'flat_specs', 'params_from_flat', 'flatten_nested',
@@ -296,7 +298,6 @@ PRESETS: dict[str, Any] = {
 
 
 def _groups() -> dict[str, type]:
-    from fd_plant.core.sensor import SensorParams  # local import: sensor imports this module
 
     return {'one_dof': OneDofParams, 'quarter_car': QuarterCarParams,
             'full_car': FullCarParams, 'sensor': SensorParams}

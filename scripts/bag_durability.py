@@ -27,6 +27,13 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fd_bringup.bag import bagio
+from fd_bringup.probe import Probe
+from fd_common.qos import QOS_STREAM
+
+from fd_bringup import procs
+from fd_msgs.msg import WorkingSpace
+
 SIGNALS = {'SIGINT': signal.SIGINT, 'SIGTERM': signal.SIGTERM, 'SIGKILL': signal.SIGKILL}
 
 
@@ -35,13 +42,6 @@ def trial(sig: str, out_dir: Path, *, rate: float = 1000.0,
           slack: float = 0.5, storage: str = 'mcap',
           rng: random.Random | None = None, domain: int | None = None) -> dict[str, Any]:
     """One trial; returns published / recorded / lost counts and whether the bound held."""
-    from fd_bringup.bag import bagio
-    from fd_bringup.probe import Probe
-    from fd_common.qos import QOS_STREAM
-
-    from fd_bringup import procs
-    from fd_msgs.msg import WorkingSpace
-
     rng = rng or random.Random()
     own = domain is None
     if own:

@@ -36,19 +36,22 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from fd_bringup.analysis.report import _jsonable
+from fd_bringup.batch import engine as batch
+from fd_bringup.scenario import list_scenarios, load_scenario
 
 
 def _graph_side_available() -> str | None:
     """None if the graph side can run, else the reason."""
     try:
-        from fd_bringup.analysis.run_arrays import load_run_arrays  # noqa: F401
+        from fd_bringup.analysis.run_arrays import load_run_arrays  # noqa: F401, PLC0415 (probe: is the graph side importable)
     except Exception as e:   # ImportError, or a half-written module
         return (f'fd_bringup.analysis.run_arrays.load_run_arrays is not importable yet '
                 f'({type(e).__name__}: {e})')
     try:
-        import fd_bringup.bag.recorder  # noqa: F401
-        import fd_bringup.graph  # noqa: F401
-        import rclpy  # noqa: F401
+        import fd_bringup.bag.recorder  # noqa: F401, PLC0415 (probe: is the graph side importable)
+        import fd_bringup.graph  # noqa: F401, PLC0415 (probe: is the graph side importable)
+        import rclpy  # noqa: F401, PLC0415 (probe: is the graph side importable)
     except Exception as e:
         return f'the ROS graph / recorder cannot be imported ({type(e).__name__}: {e})'
     return None
@@ -64,8 +67,8 @@ def _common(run: dict[str, Any], steps: np.ndarray) -> dict[str, Any]:
 
 
 def _graph_run(scn: Any, out_dir: Path, process_model: str) -> dict[str, Any]:
-    from fd_bringup.analysis.run_arrays import load_run_arrays
-    from fd_bringup.graph import run_graph
+    from fd_bringup.analysis.run_arrays import load_run_arrays  # noqa: PLC0415 (graph side optional: see _graph_side_available)
+    from fd_bringup.graph import run_graph  # noqa: PLC0415 (graph side optional: see _graph_side_available)
     meta = {'scenario': scn.as_dict(), 'seed': scn.seed, 'mode': 'lockstep',
             'process_model': process_model, 'created_unix': time.time(),
             'purpose': 'cross_validate'}
@@ -92,9 +95,6 @@ def _compare(a: dict[str, float], b: dict[str, float]) -> tuple[float, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from fd_bringup.batch import engine as batch
-    from fd_bringup.scenario import list_scenarios, load_scenario
-
     ap = argparse.ArgumentParser(prog='cross_validate.py', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--scenarios', nargs='*', default=None,
@@ -114,8 +114,8 @@ def main(argv: list[str] | None = None) -> int:
 
     known = {name: variants for name, _, variants in list_scenarios()}
     names = a.scenarios if a.scenarios else sorted(known)
-    why = None if a.batch_only else _graph_side_available()
-    if why is not None:
+    why = '--batch-only' if a.batch_only else _graph_side_available()
+    if why is not None and not a.batch_only:
         print(f'cross_validate: graph side skipped: {why}', file=sys.stderr)
     out_root = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix='fd_crossval_'))
     report: dict[str, Any] = {}
@@ -160,7 +160,6 @@ def main(argv: list[str] | None = None) -> int:
                       f'RTF {run["meta"]["rtf"]:.1f}', file=log)
             report[label] = entry
     if a.json:
-        from fd_bringup.analysis.report import _jsonable
         print(json.dumps(_jsonable({'graph_checked': why is None, 'reason': why,
                                     'tolerance': a.tolerance, 'runs': report})))
     if failed:

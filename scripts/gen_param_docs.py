@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from fd_bringup.master import master_specs
 from fd_bringup.registry import node_specs
 from fd_common.schema import markdown_table
 
@@ -27,7 +28,6 @@ NODES = [
 
 def specs_of(kind: str):
     if kind == 'master':
-        from fd_bringup.master import master_specs
         return master_specs()
     return node_specs(kind)
 

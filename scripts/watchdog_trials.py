@@ -29,6 +29,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+from fd_bringup.faults.reliability import kill_restart_trials, stale_command_trials
+
+from fd_bringup import procs
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
@@ -43,11 +47,7 @@ def main(argv: list[str] | None = None) -> int:
                     '(experiments, e.g. a shorter leaseAnnouncement; default: the repository '
                     'localhost profile)')
     args = ap.parse_args(argv)
-
-
-    from fd_bringup.faults.reliability import kill_restart_trials, stale_command_trials
-
-    from fd_bringup import procs
+    # the profile is read when this process first starts ROS (rclpy.init), not on import
     if args.dds_profile:
         procs.DDS_PROFILE = Path(args.dds_profile).resolve()
         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(procs.DDS_PROFILE)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import importlib
 import sys
+import textwrap
 
 from fd_common.schema import FdError
+
+from fd_bringup.procs import install_sigterm_as_interrupt
 
 #: command -> (module with ``main(argv) -> int``, one-line description)
 COMMANDS = {
@@ -46,7 +49,6 @@ UDP on 127.0.0.1 are always set (ros2_ws/fastdds_localhost.xml)."""
 
 def usage() -> str:
     """The text of ``ros2_ws/fdsim --help``."""
-    import textwrap
 
     def rows(table: dict[str, str]) -> list[str]:
         out = []
@@ -74,7 +76,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f'error: fdsim: unknown command {cmd!r} (commands: {", ".join(COMMANDS)})',
               file=sys.stderr)
         return 2
-    from fd_bringup.procs import install_sigterm_as_interrupt
     install_sigterm_as_interrupt()
     try:
         mod = importlib.import_module(COMMANDS[cmd][0])

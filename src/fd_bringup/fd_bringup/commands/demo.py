@@ -32,8 +32,11 @@ def main(argv: list[str]) -> int:
     add_domain_options(ap)
     args = ap.parse_args(argv)
 
-    from fd_bringup.analysis.report import comparison_table, write_report
-    from fd_bringup.analysis.run_arrays import load_run_arrays
+    from fd_bringup.analysis.report import (  # noqa: PLC0415 (analysis: scipy+matplotlib, +1.1 s on fdsim demo --help)
+        comparison_table,
+        write_report,
+    )
+    from fd_bringup.analysis.run_arrays import load_run_arrays  # noqa: PLC0415 (analysis: scipy+matplotlib, +1.1 s on fdsim demo --help)
 
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('demo-%Y%m%d-%H%M%S')
     domain = domain_from_args(args, 'fdsim demo')

@@ -17,12 +17,20 @@ import sys
 import time
 from typing import Any
 
+import rclpy
 from fd_common.corners import CORNERS
+from fd_common.main import make_executor
+from fd_common.qos import stream_qos
 from fd_common.schema import FdError
+from fd_controller.node import ControllerNode
+from fd_controller.params import needs_plant_state, needs_pressure
 
+from fd_bringup import procs
 from fd_bringup.analysis.run_arrays import run_meta
 from fd_bringup.bag import bagio
 from fd_bringup.commands import parser
+from fd_bringup.composed import overrides
+from fd_msgs.msg import DriveState, ValveCommand, VehicleState, WorkingSpace
 
 
 class RegressError(FdError):
@@ -50,7 +58,6 @@ def _by_step(records) -> dict[int, bytes]:
 
 def load_inputs(bag: str) -> dict[str, Any]:
     """Everything the regression needs from a bag (pure: no ROS)."""
-    from fd_controller.params import needs_plant_state, needs_pressure
     doc = bagio.read_run_metadata(bag)
     params = run_meta(doc).get('params', {}).get('/controller')
     if not params:
@@ -110,15 +117,6 @@ def compare(recorded: dict[int, list], replayed: dict[int, list], atol: float
 def run_controller(inp: dict[str, Any], timeout: float) -> tuple[dict[int, list], int]:
     """Feed the recorded inputs to a fresh lockstep ControllerNode; returns its commands by
     step and the decimation."""
-    import rclpy
-    from fd_common.main import make_executor
-    from fd_common.qos import stream_qos
-    from fd_controller.node import ControllerNode
-
-    from fd_bringup import procs
-    from fd_bringup.composed import overrides
-    from fd_msgs.msg import DriveState, ValveCommand, VehicleState, WorkingSpace
-
     values = {k: v for k, v in inp['params'].items() if k != 'use_sim_time'}
     values['time_mode'] = 'lockstep'
     domain = procs.allocate_domain()

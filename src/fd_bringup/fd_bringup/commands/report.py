@@ -93,7 +93,7 @@ def default_out(first: str) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     args = _args(list(sys.argv[1:] if argv is None else argv))
-    from fd_bringup.analysis.report import write_report
+    from fd_bringup.analysis.report import write_report  # noqa: PLC0415 (matplotlib: +0.4 s on fdsim report --help)
     runs = collect_runs(args.paths)
     out = Path(args.out) if args.out else default_out(args.paths[0])
     res = write_report(out, runs, baseline=args.baseline, t_start=args.t_start,

@@ -13,7 +13,9 @@ from fd_common.repo import git_revision
 
 from fd_bringup import procs
 from fd_bringup.commands import parser
-from fd_bringup.graph import RunResult, run_graph
+from fd_bringup.emit import emit_graph
+from fd_bringup.faults.injector import run_with_faults
+from fd_bringup.graph import RunResult, describe, run_graph
 from fd_bringup.live import liveview
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario
 
@@ -23,7 +25,6 @@ DEFAULT_SCENARIO = 'full_car_random_50'
 def run_metadata(scn: Scenario, mode: str, process_model: str) -> dict[str, Any]:
     """What a recording stores about its run: the graph (every node's full parameter set),
     the scenario, the seed, the mode and the git revision."""
-    from fd_bringup.graph import describe
     graph = describe(scn, mode=mode, record=None)
     return {'scenario': scn.as_dict(), 'seed': scn.seed, 'mode': mode,
             'process_model': process_model, 'git_revision': git_revision(),
@@ -45,7 +46,6 @@ def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, reco
     (out_dir / 'scenario.json').write_text(json.dumps(meta, indent=1, default=list))
     if scn.meta.get('faults'):
         # the scenario schedules faults: inject them and write the fault report
-        from fd_bringup.faults.injector import run_with_faults
         res, _report = run_with_faults(scn, mode=mode, process_model=process_model,
                                        out_dir=out_dir, record=rec, log=log, domain=domain)
         return res
@@ -134,7 +134,6 @@ def main(argv: list[str]) -> int:
     scn = load_scenario(args.scenario, variant=args.variant, params_file=args.params,
                         seed=args.seed, duration=args.duration, mode=args.mode)
     if args.emit:
-        from fd_bringup.emit import emit_graph
         script = emit_graph(scn, Path(args.emit), mode=args.mode,
                             record=None if args.no_record else {})
         print(f'fdsim run: wrote the parameter files and {script} (run it with bash)')

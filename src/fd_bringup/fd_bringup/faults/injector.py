@@ -35,6 +35,8 @@ from fd_bringup.faults.expectations import expectation
 from fd_bringup.faults.monitor import Monitor
 from fd_bringup.faults.report import FaultRecord, fault_report, report_table
 from fd_bringup.faults.schedule import Fault, FaultError, parse_faults, topic_table
+from fd_bringup.graph import run_graph
+from fd_bringup.probe import Probe, set_parameters
 from fd_bringup.scenario import Scenario
 
 RELAY_PREFIX = '/fault'
@@ -144,7 +146,6 @@ class FaultInjector:
         return out
 
     def on_started(self, running: dict[str, Any]) -> None:
-        from fd_bringup.probe import Probe
         table = topic_table()
         env = procs.ros_env(self.domain)
         for topic, fqn in self.relays.items():
@@ -262,7 +263,6 @@ class FaultInjector:
         self._stop.wait()
 
     def _set(self, fqn: str, values: dict[str, Any]) -> tuple[bool, str]:
-        from fd_bringup.probe import set_parameters
         plain = {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
         res = set_parameters(self.svc, fqn, plain, atomic=True)
         ok = all(r.successful for r in res)
@@ -336,7 +336,6 @@ def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: st
     """Run ``scn`` with its fault schedule (``faults`` or ``scn.meta['faults']``); returns
     (RunResult, report) and writes ``faults.json`` into ``out_dir``. ``ready_extra``: as
     :func:`fd_bringup.graph.run_graph` (observers that must see the run from t_0)."""
-    from fd_bringup.graph import run_graph
     if faults is None:
         faults = scn.meta.get('faults')
     if not (isinstance(faults, list) and all(isinstance(f, Fault) for f in faults)):

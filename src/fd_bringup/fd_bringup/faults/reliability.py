@@ -40,9 +40,38 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import rclpy
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from fd_common.params import node_schema
+from fd_common.qos import QOS_STREAM, watched_qos
+from fd_common.schema import ParamSpec
+from rcl_interfaces.msg import Parameter as PMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.serialization import deserialize_message, serialize_message
 
 from fd_bringup import procs
+from fd_bringup.faults.injector import run_with_faults
+from fd_bringup.faults.relay import RELAY_SPECS
+from fd_bringup.graph import describe
+from fd_bringup.master import master_specs
+from fd_bringup.probe import Probe, seconds
+from fd_bringup.registry import MODEL_NODES, node_specs
+from fd_bringup.scenario import ScenarioError, load_scenario
+from fd_common import sched
+from fd_msgs.msg import (
+    DamperMotion,
+    DriveState,
+    FrictionForce,
+    RoadProfile,
+    ValveCommand,
+    VehicleState,
+    WorkingSpace,
+)
 
 # --------------------------------------------------------------------------------------------
 # Stale command -> safe state
@@ -58,12 +87,6 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     ``qos_watchdog`` (the nodes' default) the drive watches its commands with the QoS
     deadline and liveliness as well as by their age (the commands are always published with
     that QoS: it connects either way)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from fd_common.qos import QOS_STREAM, watched_qos
-
-    from fd_bringup.probe import Probe, seconds
-    from fd_msgs.msg import DriveState, ValveCommand
-
     own = domain is None
     if own:
         domain = procs.allocate_domain()
@@ -80,7 +103,6 @@ def stale_command_trials(n: int, *, domain: int | None = None, log_dir: Path | N
     trials: list[dict[str, Any]] = []
     # this process is the drive's command source: it runs at the priority of a realtime node
     # for the trials (the drive does too), so that a busy machine delays it no more
-    from fd_common import sched
     nice_before = os.getpriority(os.PRIO_PROCESS, 0)
     sched.realtime_priority()
     try:
@@ -253,9 +275,6 @@ def kill_restart_trials(n: int, *, out_dir: Path, duration: float = 8.0, kill_at
                         restart_after: float = 1.0, rejoin_bound: float = 2.0,
                         log: Callable[[str], None] = print) -> dict[str, Any]:
     """``n`` runs of the realtime graph with ``/rr/drive`` killed and restarted."""
-    from fd_bringup.faults.injector import run_with_faults
-    from fd_bringup.scenario import load_scenario
-
     runs = []
     for k in range(n):
         scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
@@ -351,8 +370,6 @@ def fuzz_cases(spec, *, read_only: bool, service: bool) -> list[tuple[str, Any]]
 
 
 def _param_msg(name: str, value: Any):
-    from rcl_interfaces.msg import Parameter as PMsg
-    from rcl_interfaces.msg import ParameterType, ParameterValue
     v = ParameterValue()
     if value is NOT_SET:
         v.type = ParameterType.PARAMETER_NOT_SET
@@ -394,8 +411,6 @@ def _call(probe, srv, name: str, req, timeout: float = 20.0):
 
 def _live_params(probe, fqn: str) -> dict[str, Any]:
     """name -> (descriptor, python value) of every parameter of a running node."""
-    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
-    from rclpy.parameter import parameter_value_to_python
     names = list(_call(probe, ListParameters, f'{fqn}/list_parameters',
                        ListParameters.Request()).result.names)
     desc = _call(probe, DescribeParameters, f'{fqn}/describe_parameters',
@@ -406,7 +421,6 @@ def _live_params(probe, fqn: str) -> dict[str, Any]:
 
 
 def _builtin_spec(name: str, value: Any):
-    from fd_common.schema import ParamSpec
     kind = {bool: 'bool', int: 'int', float: 'float', str: 'str'}.get(type(value), 'str')
     return ParamSpec(name, kind, value)
 
@@ -419,7 +433,6 @@ def _same(a: Any, b: Any) -> bool:
 
 def fuzz_node_service(probe, fqn: str, specs: list) -> dict[str, Any]:
     """Every bad value for every live parameter of ``fqn`` through ``set_parameters``."""
-    from rcl_interfaces.srv import SetParameters
     by_name = {s.name: s for s in specs}
     live = _live_params(probe, fqn)
     cases: list[tuple[str, str, Any]] = []
@@ -457,15 +470,6 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
     """The service fuzz of every node: road, plant, four drives, controller, recorder and
     lockstep master in one composed process (lockstep, idle: no clock), the fault relay in
     its own process."""
-    from fd_common.params import node_schema
-
-    from fd_bringup.faults.relay import RELAY_SPECS
-    from fd_bringup.graph import describe
-    from fd_bringup.master import master_specs
-    from fd_bringup.probe import Probe
-    from fd_bringup.registry import MODEL_NODES, node_specs
-    from fd_bringup.scenario import load_scenario
-
     own = domain is None
     if own:
         domain = procs.allocate_domain()
@@ -496,7 +500,6 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
         for fqn, sp in specs.items():
             nodes.append(fuzz_node_service(probe, fqn, sp))
             log(f'  fuzz {fqn}: {nodes[-1]["refused"]}/{nodes[-1]["cases"]} refused')
-        from rcl_interfaces.srv import ListParameters
         for fqn in specs:   # still answering after the fuzz
             _call(probe, ListParameters, f'{fqn}/list_parameters', ListParameters.Request())
         alive = comp.alive() and relay.alive()
@@ -520,9 +523,7 @@ def fuzz_graph_service(*, domain: int | None = None, work: Path | None = None,
 def fuzz_yaml(*, work: Path | None = None, scenario: str = 'full_car_random_50'
               ) -> dict[str, Any]:
     """Every bad value of every node's schema through a parameters YAML → ScenarioError."""
-    from fd_bringup.batch.engine import KIND_KEYS
-    from fd_bringup.registry import MODEL_NODES, node_specs
-    from fd_bringup.scenario import ScenarioError, load_scenario
+    from fd_bringup.batch.engine import KIND_KEYS  # noqa: PLC0415 (batch engine: numba+scipy, +1 s on fdsim reliability --help)
     work = Path(work or tempfile.mkdtemp(prefix='fd_fuzz_yaml_'))
     work.mkdir(parents=True, exist_ok=True)
     pf = work / 'bad.yaml'
@@ -577,24 +578,9 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
     """NaN, +inf and -inf in every float field of every input message of the plant, a drive
     and two controllers (one law reading plant/state, one reading drive pressures), in
     realtime in this process; see the module docstring."""
-    import numpy as np
-    import rclpy
-    from fd_common.qos import QOS_STREAM, watched_qos
-    from fd_controller.node import ControllerNode
-    from fd_drive.node import DriveNode
-    from fd_plant.node import PlantNode
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-
-    from fd_msgs.msg import (
-        DamperMotion,
-        DriveState,
-        FrictionForce,
-        RoadProfile,
-        ValveCommand,
-        VehicleState,
-        WorkingSpace,
-    )
+    from fd_controller.node import ControllerNode  # noqa: PLC0415 (model packages: numba+scipy, +0.9 s on fdsim reliability --help)
+    from fd_drive.node import DriveNode  # noqa: PLC0415 (model packages: numba+scipy, +0.9 s on fdsim reliability --help)
+    from fd_plant.node import PlantNode  # noqa: PLC0415 (model packages: numba+scipy, +0.9 s on fdsim reliability --help)
 
     own = domain is None
     if own:
@@ -656,7 +642,6 @@ def message_fuzz(*, domain: int | None = None, timeout: float = 5.0) -> dict[str
         # Python typesupport serializes it without a check (reading past its end: measured);
         # the wire format of a fixed array has no length, so a receiver always gets exactly
         # 4 values and can only check them for finiteness (done above for every field)
-        from rclpy.serialization import deserialize_message, serialize_message
         back = deserialize_message(serialize_message(WorkingSpace(x=[0.0] * 3)), WorkingSpace)
         out['wrong_size'] = (f'a 3-element WorkingSpace.x is published without error and '
                              f'arrives with {len(back.x)} elements')

@@ -38,8 +38,11 @@ Figures, not assertions: the tests never time anything.
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
+import socket
+import subprocess
 import sys
 import threading
 import time
@@ -48,19 +51,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import websockets
+from diagnostic_msgs.msg import DiagnosticArray
 from fd_common.corners import CORNERS
 
 from fd_bringup import procs
+from fd_bringup.commands.run import recorder_params, run_metadata
 from fd_bringup.graph import run_graph
+from fd_bringup.live.liveview import LiveViewOptions, start_bridge
 from fd_bringup.probe import BackgroundProbe, seconds
 from fd_bringup.scenario import load_scenario
+from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
 
 
 def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path, *,
                  record: bool = False) -> float:
     """Sim time over the master's wall time from t_0 to the last step (start-up excluded);
     ``record``: with the recorder, as the main job (``fdsim run``, the demo) runs it."""
-    from fd_bringup.commands.run import recorder_params, run_metadata
     scn = load_scenario('full_car_random_50', duration=duration, exchange_rate=rate)
     run_dir = out / f'lockstep-{process_model}-{int(rate)}{"-recorded" if record else ""}'
     rec = (recorder_params(run_dir, run_metadata(scn, 'lockstep', process_model))
@@ -73,7 +80,6 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path, *,
 def ipc_floor(realtime: bool = False, steps: int = 3000) -> dict[str, Any]:
     """:mod:`fd_bringup.perf.ipc_floor` (lockstep exchange, or ``realtime`` skeleton) in its own
     processes and DDS domain."""
-    import subprocess
     d = procs.allocate_domain()
     args = ['--realtime'] if realtime else ['--steps', str(steps)]
     try:
@@ -118,10 +124,6 @@ def foxglove_client(port: int, topics: list[str], stop: threading.Event,
                     res: dict[str, Any]) -> None:
     """A Foxglove WebSocket client (as the app with the shipped layout): subscribes to
     ``topics`` and counts the messages in ``res['foxglove_rx']`` until ``stop``."""
-    import asyncio
-
-    import websockets
-
     async def run() -> None:
         while not stop.is_set():
             try:
@@ -173,9 +175,6 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
     the graph's) with a client subscribed to what the shipped layout shows
     (:data:`FOXGLOVE_TOPICS`); ``foxglove_rx_per_s`` is what that client received.
     """
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
     scn = load_scenario('full_car_random_50', duration=duration, mode='realtime')
     for values in scn.nodes.values():
         values['qos_watchdog'] = qos_watchdog
@@ -191,9 +190,6 @@ def realtime_figures(duration: float, out: Path, window: float = 8.0,
 
     def measure(running):
         if foxglove:
-            import socket
-
-            from fd_bringup.live.liveview import LiveViewOptions, start_bridge
             with socket.socket() as sk:
                 sk.bind(('127.0.0.1', 0))
                 port = sk.getsockname()[1]
@@ -352,7 +348,7 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
         fig['smoke'] = True
         fig['lockstep_rtf_composed_500hz'] = lockstep_rtf('composed', 500.0, 1.0, out)
         fig.update(realtime_figures(2.0, out, window=8.0))
-        from fd_bringup.batch.engine import bench_batch
+        from fd_bringup.batch.engine import bench_batch  # noqa: PLC0415 (batch engine: numba+scipy, +0.9 s on fdsim bench --help)
         fig.update(bench_batch(seconds=0.2, repeats=1))
         return fig
     # the lockstep figures: ``repeat`` rounds, each running every configuration once (so a
@@ -435,7 +431,7 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
         fig[f'realtime_cpu_cores{suffix}_rounds'] = cpus
     log('bench: batch engine ...')
     try:
-        from fd_bringup.batch.engine import bench_batch
+        from fd_bringup.batch.engine import bench_batch  # noqa: PLC0415 (batch engine: numba+scipy, +0.9 s on fdsim bench --help)
         fig.update(bench_batch())
     except ImportError as e:  # pragma: no cover
         log(f'bench: batch engine not available ({e})')

@@ -19,11 +19,14 @@ the thesis does).
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, TextIO
+
+import yaml
 
 if TYPE_CHECKING:
     from fd_bringup.studies.common import Ctx
@@ -32,9 +35,10 @@ __all__ = ['STUDIES', 'parse_set', 'run_study', 'study_dir']
 
 
 def _lazy(module: str, name: str) -> Callable[[Ctx], dict[str, Any]]:
-    """A study defined in ``module`` (imported when it runs)."""
+    """A study defined in ``module``, imported when it runs: ``--list`` imports no study
+    module, and :mod:`~fd_bringup.studies.thesis_report`, which imports :data:`STUDIES`
+    from here, is no import cycle."""
     def run(ctx: Ctx) -> dict[str, Any]:
-        import importlib
         return getattr(importlib.import_module(module), name)(ctx)
     run.__name__ = name
     return run
@@ -93,9 +97,7 @@ STUDIES: dict[str, tuple[Callable[[Ctx], dict[str, Any]], str]] = {
 def parse_set(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``['drive.friction_memory=velocity_sign', ...]`` -> ``{'drive': {...}}`` (values
     parsed as YAML scalars / lists)."""
-    import yaml
-
-    from fd_bringup.batch import engine as batch
+    from fd_bringup.batch import engine as batch  # noqa: PLC0415 (batch engine: numba+scipy, +1.1 s on fdsim study --list)
     out: dict[str, dict[str, Any]] = {}
     for item in items:
         key, sep, val = item.partition('=')
@@ -127,8 +129,8 @@ def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
     ``jobs`` processes). ``options`` are study-specific settings (``monte-carlo``: ``n``,
     ``seed``, ``duration``).
     """
-    from fd_bringup.batch import engine as batch
-    from fd_bringup.studies.common import Ctx
+    from fd_bringup.batch import engine as batch  # noqa: PLC0415 (batch engine: numba+scipy, +1.1 s on fdsim study --list)
+    from fd_bringup.studies.common import Ctx  # noqa: PLC0415 (batch sweeps and plots: +1.3 s on fdsim study --list)
     if name not in STUDIES:
         raise batch.BatchError(f'unknown study {name!r} (studies: {", ".join(STUDIES)})')
     out_dir = study_dir(name, out)
@@ -137,7 +139,7 @@ def run_study(name: str, *, out: str | None = None, jobs: int | None = None,
               text=sys.stdout if text is None else text, overrides=overrides,
               scheduler=scheduler, options=dict(options or {}))
     result = STUDIES[name][0](ctx)
-    from fd_bringup.analysis.report import _jsonable
+    from fd_bringup.analysis.report import _jsonable  # noqa: PLC0415 (analysis: scipy+matplotlib, +1.1 s on fdsim study --list)
     clean = _jsonable(result)
     with open(os.path.join(out_dir, f'{name}.json'), 'w') as fh:
         json.dump(clean, fh, indent=1, allow_nan=False)

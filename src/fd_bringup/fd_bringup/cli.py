@@ -44,7 +44,7 @@ SHELL_COMMANDS = {
 ENVIRONMENT = """\
 Environment: ROS_DOMAIN_ID (exported, else one derived from the checkout path, 1-99),
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a Fast DDS profile limiting traffic to
-UDP on 127.0.0.1 are always set (ros2_ws/fastdds_localhost.xml)."""
+127.0.0.1 and shared memory are always set (ros2_ws/fastdds_localhost.xml)."""
 
 
 def usage() -> str:

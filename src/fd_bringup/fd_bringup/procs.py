@@ -3,8 +3,8 @@
 * :func:`allocate_domain` hands out a ROS_DOMAIN_ID that no other run on this machine holds
   (an ``flock`` per domain), so parallel test runs and CI never see each other;
 * :func:`ros_env` is the environment every fd process gets: localhost-only discovery and the
-  Fast DDS profile that limits traffic to UDP on 127.0.0.1 (no shared memory: see the
-  profile's comment);
+  Fast DDS profile that limits UDP to 127.0.0.1 plus shared memory (a held domain's
+  stale shared-memory ports are removed first: :func:`allocate_domain`);
 * :class:`NodeProcess` starts a node executable exactly as ``ros2 run`` would
   (``<install>/lib/<pkg>/<exe>``) in its own process group and always cleans it up.
 """
@@ -17,6 +17,7 @@ import functools
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -24,12 +25,14 @@ from fd_common.ddsports import PRIVATE_DOMAINS, checkout_domain
 from fd_common.repo import find_repo
 from fd_common.schema import FdError
 
-from fd_common import sched
+from fd_common import ddsports, sched
 
 #: the fd checkout (``fd_common.repo.find_repo``; the source tree's root as a last resort)
 REPO = find_repo() or Path(__file__).resolve().parents[3]
 WS = REPO / 'ros2_ws'
 DDS_PROFILE = WS / 'fastdds_localhost.xml'
+#: the same without shared memory: for a node restarted into a running graph
+DDS_PROFILE_UDP = WS / 'fastdds_localhost_udp.xml'
 
 
 class LaunchError(FdError):
@@ -82,8 +85,18 @@ def allocate_domain(lo: int = PRIVATE_DOMAINS.start, hi: int = PRIVATE_DOMAINS.s
             os.close(fd)
             continue
         _held_locks[d] = fd
+        _clean_shm(d)
         return d
     raise LaunchError(f'no free ROS_DOMAIN_ID in {lo}..{hi}')
+
+
+def _clean_shm(d: int) -> None:
+    """Remove the shared-memory ports that killed participants of domain ``d`` left behind
+    (:func:`fd_common.ddsports.clean_stale_shm_ports`), once the domain is held."""
+    gone = ddsports.clean_stale_shm_ports(d)
+    if gone:
+        print(f'fd: removed {len(gone)} stale Fast DDS shared-memory port(s) of domain {d} '
+              f'(left by killed participants)', file=sys.stderr)
 
 
 def claim_domain(d: int) -> None:
@@ -100,6 +113,7 @@ def claim_domain(d: int) -> None:
         raise LaunchError(f'ROS_DOMAIN_ID {d} is in use by another fdsim run or test on this '
                           'machine: wait for it, pass --domain N, or --private-domain') from None
     _held_locks[d] = fd
+    _clean_shm(d)
 
 
 def release_domain(d: int) -> None:

@@ -12,11 +12,17 @@ that bound no well-known port is found by nobody.
 For domains from about 102 to 214 these ports lie in Linux's ephemeral port range
 (32768-60999), where the kernel hands ports out to any socket of any process (DDS's own send
 sockets among them): private domains are taken from :data:`PRIVATE_DOMAINS`, below it.
+
+A participant killed without closing leaves its shared-memory port behind under the same
+number: :func:`clean_stale_shm_ports` removes a domain's before a run uses the domain.
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
+import re
+import time
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -165,3 +171,81 @@ def check_own_participant(domain: int | None = None) -> str | None:
     if not ports:
         return None
     return check_discovery_ports(domain, ports)
+
+
+# --------------------------------------------------------------------------------------------
+# Shared-memory ports left behind by killed participants
+# --------------------------------------------------------------------------------------------
+
+#: where Fast DDS keeps its shared-memory segments on Linux
+SHM_DIR = Path('/dev/shm')
+_SHM_PORT = re.compile(r'(?:sem\.)?fastrtps_port(\d+)(_el|_sl|_mutex)?')
+
+
+def shm_port_files(domain: int, shm_dir: Path = SHM_DIR) -> dict[int, list[Path]]:
+    """The Fast DDS shared-memory port files of ``domain`` (port -> its segment
+    ``fastrtps_port<N>``, lock file ``..._el``/``..._sl`` and mutex ``sem.fastrtps_port<N>_mutex``):
+    a participant's shared-memory port has the number of one of its UDP ports, so those of
+    the domain's block are the domain's."""
+    lo, hi = domain_ports(domain)
+    out: dict[int, list[Path]] = {}
+    try:
+        names = os.listdir(shm_dir)
+    except OSError:
+        return out
+    for name in names:
+        m = _SHM_PORT.fullmatch(name)
+        if m and lo <= int(m.group(1)) <= hi:
+            out.setdefault(int(m.group(1)), []).append(shm_dir / name)
+    return out
+
+
+def _lock_held(path: Path) -> bool:
+    """Whether a live process holds ``path``'s lock (Fast DDS keeps an exclusive ``flock`` on
+    a port's lock file while the port is open), tested without creating the file."""
+    try:
+        fd = os.open(path, os.O_RDWR)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return True
+    finally:
+        os.close(fd)     # closing drops a lock this test took
+    return False
+
+
+def clean_stale_shm_ports(domain: int, shm_dir: Path = SHM_DIR, min_age: float = 5.0,
+                          now: float | None = None) -> list[int]:
+    """Remove the shared-memory ports of ``domain`` that no live participant holds, and
+    return their numbers.
+
+    A live port holds the lock on its ``_el``/``_sl`` file. A port whose lock file is
+    unlocked, or gone while its segment is older than ``min_age`` seconds, belongs to a
+    participant that died without closing it (SIGKILL: the fault schedules do it on
+    purpose). The port's number is fixed by the domain and the participant id, so the next
+    participant with that id reopens it, and Fast DDS 2.14 can then match its endpoints and
+    never deliver to it (eProsima/Fast-DDS #5053, #5469, #2811: here a drive matched its
+    controller and received nothing for 600 s). ``fastdds shm clean`` does the same for
+    every domain, but misses ports whose lock file is gone."""
+    now = time.time() if now is None else now
+    removed = []
+    for port, files in sorted(shm_port_files(domain, shm_dir).items()):
+        locks = [f for f in files if f.name.endswith(('_el', '_sl'))]
+        if any(_lock_held(f) for f in locks):
+            continue
+        if not locks:
+            seg = [f for f in files if f.name == f'fastrtps_port{port}']
+            try:
+                if not seg or now - seg[0].stat().st_mtime < min_age:
+                    continue      # being set up right now (its lock file comes next)
+            except OSError:
+                continue
+        for f in files:
+            try:
+                f.unlink()
+            except OSError:
+                pass
+        removed.append(port)
+    return removed

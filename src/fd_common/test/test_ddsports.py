@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import socket
-from pathlib import Path
+import time
 
 import pytest
 from fd_common.ddsports import (
@@ -130,41 +130,84 @@ def test_a_real_participant_passes_and_one_whose_ports_are_taken_is_named(tmp_pa
         procs.release_domain(d)
 
 
-def test_the_localhost_profile_opens_no_shared_memory_port(tmp_path, monkeypatch):
-    """The project's profile carries UDP on loopback only: a participant leaves no
-    shared-memory port (``/dev/shm/fastrtps_port<N>``, N one of its domain's ports) that a
-    killed process would leave behind for the next run in the domain."""
-    import rclpy
+def test_stale_shared_memory_ports_are_told_from_live_ones(tmp_path):
+    """A port whose lock file is unlocked, or gone while its segment is old, is stale and is
+    removed with its mutex; a locked one, a fresh one being set up, and another domain's stay."""
+    import fcntl
+    import os
+
+    from fd_common.ddsports import clean_stale_shm_ports, discovery_port, shm_port_files
+
+    d = 7
+    port = discovery_port(d, 0) + 1            # a user port of participant 0 (SHM mirrors it)
+
+    def make(n: int, lock: bool = True) -> None:
+        for name in (f'fastrtps_port{n}', f'sem.fastrtps_port{n}_mutex') + \
+                ((f'fastrtps_port{n}_el',) if lock else ()):
+            (tmp_path / name).write_bytes(b'x')
+
+    make(port)                 # killed: unlocked lock file
+    make(port + 2)             # alive: this test holds its lock
+    make(port + 4, lock=False)  # lock file gone, old segment
+    make(port + 6, lock=False)  # lock file not written yet: being set up right now
+    make(discovery_port(8, 0) + 1)   # another domain's
+    old = time.time() - 60.0
+    os.utime(tmp_path / f'fastrtps_port{port + 4}', (old, old))
+    held = os.open(tmp_path / f'fastrtps_port{port + 2}_el', os.O_RDWR)
+    fcntl.flock(held, fcntl.LOCK_EX)
+    try:
+        assert sorted(shm_port_files(d, tmp_path)) == [port, port + 2, port + 4, port + 6]
+        assert clean_stale_shm_ports(d, tmp_path) == [port, port + 4]
+        left = sorted(f.name for f in tmp_path.iterdir())
+        assert not any(str(port) in n for n in left)
+        assert not any(str(port + 4) in n for n in left)
+        assert sum(str(port + 2) in n for n in left) == 3
+        assert sum(str(port + 6) in n for n in left) == 2
+        assert len(left) == 3 + 2 + 3          # and the other domain's three
+    finally:
+        os.close(held)
+
+
+def test_a_killed_participants_shared_memory_port_is_removed_and_a_live_one_kept(tmp_path,
+                                                                              monkeypatch):
+    """A real participant with the project's profile holds a shared-memory port of its domain;
+    while it lives the clean keeps it, once it is SIGKILLed the clean removes it (a port the
+    next participant with that id would otherwise reopen)."""
+    import signal
+    import subprocess
+    import sys
+
+    from fd_common.ddsports import SHM_DIR, clean_stale_shm_ports, shm_port_files
 
     from fd_bringup import procs
-    shm = Path('/dev/shm')
-    if not shm.is_dir():
+    if not SHM_DIR.is_dir():
         pytest.skip('no /dev/shm here')
-    profile = procs.DDS_PROFILE
-    text = profile.read_text()
-    assert '<type>UDPv4</type>' in text and '<type>SHM</type>' not in text
-    assert '<useBuiltinTransports>false</useBuiltinTransports>' in text
-    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
-    monkeypatch.setenv('FASTDDS_DEFAULT_PROFILES_FILE', str(profile))
     monkeypatch.setenv('FD_LOCK_DIR', str(tmp_path))
     d = procs.allocate_domain(60, 101)
-    lo, hi = domain_ports(d)
-
-    def shm_ports() -> set[str]:
-        return {f.name for f in shm.glob('fastrtps_port*')
-                if f.name[13:].isdigit() and lo <= int(f.name[13:]) <= hi}
-
-    before = shm_ports()
-    ctx = rclpy.Context()
+    child = None
     try:
-        rclpy.init(context=ctx, domain_id=d)
-        node = rclpy.create_node('fd_shm_check', context=ctx)
-        during = shm_ports()
-        node.destroy_node()
+        env = procs.ros_env(d)
+        code = ('import rclpy, sys, time\n'
+                'rclpy.init()\n'
+                'n = rclpy.create_node("fd_shm_owner")\n'
+                'print("up", flush=True)\n'
+                'time.sleep(600)\n')
+        child = subprocess.Popen([sys.executable, '-c', code], env=env,
+                                 stdout=subprocess.PIPE, text=True)
+        assert child.stdout is not None and child.stdout.readline().strip() == 'up'
+        ports = set(shm_port_files(d))
+        assert ports, 'the participant opened no shared-memory port (profile without SHM?)'
+        assert clean_stale_shm_ports(d) == []          # alive: kept
+        assert set(shm_port_files(d)) == ports
+        child.send_signal(signal.SIGKILL)
+        child.wait()
+        assert set(clean_stale_shm_ports(d)) == ports  # killed: its ports go
+        assert shm_port_files(d) == {}
     finally:
-        rclpy.try_shutdown(context=ctx)
+        if child is not None and child.poll() is None:
+            child.kill()
+            child.wait()
         procs.release_domain(d)
-    assert during - before == set(), sorted(during - before)
 
 
 def test_posix_cksum_matches_the_standard_check_values():

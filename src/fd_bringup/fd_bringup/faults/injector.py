@@ -77,11 +77,17 @@ class ManagedProcess:
         self._old.append(self.current)
 
     def restart(self) -> None:
+        """Start the node again. It joins over UDP alone (``procs.DDS_PROFILE_UDP``): the
+        running participants still hold the killed one's shared-memory port, whose number the
+        new process would reuse, and Fast DDS 2.14 can go on writing to that stale port."""
         new = copy.copy(self.current)
         self.restarts += 1
         new.name = f'{self.name}#restart{self.restarts}'
         new.proc = None
         new._log = None
+        new.env = dict(self.current.env,
+                       FASTRTPS_DEFAULT_PROFILES_FILE=str(procs.DDS_PROFILE_UDP),
+                       FASTDDS_DEFAULT_PROFILES_FILE=str(procs.DDS_PROFILE_UDP))
         self.current = new.start(boost=True)   # into a busy graph: see NodeProcess.start
         self.down = False
 

@@ -79,15 +79,19 @@ exchange step at a time exactly as the nodes do (same bits): runtime fault event
 the seven_parameter law; ``simulate(..., fast=False)`` forces it.
 
 Speed (:func:`bench_batch`, one core of the 2-core development machine, 500 Hz exchange,
-100 Hz controller, 20 drive substeps per step): with the compiled controller about 250x real
-time for the full car with four drives and about 800x for the quarter car, against 131-139x
-and about 240x with the Python controller in the same rounds (``batch_speedup_full_car``
-1.80-1.95, ``batch_speedup_quarter_car`` about 3.1-4.2, 2026-12-17, the machine shared with
-other jobs); the Python loop, which steps the core objects, about 75x / 138x. The Python
-controller took about 25 us per controller period; what is left of a full-car run with the
-compiled controller is nearly all compiled arithmetic: the road's 200 sine-cosine pairs per
-step (about 1.5 ms per simulated second), the four drives' substeps (about 2 ms) and the
-plant (about 0.3 ms).
+100 Hz controller, 20 drive substeps per step), 2026-12-17, the machine shared with other jobs
+(load average 6-9): with the compiled controller about 280-300x real time for the full car
+with four drives and 800-900x for the quarter car, against 110-130x and about 200x with the
+Python controller in the same rounds (``batch_speedup_full_car`` 2.2-2.5,
+``batch_speedup_quarter_car`` 3.8-4.6; before the fused step below, in alternating runs,
+about 220x / 580x and 1.9-2.0 / 2.9-3.0). The fused step: the halves of an exchange step and
+the drive kernels that take arrays are inlined into the compiled loops (no per-call
+reference counting of array arguments, no 30-odd-argument calls through a tuple), the four
+drives' substeps run interleaved, and the plant's products sum four rows at a time (the same
+bits throughout). What is left of a full-car run with the compiled controller is nearly all
+compiled arithmetic: the road's 200 sine-cosine pairs per step (about 45 % of the run), the
+four drives' substeps, the plant, and the per-run set-up (the plant's discretisation) that
+both controller options share; the Python controller takes about 25-30 us per period.
 """
 
 from __future__ import annotations
@@ -504,11 +508,13 @@ class _Record:
     def __init__(self, n_steps: int, record_every: int, ny: int) -> None:
         n_rec = self.n = (n_steps + record_every - 1) // record_every
         self.y = np.empty((n_rec, ny))           # plant output vector
-        self.held = np.empty((n_rec, 4))         # road rate of step k-1
-        sig = self.signals = {key: np.full((n_rec, 4), np.nan) for key in (
-            'road', 'road_rate', 'friction_force', 'normal_force', 'current', 'fn_demand',
-            'actuator_pressure', 'supply_pressure', 'hydraulic_power',
-            'working_space_measured')}
+        # the (n_rec, 4) signals are the planes of one block, which the compiled loops take
+        # as one argument (batch_kernel.RS_SIGNALS: the signals in order, the last the road
+        # rate of step k-1)
+        self.block = np.full((batch_kernel.N_RS, n_rec, 4), np.nan)
+        planes = dict(zip(batch_kernel.RS_SIGNALS, self.block))
+        self.held = planes.pop('held')
+        sig = self.signals = planes
         self.road, self.road_rate = sig['road'], sig['road_rate']
         self.fd, self.fn, self.cur = sig['friction_force'], sig['normal_force'], sig['current']
         self.dem, self.pa = sig['fn_demand'], sig['actuator_pressure']
@@ -539,8 +545,7 @@ class _Compiled:
         kc = self.kc = np.zeros((4, len(dkernel.constants(run.dparams[0]))))
         sp = self.sp = np.zeros((4, 4))
         fp = self.fp = np.zeros((4, dkernel.N_FRICTION))
-        kz, h_sub, tau, qp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-        self.kz, self.h_sub, self.tau, self.qp = kz, h_sub, tau, qp
+        dv = self.dv = np.zeros((4, batch_kernel.N_DV))   # the per-drive values (DV_*)
         nsub = self.nsub = np.ones(4, dtype=np.int64)
         cap = max([drives[j].pad.history_buffers()[0].shape[0] for j in active] + [2])
         ht = self.ht = np.zeros((4, cap))
@@ -551,11 +556,19 @@ class _Compiled:
             st[j], kc[j] = d.kernel_arrays()
             b_t, b_v, b_i, fp[j] = d.pad.history_buffers()
             ht[j, :b_t.shape[0]], hv[j, :b_v.shape[0]], hidx[j] = b_t, b_v, b_i
-            nsub[j], h_sub[j] = Drive.substep_count(d.p, run.dt_drive[j])
-            sp[j] = d.spool_coefficients(h_sub[j])
-            kz[j], tau[j], qp[j] = d.p.kz, d.p.tau_l, d.p.pump_flow
+            nsub[j], dv[j, batch_kernel.DV_H] = Drive.substep_count(d.p, run.dt_drive[j])
+            sp[j] = d.spool_coefficients(dv[j, batch_kernel.DV_H])
+            dv[j, batch_kernel.DV_KZ] = d.p.kz
+            dv[j, batch_kernel.DV_TAU] = d.p.tau_l
+            dv[j, batch_kernel.DV_QP] = d.p.pump_flow
+        for j in range(4):
+            dv[j, batch_kernel.DV_FRIC] = 1.0 if run.fric[j] else 0.0
+            dv[j, batch_kernel.DV_RATED] = run.rated[j]
+            dv[j, batch_kernel.DV_STUCK] = 1.0 if run.vals_drive[j].get('fault.stuck', False) \
+                else 0.0
+            dv[j, batch_kernel.DV_STUCK_I] = command_current(run.vals_drive[j], run.dparams[j],
+                                                             0.0)
         self.act = np.array(run.act_idx, dtype=np.int64)
-        self.fric_v = np.array([1.0 if run.fric[j] else 0.0 for j in range(4)])
         self.cur_a = np.array(run.applied, dtype=float)
         self.dem_a = np.zeros(4)
         self.held = np.zeros(4)
@@ -593,13 +606,7 @@ def _loop_periods(run: _Run, rec: _Record, s: _Compiled,
     road block (per progress report), many controller periods each."""
     n_steps = run.n_steps
     x_last = np.zeros(4)
-    stuck = np.array([1.0 if run.vals_drive[j].get('fault.stuck', False) else 0.0
-                      for j in range(4)])
-    stuck_i = np.array([command_current(run.vals_drive[j], run.dparams[j], 0.0)
-                        for j in range(4)])
-    rated_a = np.array(run.rated, dtype=float)
     press = np.zeros(4)
-    r_meas_k = rec.meas if run.rec_meas else np.zeros((1, 4))
     k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es = run.ck
     k = 0
     while k < n_steps:
@@ -612,16 +619,13 @@ def _loop_periods(run: _Run, rec: _Record, s: _Compiled,
         k = batch_kernel.run_periods(
             k, k_end, run.record_every, run.step_ns, run.decim, run.ws_decim, s.all_four,
             s.f_pl, s.cd_pl, s.v_pl, s.tmp_pl, s.y, s.sub_pl, s.wsr0, s.ws0,
-            s.z_blk, s.zd_blk, s.road_k0, s.act, s.fric_v, s.st, s.kc, s.sp, s.kz, s.nsub,
-            s.h_sub, s.tau, s.ht, s.hv, s.hidx, s.fp, s.cur_a, s.dem_a, s.held, s.fd_buf,
-            rated_a, stuck, stuck_i, x_last, run.rec_meas, run.ones4, run.nan4,
-            k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, run.k_out,
-            rec.y, rec.road, rec.road_rate, rec.held, rec.cur, rec.dem, rec.fd, rec.fn,
-            rec.pa, rec.ps, rec.pw, r_meas_k, s.qp, press)
+            s.z_blk, s.zd_blk, s.road_k0, s.act, s.st, s.kc, s.sp, s.nsub, s.ht, s.hv,
+            s.hidx, s.fp, s.dv, s.cur_a, s.dem_a, s.held, s.fd_buf, x_last, run.rec_meas,
+            run.ones4, run.nan4, k_pc, k_cc, k_tp, k_tz, k_fb, k_fa, k_es, run.k_out,
+            rec.y, rec.block, press)
         if k < k_end:
             s.grow_history()
-        for _ in range(k - k_start):              # the plant's clock
-            run.plant.time += run.dt_plant
+        run.plant.time = batch_kernel.clock(run.plant.time, run.dt_plant, k - k_start)
         _report(progress, run, k_start, k)
 
 
@@ -658,10 +662,9 @@ def _loop_steps(run: _Run, rec: _Record, s: _Compiled,
         while k < k1:
             k = batch_kernel.run_steps(
                 k, k1, record_every, s.f_pl, s.cd_pl, s.v_pl, s.tmp_pl, y, s.sub_pl, s.wsr0,
-                s.z_blk, s.zd_blk, s.road_k0, s.act, s.fric_v, s.st, s.kc, s.sp, s.kz,
-                s.nsub, s.h_sub, s.tau, s.ht, s.hv, s.hidx, s.fp, s.cur_a, s.dem_a, s.held,
-                s.fd_buf, rec.y, rec.road, rec.road_rate, rec.held, rec.cur, rec.dem, rec.fd,
-                rec.fn, rec.pa, rec.ps, rec.pw, s.qp, ws_steps, s.ws0)
+                s.z_blk, s.zd_blk, s.road_k0, s.act, s.st, s.kc, s.sp, s.nsub, s.ht, s.hv,
+                s.hidx, s.fp, s.dv, s.cur_a, s.dem_a, s.held, s.fd_buf, rec.y, rec.block,
+                ws_steps, s.ws0)
             if k < k1:
                 s.grow_history()
         for m in range(1, k1 - k0):               # the plant's clock, and the sensor

@@ -399,6 +399,24 @@ def supported(ctrl: Any) -> bool:
     return len(ctrl._est._a) - 1 <= 2
 
 
+#: id of a table list of the static map's cache -> (that list, its table, as float64 arrays)
+_TABLES: dict[int, tuple[Any, Any, np.ndarray, np.ndarray]] = {}
+
+
+def _table_arrays(tab_p: Any, tab_z: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The inverse-map table ``(tab_p, tab_z)`` (lists of thousands of floats, from the
+    static map's cache, which returns the same lists for the same drive) as float64 arrays,
+    converted once per table, not once per run."""
+    hit = _TABLES.get(id(tab_p))
+    if hit is not None and hit[0] is tab_p and hit[1] is tab_z:
+        return hit[2], hit[3]
+    arr = (np.array(tab_p, dtype=float), np.array(tab_z, dtype=float))
+    if len(_TABLES) > 64:
+        _TABLES.clear()
+    _TABLES[id(tab_p)] = (tab_p, tab_z, *arr)   # holds the lists: their ids stay theirs
+    return arr
+
+
 def arrays(ctrl: Any) -> tuple[np.ndarray, ...]:
     """``(pc, cc, tp, tz, fb, fa, es)`` of a :class:`~.controller.Controller` (its present
     parameters, maps and rate-estimator state; the state is copied)."""
@@ -459,7 +477,7 @@ def arrays(ctrl: Any) -> tuple[np.ndarray, ...]:
         if m.use_inverse_map:
             lo, hi, tab_p, tab_z = _ctx(d, _leak(d, None), None)
             cc[j, C_LO], cc[j, C_HI] = lo, hi
-            tabs.append((tab_p, tab_z))
+            tabs.append(_table_arrays(tab_p, tab_z))
         else:
             tabs.append(([0.0], [0.0]))
         cc[j, C_NTAB] = len(tabs[-1][0])

@@ -15,8 +15,10 @@ start of the substep; one linearly implicit Euler step of the two pressures with
 valve solved exactly; the pad normal force A*PA*H(PA) recorded at the end of the substep.
 The per-valve pieces (:func:`spool_step`, :func:`valve_areas`, :func:`secant`,
 :func:`chamber_coefficients`, :func:`chamber_update`) and the supply's relief-valve step
-(:func:`supply_update`) serve both :func:`substeps` (one drive)
-and :func:`shared_substeps` (several valves on one supply, thesis §7.2).
+(:func:`supply_update`) serve both :func:`substeps` (one drive; :func:`advance_rows` and
+:func:`drives_advance`: several independent drives, their substeps interleaved, each with the
+bits of :func:`substeps`) and :func:`shared_substeps` (several valves on one supply, thesis
+§7.2).
 
 Array layouts
 -------------
@@ -51,10 +53,18 @@ try:  # numba is optional: without it the kernel runs as plain Python (same resu
 
     def _compile(fn):
         return _njit(cache=True, nogil=True)(fn)
+
+    def _compile_inline(fn):
+        # also inlined by numba into the compiled functions that call it (its IR: the same
+        # operations); a compiled call increments and decrements the reference count of
+        # every array argument, a locked instruction each, which inlining saves (the
+        # functions that take arrays and run once or more per substep or exchange step)
+        return _njit(cache=True, nogil=True, inline='always')(fn)
     COMPILED = True
 except ImportError:  # pragma: no cover - depends on the environment
     def _compile(fn):
         return fn
+    _compile_inline = _compile
     COMPILED = False
 
 #: length of the drive state vector ``st``
@@ -135,14 +145,42 @@ def _supply_update(rhs, base, a_s, ikrv, pc):
     return psn, 0.0
 
 
-def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp, ikrv, ideal,
-              dyn_b, va, vh, ca, cs, second, area, b_base, patm, pd, afa,
-              ps, pa, z, zd, t, ts_out, fn_out):
-    """Integrate ``n`` substeps of ``h`` [s]; returns (ps, pa, z, zd, t, sq1, sq3, sqrv).
+def _substeps(n, h, c, sp, zt, ps, pa, z, zd, t, ts_out, fn_out):
+    """Integrate ``n`` substeps of ``h`` [s] of a drive with the constants ``c`` and the spool
+    transition ``sp`` (module docstring), the spool target ``zt`` [m] held, from the state
+    ``ps, pa, z, zd, t``; returns (ps, pa, z, zd, t, sq1, sq3, sqrv).
 
     ``ts_out[i]``/``fn_out[i]`` receive the time [s] and pad normal force [N] after
-    substep i. ``sq1, sq3, sqrv`` are the sums of the flows used [m^3/s].
+    substep i. ``sq1, sq3, sqrv`` are the sums of the flows used [m^3/s]. (The constants as
+    arrays, not 37 arguments: Python passes more than 30 arguments through a tuple, which
+    numba neither inlines nor passes cheaply.)
     """
+    p11 = sp[0]
+    p12 = sp[1]
+    p21 = sp[2]
+    p22 = sp[3]
+    u = c[0]
+    k = c[1]
+    cr = c[2]
+    p0 = c[3]
+    leak = c[4] != 0.0
+    kls = c[5]
+    pt = c[6]
+    pc = c[7]
+    qp = c[8]
+    ikrv = c[9]
+    ideal = c[10] != 0.0
+    dyn_b = c[11] != 0.0
+    va = c[12]
+    vh = c[13]
+    ca = c[14]
+    cs = c[15]
+    second = c[16] != 0.0
+    area = c[17]
+    b_base = c[18]
+    patm = c[19]
+    pd = c[20]
+    afa = c[21]
     s0 = math.sqrt(p0)
     ip0 = 1.0 / p0
     kuu = k * (u * u)
@@ -190,6 +228,102 @@ def _substeps(n, h, p11, p12, p21, p22, zt, u, k, cr, p0, leak, kls, pt, pc, qp,
     return ps, pa, z, zd, t, sq1, sq3, sqrv
 
 
+def _advance_rows(n, h, act, sp, zt, c, st, ht, hv, hidx, w):
+    """:func:`substeps` of every drive ``j = act[a]`` at once: ``n`` substeps of ``h`` [s],
+    the drives' substeps interleaved (rows of 2-D arrays: state ``st[j]``, constants ``c[j]``,
+    spool ``sp[j]``, target ``zt[j]`` [m], history ``ht[j]``, ``hv[j]``, ``hidx[j]``).
+
+    The drives are independent, so the processor overlaps their long chains of divisions and
+    square roots (about a third faster for four drives than one :func:`substeps` call per
+    drive). The arithmetic of a substep is that of :func:`substeps` operation for operation,
+    so each drive gets its bits (``test_batch_fused.py`` checks it on random states and every
+    model variant); an edit of one must be made in the other. (Not one shared substep
+    function: numba keeps the drive state in registers only in a loop of its own.)
+
+    The time [s] and pad normal force [N] after each substep are appended to the history
+    (the caller has made room for ``n`` samples: :func:`hist_reserve`); updates ``st[j, 0:5]``
+    (ps, pa, z, zd, t) and sets the mean flows ``st[j, 5:8]``; the history end ``hidx[j, 1]``
+    moves by ``n`` (the caller trims). ``w`` is a ``(rows, 6)`` scratch array.
+    """
+    na = act.shape[0]
+    for a in range(na):
+        j = act[a]
+        p0 = c[j, 3]
+        w[j, 0] = 0.0                       # sums of the flows used q1, q3, qrv [m^3/s]
+        w[j, 1] = 0.0
+        w[j, 2] = 0.0
+        w[j, 3] = math.sqrt(p0)             # s0
+        w[j, 4] = 1.0 / p0                  # ip0
+        u = c[j, 0]
+        w[j, 5] = c[j, 1] * (u * u)         # kuu
+        if c[j, 10] != 0.0:                 # ideal supply: Ps = Pc
+            st[j, 0] = c[j, 7]
+    for _ in range(n):
+        for a in range(na):
+            j = act[a]
+            u = c[j, 0]
+            k = c[j, 1]
+            cr = c[j, 2]
+            p0 = c[j, 3]
+            pt = c[j, 6]
+            pc = c[j, 7]
+            s0 = w[j, 3]
+            ip0 = w[j, 4]
+            ps = st[j, 0]
+            pa = st[j, 1]
+            z, zd = spool_step(c[j, 16] != 0.0, sp[j, 0], sp[j, 1], sp[j, 2], sp[j, 3], zt[j],
+                               u, st[j, 2], st[j, 3])
+            a1, a3 = valve_areas(z, u, k, w[j, 5], c[j, 4] != 0.0, c[j, 5], cr)
+            # secant conductances Q/dP, frozen over the substep (smoothed below p0)
+            d = ps - pa
+            if d < 0.0:
+                d = -d
+            g1 = secant(a1, d, d * ip0, p0, s0)
+            d = pa - pt
+            if d < 0.0:
+                d = -d
+            g3 = secant(a3, d, d * ip0, p0, s0)
+            dyn_b = c[j, 11] != 0.0
+            if dyn_b:
+                ca = _bulk(pa, c[j, 18], c[j, 19], c[j, 20], c[j, 21]) / c[j, 12]
+            else:
+                ca = c[j, 14]
+            aa = h * ca
+            m, ra = chamber_coefficients(aa, g1, g3, pa, pt)
+            if c[j, 10] != 0.0:
+                pan = chamber_update(aa, m, ra, g1, pc)
+                psn = pc
+                qrv = 0.0
+            else:
+                if dyn_b:
+                    cs = _bulk(ps, c[j, 18], c[j, 19], c[j, 20], c[j, 21]) / c[j, 13]
+                else:
+                    cs = c[j, 15]
+                a_s = h * cs
+                base = 1.0 + a_s * g1 * (1.0 - aa * g1 / m)
+                rhs = ps + a_s * (c[j, 8] + g1 * ra / m)
+                psn, qrv = supply_update(rhs, base, a_s, c[j, 9], pc)
+                pan = chamber_update(aa, m, ra, g1, psn)
+            w[j, 0] += g1 * (psn - pan)
+            w[j, 1] += g3 * (pan - pt)
+            w[j, 2] += qrv
+            st[j, 0] = psn
+            st[j, 1] = pan
+            st[j, 2] = z
+            st[j, 3] = zd
+            t = st[j, 4] + h
+            st[j, 4] = t
+            e = hidx[j, 1]
+            ht[j, e] = t
+            hv[j, e] = c[j, 17] * pan if pan > 0.0 else 0.0
+            hidx[j, 1] = e + 1
+    for a in range(na):
+        j = act[a]
+        st[j, 5] = w[j, 0] / n
+        st[j, 6] = w[j, 1] / n
+        st[j, 7] = w[j, 2] / n
+
+
 def _bulk(pressure, base, patm, pd, afa):
     """Bulk modulus with air going into solution (as hydraulics.bulk_modulus_at)."""
     pabs = max(pressure + patm, 0.05 * patm)
@@ -204,7 +338,8 @@ secant = _compile(_secant)
 chamber_coefficients = _compile(_chamber_coefficients)
 chamber_update = _compile(_chamber_update)
 supply_update = _compile(_supply_update)
-substeps = _compile(_substeps)
+substeps = _compile_inline(_substeps)
+advance_rows = _compile_inline(_advance_rows)
 
 
 # ------------------------------------------------------------------ normal-force history
@@ -272,10 +407,10 @@ def _hist_delayed(ht, hv, hidx, t, tau):
     return hist_value(ht, hv, hidx, tq)
 
 
-hist_trim = _compile(_hist_trim)
-hist_value = _compile(_hist_value)
-hist_reserve = _compile(_hist_reserve)
-hist_delayed = _compile(_hist_delayed)
+hist_trim = _compile_inline(_hist_trim)
+hist_value = _compile_inline(_hist_value)
+hist_reserve = _compile_inline(_hist_reserve)
+hist_delayed = _compile_inline(_hist_delayed)
 
 
 # ------------------------------------------------------------------ friction law
@@ -308,8 +443,8 @@ def _pad_force(ht, hv, hidx, fp, t, v, fn_now):
     return friction_law(fp, fn, v, v)
 
 
-friction_law = _compile(_friction_law)
-pad_force = _compile(_pad_force)
+friction_law = _compile_inline(_friction_law)
+pad_force = _compile_inline(_pad_force)
 
 
 # ------------------------------------------------------------------ one drive
@@ -331,11 +466,8 @@ def _drive_advance(st, c, sp, zt, n, h, ht, hv, hidx, tau):
     if not hist_reserve(ht, hv, hidx, n):
         return False
     m = hidx[1]
-    ps, pa, z, zd, t, sq1, sq3, sqrv = substeps(
-        n, h, sp[0], sp[1], sp[2], sp[3], zt, c[0], c[1], c[2], c[3], c[4] != 0.0, c[5],
-        c[6], c[7], c[8], c[9], c[10] != 0.0, c[11] != 0.0, c[12], c[13], c[14], c[15],
-        c[16] != 0.0, c[17], c[18], c[19], c[20], c[21],
-        st[0], st[1], st[2], st[3], st[4], ht[m:m + n], hv[m:m + n])
+    ps, pa, z, zd, t, sq1, sq3, sqrv = substeps(n, h, c, sp, zt, st[0], st[1], st[2], st[3],
+                                                st[4], ht[m:m + n], hv[m:m + n])
     hidx[1] = m + n
     st[0] = ps
     st[1] = pa
@@ -349,8 +481,30 @@ def _drive_advance(st, c, sp, zt, n, h, ht, hv, hidx, tau):
     return True
 
 
-drive_output = _compile(_drive_output)
-drive_advance = _compile(_drive_advance)
+def _drives_advance(act, st, c, sp, zt, n, h, ht, hv, hidx, tau, w):
+    """:func:`drive_advance` of every drive ``j = act[a]`` (rows of 2-D arrays, as in
+    :func:`advance_rows`; ``zt`` (rows,) [m], ``tau`` (rows,) [s]) over the same ``n``
+    substeps of ``h`` [s], their substeps interleaved: the bits of one
+    :func:`drive_advance` per drive. Returns False, with nothing changed, when a drive's
+    history has no room for ``n`` samples (grow them and call again)."""
+    cap = ht.shape[1]
+    for a in range(act.shape[0]):
+        j = act[a]
+        if hidx[j, 1] + n > cap and hidx[j, 1] - hidx[j, 0] + n > cap:
+            return False         # hist_reserve would fail
+    for a in range(act.shape[0]):
+        j = act[a]
+        hist_reserve(ht[j], hv[j], hidx[j], n)
+    advance_rows(n, h, act, sp, zt, c, st, ht, hv, hidx, w)
+    for a in range(act.shape[0]):
+        j = act[a]
+        hist_trim(ht[j], hidx[j], st[j, 4] - tau[j])
+    return True
+
+
+drive_output = _compile_inline(_drive_output)
+drive_advance = _compile_inline(_drive_advance)
+drives_advance = _compile_inline(_drives_advance)
 
 
 # ------------------------------------------------------------------ shared supply
@@ -477,8 +631,8 @@ def supply_array(p):
 
 
 def constants(p) -> tuple:
-    """The parameter arguments of :func:`substeps` (after ``zt``) for DriveParams ``p``
-    (:func:`constants_array` gives them as the float64 vector ``c``)."""
+    """The drive constants for DriveParams ``p``, in the order of the vector ``c`` (module
+    docstring) that :func:`constants_array` gives as float64."""
     from .hydraulics import bulk_modulus_at
     dyn_b = p.bulk_model == 'dissolving_air'
     if dyn_b:

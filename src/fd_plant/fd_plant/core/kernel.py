@@ -20,13 +20,35 @@ __all__ = ['matvec', 'advance']
 
 
 def _matvec(a, x, out):
-    """``out[i] = sum_j a[i, j] x[j]``, summed in the order ``j = 0, 1, ...``."""
+    """``out[i] = sum_j a[i, j] x[j]``, summed in the order ``j = 0, 1, ...``.
+
+    Four rows at a time (four independent sums, each still in the order ``j = 0, 1, ...``:
+    the same bits as one row at a time, with the processor overlapping the four additions).
+    """
     m, n = a.shape
-    for i in range(m):
+    i = 0
+    while i + 4 <= m:
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for j in range(n):
+            xj = x[j]
+            s0 += a[i, j] * xj
+            s1 += a[i + 1, j] * xj
+            s2 += a[i + 2, j] * xj
+            s3 += a[i + 3, j] * xj
+        out[i] = s0
+        out[i + 1] = s1
+        out[i + 2] = s2
+        out[i + 3] = s3
+        i += 4
+    while i < m:
         s = 0.0
         for j in range(n):
             s += a[i, j] * x[j]
         out[i] = s
+        i += 1
 
 
 def _advance(f, v, tmp, substeps):

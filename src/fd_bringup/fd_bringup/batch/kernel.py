@@ -93,7 +93,7 @@ def _inline(fn):
     # a tuple, which numba neither inlines nor passes cheaply
     if not COMPILED:
         return fn
-    from numba import njit
+    from numba import njit  # noqa: PLC0415 (numba optional: imported only when compiling)
     return njit(cache=True, nogil=True, inline='always')(fn)
 
 

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import atexit
 import importlib
+import logging
 import multiprocessing as mp
 import os
 import sys
@@ -309,10 +310,11 @@ def dask_client(jobs_n: int | None = None, scheduler: str | None = None) -> Any:
         Not the default client of the process (``set_as_default=False``); closed, with its
         local cluster, by :func:`close_clusters` (also at interpreter exit).
     """
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
+    import dask  # noqa: PLC0415 (dask: about 1 s to import, only the Dask runner needs it)
+    from distributed import (  # noqa: PLC0415 (as dask)
+        Client,
+        LocalCluster,
+    )
     key: tuple[str, Any] = (('scheduler', scheduler) if scheduler else
                             ('local', default_jobs() if jobs_n is None else max(1, int(jobs_n))))
     with _LOCK:
@@ -373,7 +375,7 @@ def _close(client: Any, cluster: Any) -> None:
 
 def _map_dask(fn: Callable[[Any], Any], items: list[Any], n: int, scheduler: str | None,
               bar: Progress) -> list[Any]:
-    from distributed import as_completed
+    from distributed import as_completed  # noqa: PLC0415 (as dask: only this runner)
     bar.update(0)      # the empty bar while the cluster starts (tens of seconds when loaded)
     client = dask_client(n, scheduler)
     futures = client.map(fn, items, pure=False)

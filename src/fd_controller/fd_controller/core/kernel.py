@@ -45,6 +45,7 @@ from fd_common.jit import COMPILED, compile_kernel
 from fd_drive.core.static_map import _ctx, _leak
 
 from . import laws
+from .controller import ControlOutput
 from .params import LAWS
 
 __all__ = ['LAW_CODES', 'N_PC', 'N_CC', 'N_ES', 'sample', 'arrays', 'CompiledController',
@@ -531,7 +532,6 @@ class CompiledController:
         self.out = np.zeros((7, 4))
 
     def update(self, t: float, x_meas: Any, valid: Any = None, extras: Any = None) -> Any:
-        from .controller import ControlOutput
         x = np.asarray(x_meas, dtype=float)
         if x.shape != (4,):
             raise ValueError(f'x_meas: expected 4 corners, got {len(x_meas)}')

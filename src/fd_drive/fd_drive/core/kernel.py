@@ -48,6 +48,8 @@ import math
 
 import numpy as np
 
+from .hydraulics import bulk_modulus_at
+
 try:  # numba is optional: without it the kernel runs as plain Python (same results path)
     from numba import njit as _njit
 
@@ -615,7 +617,6 @@ shared_substeps = _compile(_shared_substeps)
 def shared_valve_array(p):
     """The row ``cv[j]`` of :func:`shared_substeps` for a valve's DriveParams ``p``:
     ``[k*u*u, B]`` (the closing land's numerator, the bulk modulus of the constant models)."""
-    from .hydraulics import bulk_modulus_at
     k = p.discharge_coefficient * math.pi * p.valve_bore
     return np.array([k * p.underlap * p.underlap, float(bulk_modulus_at(0.0, p))])
 
@@ -624,7 +625,6 @@ def supply_array(p):
     """The supply vector ``sup`` of :func:`shared_substeps` for the supply's DriveParams
     ``p``: ``[pc, qp, 1/krv, ideal, dyn_b, Vhose, B (constant models), b_base, patm, pd,
     air_fraction_atm]``."""
-    from .hydraulics import bulk_modulus_at
     c = constants(p)
     return np.array([c[7], c[8], c[9], float(c[10]), float(c[11]), c[13],
                      float(bulk_modulus_at(0.0, p)), c[18], c[19], c[20], c[21]])
@@ -633,7 +633,6 @@ def supply_array(p):
 def constants(p) -> tuple:
     """The drive constants for DriveParams ``p``, in the order of the vector ``c`` (module
     docstring) that :func:`constants_array` gives as float64."""
-    from .hydraulics import bulk_modulus_at
     dyn_b = p.bulk_model == 'dissolving_air'
     if dyn_b:
         ca = cs = 0.0   # evaluated per substep from the pressures
@@ -654,14 +653,12 @@ def constants(p) -> tuple:
 
 def constants_array(p):
     """:func:`constants` of DriveParams ``p`` as the float64 vector ``c`` (bools as 0/1)."""
-    import numpy as np
     return np.array([float(x) for x in constants(p)])
 
 
 def friction_array(p):
     """The friction vector ``fp`` of DriveParams ``p`` (module docstring); the law code is
     -1.0 for a law these kernels do not cover (seven_parameter)."""
-    import numpy as np
     delay_fn = p.friction_memory in ('normal_force', 'both') and \
         p.friction_model != 'seven_parameter'
     return np.array([LAW_CODES.get(p.friction_model, -1.0), float(p.mu), float(p.mu_static),

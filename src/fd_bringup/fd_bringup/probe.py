@@ -145,10 +145,25 @@ class BackgroundProbe:
         self._th.start()
 
     def _run(self) -> None:
-        while not self._stop:
-            self.probe.executor.spin_once(timeout_sec=0.05)
+        try:
+            while not self._stop:
+                self.probe.executor.spin_once(timeout_sec=0.05)
+        except Exception:     # the context shut down under it (close): the thread just ends
+            if not self._stop:
+                raise
 
     def close(self) -> None:
+        """Stop the spin thread, then tear the probe down. The thread ends within one
+        ``spin_once`` (0.05 s plus one callback) unless a loaded machine starves it, so the
+        wait is long; the probe's node is destroyed only once the thread has ended:
+        destroying entities while another thread is inside the executor can block rclpy for
+        good (seen under load: a ``destroy_publisher`` that never returned)."""
         self._stop = True
-        self._th.join(5.0)
+        self._th.join(60.0)
+        if self._th.is_alive():
+            # wake it (its wait returns on the context's shutdown) and leave the node to the
+            # garbage collector rather than destroy it under the running executor
+            rclpy.try_shutdown(context=self.probe.ctx)
+            self._th.join(10.0)
+            return
         self.probe.close()

@@ -319,11 +319,15 @@ class FaultInjector:
     # end --------------------------------------------------------------------------------
     def close(self) -> None:
         self._stop.set()
+        busy = False
         if self._thread is not None:
-            self._thread.join(5.0)
+            # the schedule thread spins ``svc`` for its parameter calls: never destroy it
+            # under that thread (see BackgroundProbe.close); it ends at its next check
+            self._thread.join(60.0)
+            busy = self._thread.is_alive()
         if self.monitor is not None:
             self.monitor.close()
-        if self.svc is not None:
+        if self.svc is not None and not busy:
             self.svc.close()
             self.svc = None
 

@@ -9,6 +9,7 @@ import threading
 import time
 from typing import Any
 
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from fd_common.corners import CORNERS
 from fd_common.qos import QOS_CLOCK, stream_qos
@@ -60,8 +61,12 @@ class Monitor:
         self._th.start()
 
     def _run(self) -> None:
-        while not self._stop:
-            self.probe.executor.spin_once(timeout_sec=0.05)
+        try:
+            while not self._stop:
+                self.probe.executor.spin_once(timeout_sec=0.05)
+        except Exception:     # the context shut down under it (close): the thread just ends
+            if not self._stop:
+                raise
 
     def now(self) -> float:
         """Time base of the report: sim time in lockstep, wall time after t0 in realtime."""
@@ -135,6 +140,13 @@ class Monitor:
             self.starting[rec.target.strip('/').replace('/', '.')] = rec
 
     def close(self) -> None:
+        """Stop the spin thread, then tear the probe down only once it has ended (as
+        :meth:`fd_bringup.probe.BackgroundProbe.close`: destroying entities under a running
+        executor can block rclpy for good)."""
         self._stop = True
-        self._th.join(5.0)
+        self._th.join(60.0)
+        if self._th.is_alive():
+            rclpy.try_shutdown(context=self.probe.ctx)
+            self._th.join(10.0)
+            return
         self.probe.close()

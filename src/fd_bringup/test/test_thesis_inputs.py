@@ -121,7 +121,9 @@ RR_BUMP_XFAIL = (
     'closes it: J_beta_ax = m2 E^2/12 = 8.906 gives 13.17 / -13.89 (-8 % / -11 %), reading A '
     'of a/b 5.27 / -3.96, the unilateral tyre 12.31 / -12.73, c0 = 0 12.36 / -14.24, the '
     'bump on FR then RR 12.16 / -14.20, corners swapped 11.31 / -15.03; only J_beta_ax tuned '
-    'to about 10 kg m^2 (not a thesis value) brings all four peaks within 10 %')
+    'to about 10 kg m^2 (not a thesis value), or an axle mass of 30 kg (the one that makes '
+    'the printed J_beta_ax a rod of length E; App. D prints 50 kg), brings all four peaks '
+    'within 10 %')
 
 
 @pytest.mark.xfail(strict=True, reason=RR_BUMP_XFAIL)
@@ -152,6 +154,19 @@ def test_no_open_reading_brings_the_rear_right_bump_within_10_percent(reading):
     a = np.asarray(batch.simulate(scn)['corner_acc'])
     hi, lo = _peaks(a[:, RR])
     assert max(abs(hi / 14.36 - 1.0), abs(lo / -15.61 - 1.0)) > 0.10
+
+
+def test_the_axle_mass_implied_by_the_printed_axle_inertia_closes_the_gap():
+    """Not a thesis reading, a consistency hypothesis (STUDIES.md, Table 7.2): with the
+    30 kg axle for which the printed J_beta_ax = 5.343 kg m^2 is m2 E^2/12 (App. D prints
+    m2 = 50 kg), all four passive bump peaks fall within 10 % of Table 7.2."""
+    assert abs(30.0 * 1.462 ** 2 / 12 - 5.343) < 1e-3
+    scn = batch.load('full_car_bump_rr_20', 'passive', {'plant': {'full_car': {'m2': 30.0}}},
+                     duration=3.0)
+    a = np.asarray(batch.simulate(scn)['corner_acc'])
+    for col, (t_hi, t_lo) in ((RR, (14.36, -15.61)), (RL, (10.87, -15.18))):
+        hi, lo = _peaks(a[:, col])
+        assert abs(hi / t_hi - 1.0) < 0.10 and abs(lo / t_lo - 1.0) < 0.10, (col, hi, lo)
 
 
 # ------------------------------------------------------- residual viscous damping

@@ -136,12 +136,18 @@ class BackgroundProbe:
     QoS with a deep reader queue (:func:`observer_qos`)."""
 
     def __init__(self, domain: int, topics: dict[str, Any], lockstep: bool,
-                 name: str = 'fd_probe') -> None:
+                 name: str = 'fd_probe', start: bool = True) -> None:
         self.probe = Probe(domain, name=name)
         self.boxes = {t: self.probe.subscribe(ty, t, observer_qos(lockstep))
                       for t, ty in topics.items()}
         self._stop = False
-        self._th = threading.Thread(target=self._run, daemon=True)
+        self._th = threading.Thread(target=self._run, daemon=True, name=f'{name}-spin')
+        if start:
+            self._th.start()
+
+    def start(self) -> None:
+        """Start spinning (for ``start=False``: after adding subscriptions of one's own to
+        ``probe.node``)."""
         self._th.start()
 
     def _run(self) -> None:

@@ -9,7 +9,6 @@ import threading
 import time
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from fd_common.corners import CORNERS
 from fd_common.qos import QOS_CLOCK, stream_qos
@@ -19,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 
 from fd_bringup.faults.expectations import Expect
 from fd_bringup.faults.report import FaultRecord
-from fd_bringup.probe import Probe, seconds
+from fd_bringup.probe import BackgroundProbe, seconds
 from fd_msgs.msg import ControllerStatus, DriveState, VehicleState, WorkingSpace
 
 
@@ -34,7 +33,9 @@ class Monitor:
                  'controller/status': ControllerStatus}
         types.update({f'/{c}/drive_state': DriveState for c in CORNERS})
         self.lock = threading.Lock()
-        self.probe = Probe(domain, name='fd_fault_monitor')
+        # spun in its own thread once the subscriptions below exist
+        self._bg = BackgroundProbe(domain, {}, lockstep, name='fd_fault_monitor', start=False)
+        self.probe = self._bg.probe
         self.t0: float | None = None
         self.sim: float = 0.0
         self.lockstep = lockstep
@@ -56,17 +57,7 @@ class Monitor:
         q = stream_qos(lockstep)
         for t in sorted(topics):
             n.create_subscription(types[t], t, lambda m, t=t: self._on_msg(t, m), q)
-        self._stop = False
-        self._th = threading.Thread(target=self._run, daemon=True, name='fd-fault-monitor')
-        self._th.start()
-
-    def _run(self) -> None:
-        try:
-            while not self._stop:
-                self.probe.executor.spin_once(timeout_sec=0.05)
-        except Exception:     # the context shut down under it (close): the thread just ends
-            if not self._stop:
-                raise
+        self._bg.start()
 
     def now(self) -> float:
         """Time base of the report: sim time in lockstep, wall time after t0 in realtime."""
@@ -140,13 +131,4 @@ class Monitor:
             self.starting[rec.target.strip('/').replace('/', '.')] = rec
 
     def close(self) -> None:
-        """Stop the spin thread, then tear the probe down only once it has ended (as
-        :meth:`fd_bringup.probe.BackgroundProbe.close`: destroying entities under a running
-        executor can block rclpy for good)."""
-        self._stop = True
-        self._th.join(60.0)
-        if self._th.is_alive():
-            rclpy.try_shutdown(context=self.probe.ctx)
-            self._th.join(10.0)
-            return
-        self.probe.close()
+        self._bg.close()

@@ -49,13 +49,11 @@ def test_sliding_regime_of_synthetic_trajectories():
     assert not rs['holds']
 
 
-def _free_run(law, drive=None, duration=1.0, tmp='/tmp'):
+def _free_run(law, chapter4=True, duration=1.0, tmp='/tmp'):
     path = st._step_csv(os.path.join(tmp, 'step.csv'), st.X0_SMC)
     road = {'mode': 'csv', 'csv_path': path, 'csv_kind': 'time', 'pattern': 'single',
             'single_corner': 'rr', 'enforce_limits': False}
-    variant, ov = st._smc_ov('one_dof', law, road)
-    if drive:
-        ov['drive'] = drive
+    variant, ov = st._smc_ov('one_dof', law, road, chapter4)
     scn = batch.load('quarter_car_random_50', variant, ov, duration=duration)
     c = scn.nodes['/controller']
     c1, surface = float(c['c1']), str(c['smc_surface'])
@@ -65,17 +63,18 @@ def _free_run(law, drive=None, duration=1.0, tmp='/tmp'):
     return res['phase']
 
 
-@pytest.mark.parametrize('drive', [None, {'leakage': False}], ids=['floor', 'no_floor'])
-def test_free_1dof_smc_slides_towards_the_origin(drive, tmp_path):
+@pytest.mark.parametrize('chapter4', [True, False], ids=['chapter4', 'default_drive'])
+def test_free_1dof_smc_slides_towards_the_origin(chapter4, tmp_path):
     """§4.4: reaching phase with a first reach (B) that does not slide, then from C on the
-    state stays within the band and |x| decays without oscillation (1 s run)."""
-    p = _free_run('relay_smc', drive, tmp=str(tmp_path))
+    state stays within the band and |x| decays without oscillation (1 s run), with the
+    chapter-4 set-up (no back-pressure floor, ideal velocity) and the project defaults."""
+    p = _free_run('relay_smc', chapter4, tmp=str(tmp_path))
     assert p['holds'], p
     assert p['first_reach_s'] < p['slide_start_s']
     assert p['sigma_max_after'] <= p['band']
     assert p['x_sign_changes_after'] == 0 and p['decay'] < 1.0
     assert abs(p['x_slide']) > p['x_tol']
-    if drive:   # no back-pressure floor: first order with a time constant of the order of c1
+    if chapter4:   # no back-pressure floor: first order with a time constant of the order of c1
         assert 0.5 * p['c1'] <= p['tau_s'] <= 2.0 * p['c1']
 
 
@@ -100,7 +99,8 @@ def test_quick_study_writes_the_phase_planes(tmp_path):
     for stem in st.PHASE_FIGURES:
         assert stem + '.png' in res['files'] and (out / (stem + '.png')).stat().st_size > 0
     assert 'trace' not in pp['cases']['free_1dof_smc']
-    assert pp['cases']['free_1dof_smc']['holds'] and pp['cases']['free_1dof_smc_no_floor']['holds']
+    assert pp['cases']['free_1dof_smc']['holds']
+    assert pp['cases']['free_1dof_smc_default_drive']['holds']
     rows = (out / 'fig4_phase_plane.csv').read_text().splitlines()
     assert rows[0].startswith('case,t_s,x_m,v_m_s,sigma_')
     assert {r.split(',')[0] for r in rows[1:]} == set(pp['cases'])

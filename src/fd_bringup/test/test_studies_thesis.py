@@ -141,9 +141,10 @@ def test_helpers_on_known_signals():
     assert fp.local_maxima([1, 2, 3, 4, 5], [0, 2, 1, 3, 0]) == [2.0, 4.0]
     decay = np.exp(-t) * np.cos(2 * np.pi * 2 * t)
     # extrema at t_k = (k pi - atan(1/(4 pi)))/(4 pi), k = 1..8 inside (0, 2), all above
-    # e^-2 = 0.135 > 10 % of the peak
-    assert ct.count_oscillations(decay, 0.1) == 8
-    assert ct.count_oscillations(decay, 0.3) == 4    # e^-t_k > 0.3: t_k < 1.20
+    # e^-2 = 0.135 > 10 % of the peak; with the first swing (from the peak at t = 0) nine
+    # half-oscillations (the 2 Hz signal passes the 30 Hz low-pass unchanged)
+    assert ct.count_oscillations(decay, 1e-3) == 9
+    assert ct.count_oscillations(decay, 1e-3, 0.3) == 5    # e^-t_k > 0.3: t_k < 1.20
 
 
 def test_rig_inputs(tmp_path):

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.signal import butter, sosfilt
+from scipy.signal import butter, sosfilt, sosfiltfilt
 
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.batch.sweep import Job
@@ -31,16 +31,43 @@ OFFSET_BUMP_PERIODS = (0.1, 0.2, 0.4)
 
 
 # ============================================================================ helpers
-def count_oscillations(x: np.ndarray, frac: float = 0.1) -> int:
-    """Number of half-oscillations of a transient: extrema whose magnitude exceeds ``frac`` of
-    the largest one (a sign change of the derivative counts an extremum)."""
+#: Relative threshold of a half-oscillation in :func:`half_cycles` / :func:`count_oscillations`:
+#: a swing counts when it passes this fraction of the record's largest |value| on the other
+#: side of zero (team choice) [-].
+OSC_FRACTION = 0.1
+#: Cut-off of the zero-phase low-pass in :func:`count_oscillations` (above the model car's
+#: 13 Hz rear wheel hop, so the wheel-hop swings a reader sees in the plot stay; below the
+#: 170-250 Hz alternation of the friction force while the pad holds the corner, which a
+#: reader sees as a thickened trace, not as oscillations; team choice) [Hz].
+OSC_CUTOFF_HZ = 30.0
+
+
+def half_cycles(x: np.ndarray, frac: float = OSC_FRACTION) -> int:
+    """Half-oscillations of a transient as a Schmitt trigger counts them: with the thresholds
+    +-``frac`` times the largest |x|, one count each time x passes the threshold on the side
+    opposite to the last one counted (the first pass of either counts too). A ripple smaller
+    than the threshold band never counts; swings below ``frac`` of the peak do not count."""
     x = np.asarray(x, float)
     peak = float(np.max(np.abs(x))) if len(x) else 0.0
     if peak == 0.0:
         return 0
-    d = np.diff(x)
-    idx = np.nonzero(np.sign(d[1:]) * np.sign(d[:-1]) < 0)[0] + 1
-    return int(np.sum(np.abs(x[idx]) > frac * peak))
+    th = frac * peak
+    state = np.where(x > th, 1, np.where(x < -th, -1, 0))
+    lv = state[state != 0]
+    return int(len(lv) and 1 + np.sum(lv[1:] != lv[:-1]))
+
+
+def count_oscillations(x: np.ndarray, dt: float, frac: float = OSC_FRACTION,
+                       cutoff: float = OSC_CUTOFF_HZ) -> int:
+    """"The number of oscillations after the bump" (§3.5.2, §3.6.4, §6.3.2) as a reader counts
+    them on the plot: :func:`half_cycles` of ``x`` (sampled every ``dt`` [s]) after a
+    zero-phase low-pass at ``cutoff`` [Hz] (2nd-order Butterworth run forwards and backwards),
+    so that chatter and switching spikes ("some spikes are present because of the switching
+    logic", §5.3, told apart from the oscillations there) do not count as oscillations."""
+    x = np.asarray(x, float)
+    if len(x) > 12 and 0.0 < cutoff < 0.5 / dt:
+        x = sosfiltfilt(butter(2, cutoff, fs=1.0 / dt, output='sos'), x)
+    return half_cycles(x, frac)
 
 
 def _first_order(z: np.ndarray, dt: float, fc: float) -> np.ndarray:
@@ -88,7 +115,8 @@ def red_car_transient(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str,
     m = from_time(run['t'], t_start)
     body = np.asarray(run['corner_acc'])[m, RR]
     return {'rms_acc': rms(body), 'max_acc': float(body.max()), 'min_acc': float(body.min()),
-            'oscillations': count_oscillations(body),
+            'oscillations': count_oscillations(body, float(np.median(np.diff(
+                np.asarray(run['t'])[m])))),
             'rms_ws': rms(np.asarray(run['working_space'])[m, RR]),
             'input_rms': rms(np.asarray(run['road'])[m, RR])}
 

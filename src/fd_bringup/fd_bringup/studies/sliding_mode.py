@@ -13,11 +13,13 @@ from typing import Any
 
 import numpy as np
 from fd_controller.core.laws import relay_smc
+from scipy.signal import butter, sosfiltfilt
 
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch import engine as batch
 from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.car_tests import OSC_CUTOFF_HZ, half_cycles
 from fd_bringup.studies.common import RR, Ctx, fmt, merged, run_batch, table, write_csv
 
 
@@ -28,6 +30,22 @@ def _step_csv(path: str, x0: float) -> str:
     return path
 
 
+#: Split between the acceleration's mean level and its chatter in :func:`acc_chatter` (well
+#: above the 1.36 Hz plant and its first-order decay on the line, below the 50 Hz Nyquist
+#: frequency of the 100 Hz controller; team choice) [Hz].
+CHATTER_SPLIT_HZ = 10.0
+#: Controller period (App. C, §4.2.3: 100 Hz): the demand is held this long after a sample [s].
+T_CTRL = 0.01
+
+
+def _lowpass(y: np.ndarray, dt: float, fc: float) -> np.ndarray:
+    """Zero-phase low-pass of ``y`` (sampled every ``dt`` [s]) at ``fc`` [Hz]: 2nd-order
+    Butterworth forwards and backwards; ``y`` itself if too short or fc above Nyquist."""
+    if len(y) <= 12 or fc >= 0.5 / dt:
+        return np.asarray(y, float)
+    return sosfiltfilt(butter(2, fc, fs=1.0 / dt, output='sos'), y)
+
+
 def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> dict[str, Any]:
     """Sliding-mode run at RR: working space x, body acceleration, normal force.
 
@@ -35,9 +53,18 @@ def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> di
     x; ``switch_rate`` = reversals of the normal-force demand's on/off state per second;
     ``jerk_peak``; ``ws_mean``/``ws_rms``; ``acc_mean``/``acc_rms``; ``fn_two_state`` =
     fraction of time the normal force is within 10 % of 0 or of its maximum;
-    ``on_with_xv_neg`` = fraction of the "on" time with x v < 0; ``fn_fs_corr`` =
-    correlation of Fn with ks|x| while on; ``wheel_crossings`` = sign changes of the
-    dynamic tyre force (2-DOF).
+    ``fd_three_state`` = the same for the friction force (the control force at the plant)
+    and its three levels 0, +-max|Fd| (§4.3, fig 4.10; fig 4.20); ``on_with_xv_neg`` =
+    fraction of the "on" time with x v < 0; ``on_q24`` = the same, counting an "on" sample
+    in quadrants 1/3 as in 2/4 while it lies within one controller period (``T_CTRL``) of
+    the last sign change of x v (the demand is held between samples); ``fn_fs_corr`` =
+    correlation of Fn with ks|x| while on; ``fd_right_sign`` = share of the friction impulse
+    (integral of |Fd|) delivered against the spring force (Fd x > 0: the friction force
+    cancels part of the spring force -ks x, §4.3 and fig 4.12); ``wheel_crossings`` = sign
+    changes of the dynamic tyre force (2-DOF); ``acc_half_cycles`` = half-oscillations of
+    the body acceleration's mean level (its zero-phase low-pass at CHATTER_SPLIT_HZ,
+    :func:`~fd_bringup.studies.car_tests.half_cycles`), ``tyre_half_cycles`` = those of the
+    dynamic tyre force (low-pass at car_tests.OSC_CUTOFF_HZ).
     """
     m = from_time(run['t'], t_start)
     t = np.asarray(run['t'])[m]
@@ -59,6 +86,17 @@ def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> di
             corr = float(np.corrcoef(a, b)[0, 1])
     tf = np.asarray(run['tyre_force'])[m, RR]
     tf = np.nan_to_num(tf - tf.mean())
+    fd = np.nan_to_num(np.asarray(run['friction_force'])[m, RR])
+    umax = float(np.max(np.abs(fd))) if fd.size else 0.0
+    three = (np.min(np.abs(fd[:, None] - np.array([-umax, 0.0, umax])[None, :]), axis=1)
+             <= 0.1 * umax) if umax > 0 else np.ones_like(fd, bool)
+    imp = float(np.sum(np.abs(fd)))
+    xv = x * v
+    neg = xv < 0.0
+    flip = np.concatenate(([0], np.nonzero(neg[1:] != neg[:-1])[0] + 1))
+    since = t - t[flip[np.searchsorted(flip, np.arange(len(t)), side='right') - 1]]
+    q24 = neg | (since <= T_CTRL + 1e-9)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     return {'overshoot': float(-x.min() / x0) if x0 > 0 else math.nan,
             'crossings': int(np.sum(np.sign(x[1:]) * np.sign(x[:-1]) < 0)),
             'switch_rate': float(np.sum(on[1:] != on[:-1]) / span),
@@ -66,14 +104,43 @@ def red_smc(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0) -> di
             'ws_mean': float(x.mean()), 'ws_rms': rms(x, remove_mean=True),
             'acc_mean': float(acc.mean()),
             'acc_rms': rms(acc, remove_mean=True), 'fn_two_state': float(np.mean(two)),
+            'fd_three_state': float(np.mean(three)),
             'on_with_xv_neg': float(np.mean((x * v)[on] < 0.0)) if on.any() else math.nan,
+            'on_q24': float(np.mean(q24[on])) if on.any() else math.nan,
             'fn_fs_corr': corr, 'on_fraction': float(np.mean(on)),
+            'fd_right_sign': float(np.sum(np.maximum(fd * np.sign(x), 0.0)) / imp)
+            if imp > 0 else math.nan,
             'wheel_crossings': int(np.sum(np.sign(tf[1:]) * np.sign(tf[:-1]) < 0)),
+            'acc_half_cycles': half_cycles(_lowpass(acc, dt, CHATTER_SPLIT_HZ)),
+            'tyre_half_cycles': half_cycles(_lowpass(tf, dt, OSC_CUTOFF_HZ)),
             'x_final': float(abs(x[-1]))}
 
 
-def _smc_ov(model: str, law: str | None, road: Mapping[str, Any], **ctrl: Any
-            ) -> tuple[str | None, dict[str, Any]]:
+#: Chapter 4's simulation set-up as §4.2-4.6 describe it, applied to every controlled run of
+#: this study (the ``*_default_drive`` runs repeat some of them with the project defaults):
+#:
+#: * drive without the back-pressure floor (``drive.leakage`` false, so PA falls to the tank
+#:   pressure at -Vmax): §4.4 "when the voltage demand assumes a negative value, the pressure
+#:   is set to zero and there is no control force" and, between B' and C, "the state evolves
+#:   following a second order linear dynamics"; §4.5 "there is no frictional force
+#:   superimposed to the system" from B to C; §4.6 "The control force is set to zero when it
+#:   cannot physically track the spring force reference". With the default leakage law the
+#:   ~2.3 bar floor (~145 N, ~58 N of friction) stays on, and at 1 cm it exceeds ks|x|, so
+#:   the force-tracking laws never switch on.
+#: * velocity as an ideal signal and the relay driving the valve across its range (+-Vmax):
+#:   §4.2.3 "the velocity signal is modelled as a pure algebraic block"; §4.3 "the demand
+#:   voltage signal to the valve switches between +-Vmax" (``controller.signal_chain``
+#:   thesis).
+#: * residual viscous damping zeta 0.1 when controlled (§4.4; ``study_4_4_controlled`` and the
+#:   quarter-car scenario's zeta 0.1).
+CH4_DRIVE: dict[str, Any] = {'leakage': False}
+CH4_CONTROLLER: dict[str, Any] = {'signal_chain': 'thesis'}
+
+
+def _smc_ov(model: str, law: str | None, road: Mapping[str, Any], chapter4: bool = True,
+            **ctrl: Any) -> tuple[str | None, dict[str, Any]]:
+    """Variant and overrides of one chapter-4 run; ``chapter4`` applies CH4_DRIVE and
+    CH4_CONTROLLER to a controlled run (False: the project defaults)."""
     ov: dict[str, Any] = {'road': dict(road)}
     if model == 'one_dof':
         ov['plant'] = {'model': 'one_dof',
@@ -82,7 +149,9 @@ def _smc_ov(model: str, law: str | None, road: Mapping[str, Any], **ctrl: Any
     if law is None:
         return 'passive', ov
     ov['controller'] = {'law': law, 'corners': [0.0, 0.0, 0.0, 1.0], 'ks': 12000.0,
-                        'm1': 165.0, **ctrl}
+                        'm1': 165.0, **(CH4_CONTROLLER if chapter4 else {}), **ctrl}
+    if chapter4:
+        ov['drive'] = dict(CH4_DRIVE)
     return None, ov
 
 
@@ -110,13 +179,15 @@ WHEEL_HOP_WINDOW = 0.15
 PHASE_FIGURES: dict[str, tuple[str, list[tuple[str, str]]]] = {
     'fig4_13-14_phase_plane_free_1dof': (
         '1-DOF free response from x(0) = 0.2 m (figs 4.13, 4.14)',
-        [('free_1dof_passive', '--'), ('free_1dof_smc', '-'), ('free_1dof_smc_no_floor', ':')]),
+        [('free_1dof_passive', '--'), ('free_1dof_smc', '-'),
+         ('free_1dof_smc_default_drive', ':')]),
     'fig4_18_phase_plane_forced_1dof': (
         '1-DOF forced response, 3 cm / 1 Hz (figs 4.18-4.20)',
         [('forced_1dof_passive', '--'), ('forced_1dof_smc', '-')]),
     'fig4_21-22_phase_plane_free_2dof': (
         '2-DOF free response, road step 0.2 m (figs 4.21, 4.22)',
-        [('free_2dof_passive', '--'), ('free_2dof_smc', '-'), ('free_2dof_smc_no_floor', ':')]),
+        [('free_2dof_passive', '--'), ('free_2dof_smc', '-'),
+         ('free_2dof_smc_default_drive', ':')]),
 }
 
 
@@ -216,6 +287,34 @@ def sliding_stretches(t: np.ndarray, x: np.ndarray, sigma: np.ndarray, band: flo
             'slide_time_fraction': sum(runs) / span if span > 0 else math.nan}
 
 
+
+
+def acc_chatter(t: np.ndarray, acc: np.ndarray, t0: float, t1: float = math.inf,
+                split: float = CHATTER_SPLIT_HZ) -> dict[str, float]:
+    """Chatter of an acceleration over t0 <= t < t1 (§4.4, fig 4.16: "from C onwards ... the
+    acceleration begins to chatter (with a frequency of around 100-150 Hz) with mean level
+    decreasing exponentially"): the mean level is the zero-phase low-pass of ``acc`` at
+    ``split`` [Hz] (2nd-order Butterworth run forwards and backwards over the whole record),
+    the chatter what is left. ``rms`` [m/s^2]: RMS of the chatter; ``hz``: its dominant
+    frequency (peak of the Hann-windowed spectrum above ``split``); ``level_rms``: RMS of
+    the mean level over the window. NaN where the window holds fewer than 16 samples."""
+    t, acc = np.asarray(t, float), np.asarray(acc, float)
+    nan = {'rms': math.nan, 'hz': math.nan, 'level_rms': math.nan}
+    if len(t) < 16:
+        return nan
+    fs = 1.0 / float(np.median(np.diff(t)))
+    level = sosfiltfilt(butter(2, split, fs=fs, output='sos'), acc)
+    m = (t >= t0) & (t < t1)
+    if m.sum() < 16:
+        return nan
+    c = (acc - level)[m]
+    spec = np.abs(np.fft.rfft(c * np.hanning(len(c))))
+    f = np.fft.rfftfreq(len(c), 1.0 / fs)
+    hi = f > split
+    return {'rms': rms(c), 'hz': float(f[hi][np.argmax(spec[hi])]) if hi.any() else math.nan,
+            'level_rms': rms(level[m])}
+
+
 def red_phase(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0,
               c1: float = 0.2, surface: str = 'thesis', band: float = 0.0,
               x_tol: float = 0.0, period: float = 0.0, trace_every: int = 1
@@ -229,7 +328,11 @@ def red_phase(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0,
     ``period`` [s] (``sigma_crossings_per_period``; ``sigma_crossings_first_s``: in the
     first second, before the window), the sliding stretches of :func:`sliding_stretches`
     and ``clamp_fraction`` (share of time with
-    |v| < V_CLAMP and the demand on: the pad holds the mass to the base or wheel); a
+    |v| < V_CLAMP and the demand on: the pad holds the mass to the base or wheel);
+    ``x_sign_changes`` (sign changes of x over the run where |x| > ``x_tol``);
+    ``acc_chatter_rms_after``/``acc_chatter_hz_after``/``acc_level_rms_after`` (the
+    :func:`acc_chatter` of the body acceleration from C on) and ``acc_chatter_rms_before``
+    (between B and C; NaN without a C); a
     decimated trace (t, x, v, sigma, body displacement from its equilibrium x1 - z0 and its
     rate, demand) for the figure and the CSV. The first record (before the first road
     sample) is left out."""
@@ -247,6 +350,19 @@ def red_phase(run: Mapping[str, Any], t_start: float = 0.0, x0: float = 0.0,
                           **sliding_regime(t, x, sig, band, x_tol)}
     if x0 <= 0.0:
         ph['holds'] = None     # the sliding-regime check is of the free responses only
+    # sign changes of x over the whole run where |x| > x_tol (figs 4.11, 4.15: "no
+    # oscillation"; chatter around the origin does not count)
+    sg = np.sign(x[np.abs(x) > x_tol])
+    ph['x_sign_changes'] = int(np.sum(sg[1:] != sg[:-1]))
+    # the acceleration's chatter from C on (on the line) and between B and C (fig 4.16)
+    acc = np.asarray(run['cg_acc'])[1:]
+    tb, tc = ph['first_reach_s'], ph['slide_start_s']
+    after = acc_chatter(t, acc, tc) if math.isfinite(tc) else acc_chatter(t, acc, math.inf)
+    before = (acc_chatter(t, acc, tb, tc) if math.isfinite(tb) and math.isfinite(tc)
+              else acc_chatter(t, acc, math.inf))
+    ph.update({'acc_chatter_rms_after': after['rms'], 'acc_chatter_hz_after': after['hz'],
+               'acc_level_rms_after': after['level_rms'],
+               'acc_chatter_rms_before': before['rms']})
 
     def crossings(m: np.ndarray) -> int:
         s = sig[m]
@@ -342,33 +458,35 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
     sine3 = {'mode': 'four_poster', 'pattern': 'single', 'single_corner': 'rr',
              'amplitude': 0.03, 'frequency': 1.0}
     sine1 = dict(sine3, amplitude=0.01)
-    # name -> (plant model, law (None: passive), road, duration, window start, drive overrides)
-    cases: dict[str, tuple[str, str | None, Mapping[str, Any], float, float, dict]] = {
-        'free_1dof_passive': ('one_dof', None, free_road, free_dur, 0.0, {}),
-        'free_1dof_smc': ('one_dof', 'relay_smc', free_road, free_dur, 0.0, {}),
-        'forced_1dof_passive': ('one_dof', None, sine3, forced_dur, forced_t0, {}),
-        'forced_1dof_smc': ('one_dof', 'relay_smc', sine3, forced_dur, forced_t0, {}),
-        'free_2dof_passive': ('quarter_car', None, free_road, free_dur, 0.0, {}),
-        'free_2dof_smc': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0, {}),
-        # §4.4: "when the voltage demand assumes a negative value, the pressure is set to
-        # zero and there is no control force": the free SMC runs also without the drive's
-        # back-pressure floor, whose friction (about 58 N) holds the mass within
-        # mu*Fn_floor/k (about 5 mm) of the origin
-        'free_1dof_smc_no_floor': ('one_dof', 'relay_smc', free_road, free_dur, 0.0,
-                                   {'leakage': False}),
-        'free_2dof_smc_no_floor': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0,
-                                   {'leakage': False}),
-        'ft_2dof_passive': ('quarter_car', None, sine1, ft_dur, forced_t0, {}),
+    # name -> (plant model, law (None: passive), road, duration, window start, chapter-4
+    # set-up (CH4_DRIVE, CH4_CONTROLLER; False: the project defaults))
+    cases: dict[str, tuple[str, str | None, Mapping[str, Any], float, float, bool]] = {
+        'free_1dof_passive': ('one_dof', None, free_road, free_dur, 0.0, True),
+        'free_1dof_smc': ('one_dof', 'relay_smc', free_road, free_dur, 0.0, True),
+        'forced_1dof_passive': ('one_dof', None, sine3, forced_dur, forced_t0, True),
+        'forced_1dof_smc': ('one_dof', 'relay_smc', sine3, forced_dur, forced_t0, True),
+        'free_2dof_passive': ('quarter_car', None, free_road, free_dur, 0.0, True),
+        'free_2dof_smc': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0, True),
+        'ft_2dof_passive': ('quarter_car', None, sine1, ft_dur, forced_t0, True),
         'ft_2dof_force_tracking': ('quarter_car', 'force_tracking_smc', sine1, ft_dur,
-                                   forced_t0, {}),
+                                   forced_t0, True),
         'ft_2dof_lyapunov': ('quarter_car', 'lyapunov_force_tracking', sine1, ft_dur,
-                             forced_t0, {}),
-        # the same without the drive's back-pressure floor (leakage law off): at 1 cm the
-        # floor's normal force (about 145 N) exceeds ks|x| and the tracking laws never switch
-        'ft_2dof_force_tracking_no_floor': ('quarter_car', 'force_tracking_smc', sine1, ft_dur,
-                                            forced_t0, {'leakage': False}),
-        'ft_2dof_lyapunov_no_floor': ('quarter_car', 'lyapunov_force_tracking', sine1, ft_dur,
-                                      forced_t0, {'leakage': False}),
+                             forced_t0, True),
+        # the same laws with the project defaults (back-pressure floor of the leakage law,
+        # velocity from the 100 Hz backward difference, inverse static map): with the floor
+        # its ~58 N of friction holds the free mass within mu*Fn_floor/k (~5 mm) of the
+        # origin, and at 1 cm the floor's ~145 N exceeds ks|x| so that the force-tracking
+        # laws never switch on
+        'free_1dof_smc_default_drive': ('one_dof', 'relay_smc', free_road, free_dur, 0.0,
+                                        False),
+        'forced_1dof_smc_default_drive': ('one_dof', 'relay_smc', sine3, forced_dur,
+                                          forced_t0, False),
+        'free_2dof_smc_default_drive': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0,
+                                        False),
+        'ft_2dof_force_tracking_default_drive': ('quarter_car', 'force_tracking_smc', sine1,
+                                                 ft_dur, forced_t0, False),
+        'ft_2dof_lyapunov_default_drive': ('quarter_car', 'lyapunov_force_tracking', sine1,
+                                           ft_dur, forced_t0, False),
     }
     # the line of the phase planes: the relay law's own c1 and surface, as the SMC runs get
     # them (scenario defaults and study-wide --set overrides)
@@ -380,10 +498,8 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
     x_tol = PHASE_X_TOL * X0_SMC
     phase_cases = {c for _, cs in PHASE_FIGURES.values() for c, _ in cs}
     jobs = []
-    for name, (model, law, road, dur, t0, drive) in cases.items():
-        variant, ov = _smc_ov(model, law, road)
-        if drive:
-            ov['drive'] = dict(drive)
+    for name, (model, law, road, dur, t0, ch4) in cases.items():
+        variant, ov = _smc_ov(model, law, road, ch4)
         args: dict[str, Any] = {'t_start': t0, 'x0': X0_SMC if road is free_road else 0.0}
         reduce: Any = red_smc
         if name in phase_cases:

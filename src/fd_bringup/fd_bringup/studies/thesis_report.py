@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from fd_bringup.analysis.report import _jsonable
+from fd_bringup.studies.car_tests import OSC_CUTOFF_HZ, OSC_FRACTION
 from fd_bringup.studies.catalog import STUDIES
 from fd_bringup.studies.four_poster import local_maxima
 from fd_bringup.studies.pilot_rig import LOCK_MIN
@@ -239,18 +240,51 @@ def c316(r: R) -> tuple[bool, str]:
 
 
 # --- chapter 4 ---------------------------------------------------------------------------------
+#: Prefix of the chapter-4 rows: the study's set-up (sliding_mode.CH4_DRIVE, CH4_CONTROLLER).
+_CH4 = 'chapter-4 set-up (no pressure when off, ideal velocity: §4.2.3-4.6)'
+
+
 def c413(r: R) -> tuple[bool, str]:
-    s = _sm(r)
-    p, c = s['free_1dof_passive'], s['free_1dof_smc']
-    ok = c['crossings'] <= 1 and p['crossings'] >= 2 and c['overshoot'] < p['overshoot']
-    return ok, (f'sign changes of x: passive {p["crossings"]}, SMC {c["crossings"]}; overshoot '
-                f'passive {p["overshoot"]:.1%}, SMC {c["overshoot"]:.1%}')
+    """§4.4: the decay from C "resembles an overdamped second order transient (in the sense
+    that the response has no oscillation)". The thesis's own trajectory crosses x = 0 once,
+    between B and C (B in the fourth quadrant, C in the second), so the SMC may change sign
+    once and then not again; the passive one oscillates. Sign changes count where |x| exceeds
+    the phase plane's x tolerance (chatter at the origin is not an oscillation)."""
+    s, pp = _sm(r), _pp(r)
+    cs = pp['cases']
+    p, c, d = cs['free_1dof_passive'], cs['free_1dof_smc'], cs['free_1dof_smc_default_drive']
+    ok = c['x_sign_changes'] <= 1 and c['x_sign_changes_after'] == 0 and \
+        p['x_sign_changes'] >= 2
+    return ok, (f'{_CH4}: sign changes of x (|x| > {1e3 * pp["x_tol"]:.3g} mm) passive '
+                f'{p["x_sign_changes"]}, SMC {c["x_sign_changes"]} (after C '
+                f'{c["x_sign_changes_after"]}; no oscillation: <= 1, the one of the reaching '
+                f'phase B-C, and none after C); undershoot passive '
+                f'{s["free_1dof_passive"]["overshoot"]:.1%}, SMC '
+                f'{s["free_1dof_smc"]["overshoot"]:.1%} (not a thesis claim). Project defaults: '
+                f'SMC {d["x_sign_changes"]} sign changes, {d["x_sign_changes_after"]} after C')
 
 
 def c416(r: R) -> tuple[bool, str]:
-    c = _sm(r)['free_1dof_smc']
-    return c['switch_rate'] > 10.0, (f'on/off reversals of the SMC demand: {c["switch_rate"]:.0f}'
-                                     '/s (chatter: > 10/s)')
+    """§4.4, fig 4.16: "from C onwards sliding mode is promoted and the acceleration begins to
+    chatter (with a frequency of around 100-150 Hz) with mean level decreasing
+    exponentially" (between B' and C the acceleration "evolves following line B'-C"). The
+    signal is the body acceleration: its chatter (what is left above a 10 Hz zero-phase
+    low-pass, sliding_mode.acc_chatter) must be visible from C on (RMS at least that of the
+    mean level) and begin at C (at least twice its RMS between B and C)."""
+    cs = _pp(r)['cases']
+    c, d = cs['free_1dof_smc'], cs['free_1dof_smc_default_drive']
+    a, b, lv = (_num(c[k]) for k in ('acc_chatter_rms_after', 'acc_chatter_rms_before',
+                                     'acc_level_rms_after'))
+    ok = math.isfinite(a) and a >= lv and a >= 2.0 * b
+    return ok, (f'{_CH4}: body-acceleration chatter (above 10 Hz) from C {_fmt(a)} m/s2 RMS '
+                f'at {_fmt(_num(c["acc_chatter_hz_after"]))} Hz (thesis 100-150 Hz), mean level '
+                f'{_fmt(lv)} m/s2 RMS; between B and C {_fmt(b)} m/s2 (begins at C: after >= '
+                f'2x before, visible: after >= mean level). Project defaults: from C '
+                f'{_fmt(_num(d["acc_chatter_rms_after"]))} at '
+                f'{_fmt(_num(d["acc_chatter_hz_after"]))} Hz, B-C '
+                f'{_fmt(_num(d["acc_chatter_rms_before"]))} m/s2. The on/off reversals of the '
+                f'demand (100 Hz controller: at most 100/s) are '
+                f'{_sm(r)["free_1dof_smc"]["switch_rate"]:.0f}/s')
 
 
 def c418(r: R) -> tuple[bool, str]:
@@ -268,52 +302,79 @@ def c419(r: R) -> tuple[bool, str]:
 
 
 def c420(r: R) -> tuple[bool, str]:
-    c = _sm(r)['forced_1dof_smc']
-    return c['fn_two_state'] > 0.8, (f'time with Fn near 0 or near its maximum: '
-                                     f'{c["fn_two_state"]:.0%} (square wave: > 80 %)')
+    """§4.4, fig 4.20: "the control force has a square wave-like trend with the
+    above-mentioned three-state characteristic" (§4.3, fig 4.10: the friction force at the
+    plant, 0 or +-U). Time with the friction force within 10 % of max|Fd| of 0, +U or -U."""
+    c, d = _sm(r)['forced_1dof_smc'], _sm(r)['forced_1dof_smc_default_drive']
+    return c['fd_three_state'] > 0.8, (
+        f'{_CH4}: time with the friction force Fd near 0, +U or -U (three-state square wave: '
+        f'> 80 %): {c["fd_three_state"]:.0%}; normal force near 0 or its maximum '
+        f'{c["fn_two_state"]:.0%}. Project defaults: Fd {d["fd_three_state"]:.0%}')
 
 
-def _floor_note(s: R) -> str:
-    a = s['ft_2dof_lyapunov']['on_fraction']
-    return (f' (with the default back-pressure floor the law is on {a:.0%} of the time; '
-            'values without the floor, drive.leakage false)')
+def _default_note(s: R) -> str:
+    a = s['ft_2dof_lyapunov_default_drive']['on_fraction']
+    return (f' (project defaults, with the back-pressure floor: the law is on {a:.0%} of the '
+            'time, the floor\'s normal force exceeding ks|x| at 1 cm)')
 
 
 def c412(r: R) -> tuple[bool, str]:
+    """§4.3, fig 4.12: with condition (4.42) "the control must work only in the second and the
+    fourth quadrant of the phase plane". Share of the "on" time of law (4.44) in quadrants 2/4
+    of the true (x, dx/dt), an "on" record within one controller period of a sign change of
+    x dx/dt counting as in them (the demand is held between the 100 Hz samples)."""
     s = _sm(r)
-    v = _num(s['ft_2dof_lyapunov_no_floor']['on_with_xv_neg'])
-    return v > 0.99, f'fraction of the "on" time with x*v < 0: {_fmt(v)}' + _floor_note(s)
+    c = s['ft_2dof_lyapunov']
+    v = _num(c['on_q24'])
+    return v > 0.99, (f'{_CH4}: share of the "on" time in quadrants 2/4 (up to one controller '
+                      f'period of hold): {_fmt(v)}; without that allowance '
+                      f'{_fmt(_num(c["on_with_xv_neg"]))}' + _default_note(s))
 
 
 def c423(r: R) -> tuple[bool, str]:
+    """§4.5, figs 4.23, 4.24, 4.28: "Body acceleration is tending to zero with an overdamped
+    trend, while wheel acceleration is underdamped". Half-oscillations (10 % of the peak) of
+    the body acceleration's mean level (10 Hz zero-phase low-pass: the chatter removed) and of
+    the dynamic tyre force (30 Hz low-pass; the wheel): an overdamped decay from rest has two
+    (the pull towards the origin and the braking), an underdamped one more."""
     s = _sm(r)
-    c = s['free_2dof_smc']
-    ok = c['crossings'] <= 1 and c['wheel_crossings'] >= 2
-    return ok, (f'2-DOF SMC: sign changes of x {c["crossings"]} (overdamped body: <= 1), of the '
-                f'dynamic tyre force {c["wheel_crossings"]} (underdamped wheel: >= 2)')
+    c, p = s['free_2dof_smc'], s['free_2dof_passive']
+    ok = c['acc_half_cycles'] <= 2 and c['tyre_half_cycles'] >= 3
+    return ok, (f'{_CH4}: 2-DOF SMC half-oscillations of the body acceleration\'s mean level '
+                f'{c["acc_half_cycles"]} (overdamped: <= 2; passive {p["acc_half_cycles"]}), of '
+                f'the dynamic tyre force {c["tyre_half_cycles"]} (underdamped wheel: >= 3; '
+                f'passive {p["tyre_half_cycles"]}); the state leaves the sliding band '
+                f'{_pp(r)["cases"]["free_2dof_smc"]["band_exits"]} times')
 
 
 def c422(r: R) -> tuple[bool, str]:
     s = _sm(r)
     a, b = s['free_1dof_smc']['switch_rate'], s['free_2dof_smc']['switch_rate']
-    return b > a, f'demand reversals per second: 1-DOF {a:.0f}, 2-DOF {b:.0f}'
+    return b > a, f'{_CH4}: demand reversals per second: 1-DOF {a:.0f}, 2-DOF {b:.0f}'
 
 
 def c429(r: R) -> tuple[bool, str]:
+    """§4.6, fig 4.29: (4.44) "produces a more attentive tracking of the spring force from the
+    normal force ... The control force is set to zero when it cannot physically track the
+    spring force reference"; with (4.38) alone the friction force has the right sign "only in
+    some intervals". Share of the friction impulse delivered against the spring force
+    (Fd x > 0), (4.44) against (4.38)."""
     s = _sm(r)
-    a, b = (_num(s[k]['fn_fs_corr']) for k in ('ft_2dof_force_tracking_no_floor',
-                                                'ft_2dof_lyapunov_no_floor'))
+    a, b = (_num(s[k]['fd_right_sign']) for k in ('ft_2dof_force_tracking',
+                                                  'ft_2dof_lyapunov'))
+    ca, cb = (_num(s[k]['fn_fs_corr']) for k in ('ft_2dof_force_tracking', 'ft_2dof_lyapunov'))
     return (math.isfinite(b) and (not math.isfinite(a) or b > a)), (
-        f'correlation of Fn with ks|x| while on: surface (4.38) {_fmt(a)}, with the tracking '
-        f'condition (4.44) {_fmt(b)}' + _floor_note(s))
+        f'{_CH4}: share of the friction impulse opposing the spring force: surface (4.38) '
+        f'{_fmt(a)}, with the tracking condition (4.44) {_fmt(b)}; correlation of Fn with '
+        f'ks|x| while on {_fmt(ca)} / {_fmt(cb)}' + _default_note(s))
 
 
 def c430(r: R) -> tuple[bool, str]:
     s = _sm(r)
-    p, c = s['ft_2dof_passive'], s['ft_2dof_lyapunov_no_floor']
+    p, c = s['ft_2dof_passive'], s['ft_2dof_lyapunov']
     return c['jerk_peak'] > 2.0 * p['jerk_peak'], (
-        f'peak jerk passive {p["jerk_peak"]:.1f}, force tracking (4.44) {c["jerk_peak"]:.1f} '
-        'm/s3' + _floor_note(s))
+        f'{_CH4}: peak jerk passive {p["jerk_peak"]:.1f}, force tracking (4.44) '
+        f'{c["jerk_peak"]:.1f} m/s3' + _default_note(s))
 
 
 # --- chapter 4 phase planes (thesis-sliding-mode phase_plane) --------------------------------
@@ -346,31 +407,33 @@ def c413_phase(r: R) -> tuple[bool, str]:
 
 def c414_phase(r: R) -> tuple[bool, str]:
     pp = _pp(r)
-    a, b = pp['cases']['free_1dof_smc'], pp['cases']['free_1dof_smc_no_floor']
+    a, b = pp['cases']['free_1dof_smc'], pp['cases']['free_1dof_smc_default_drive']
     ok = bool(a['holds']) and bool(b['holds'])
     return ok, (f'sliding band |sigma| <= {pp["band"]:.3g} ({pp["surface"]} surface, c1 '
-                f'{pp["c1"]:g}), x tolerance {1e3 * pp["x_tol"]:.3g} mm. Without the '
-                f'back-pressure floor (the thesis: no pressure when off): {_regime(b)}. '
-                f'Default drive: {_regime(a)} (the friction of the floor holds the mass a few mm '
-                'from the origin)')
+                f'{pp["c1"]:g}), x tolerance {1e3 * pp["x_tol"]:.3g} mm. {_CH4}: {_regime(a)}. '
+                f'Project defaults (back-pressure floor, 100 Hz backward-difference velocity): '
+                f'{_regime(b)} (the friction of the floor holds the mass a few mm from the '
+                'origin)')
 
 
 def c415_phase(r: R) -> tuple[bool, str]:
     pp = _pp(r)
-    b = pp['cases']['free_1dof_smc_no_floor']
+    b = pp['cases']['free_1dof_smc']
     tau_line = -1.0 / pp['line_slope']
     tau = _num(b['tau_s'])
     ok = math.isfinite(tau) and 0.5 * tau_line <= tau <= 2.0 * tau_line
-    return ok, (f'time constant of |x| from C (no floor) {_fmt(tau)} s against the line\'s '
+    return ok, (f'{_CH4}: time constant of |x| from C {_fmt(tau)} s against the line\'s '
                 f'{tau_line:.3g} s (x ~ exp(-t/tau) on sigma = 0; check: within a factor 2); '
-                f'default drive {_fmt(_num(pp["cases"]["free_1dof_smc"]["tau_s"]))} s')
+                f'project defaults '
+                f'{_fmt(_num(pp["cases"]["free_1dof_smc_default_drive"]["tau_s"]))} s')
 
 
 def c418_phase(r: R) -> tuple[bool, str]:
     pp = _pp(r)
     c, p = pp['cases']['forced_1dof_smc'], pp['cases']['forced_1dof_passive']
     ok = c['slide_stretches'] == 0
-    return ok, (f'steady state (window after the settling time): SMC stretches sliding along '
+    return ok, (f'{_CH4}: steady state (window after the settling time): SMC stretches '
+                f'sliding along '
                 f'the line (>= {_fmt(_num(pp.get("t_slide", math.nan)))} s in the band, |x| '
                 f'falling >= {1e3 * pp["x_tol"]:.3g} mm): {c["slide_stretches"]}, longest '
                 f'{_fmt(_num(c["longest_slide_s"]))} s, {_fmt(_num(c["slide_time_fraction"]))} '
@@ -407,15 +470,15 @@ def c422_loop(r: R) -> tuple[bool, str]:
 def c422_jumps(r: R) -> tuple[bool, str]:
     cs = _pp(r)['cases']
     one, two = cs['free_1dof_smc'], cs['free_2dof_smc']
-    one_n, two_n = cs['free_1dof_smc_no_floor'], cs['free_2dof_smc_no_floor']
-    ok = (two['band_exits'] > one['band_exits'] and two_n['band_exits'] > one_n['band_exits']
+    one_d, two_d = cs['free_1dof_smc_default_drive'], cs['free_2dof_smc_default_drive']
+    ok = (two['band_exits'] > one['band_exits'] and two_d['band_exits'] > one_d['band_exits']
           and not two['holds'])
-    return ok, (f'exits from the band after first entering it: 1-DOF {one["band_exits"]} '
-                f'(no floor {one_n["band_exits"]}), 2-DOF {two["band_exits"]} (no floor '
-                f'{two_n["band_exits"]}); the 2-DOF state settles on the line at '
-                f'{_fmt(_num(two["slide_start_s"]))} s (no floor '
-                f'{_fmt(_num(two_n["slide_start_s"]))} s, x there '
-                f'{_fmt(1e3 * _num(two_n["x_slide"]))} mm), the 1-DOF at '
+    return ok, (f'{_CH4}: exits from the band after first entering it: 1-DOF '
+                f'{one["band_exits"]} (project defaults {one_d["band_exits"]}), 2-DOF '
+                f'{two["band_exits"]} (project defaults {two_d["band_exits"]}); the 2-DOF state '
+                f'settles on the line at {_fmt(_num(two["slide_start_s"]))} s (x there '
+                f'{_fmt(1e3 * _num(two["x_slide"]))} mm; project defaults '
+                f'{_fmt(_num(two_d["slide_start_s"]))} s), the 1-DOF at '
                 f'{_fmt(_num(one["slide_start_s"]))} s')
 
 
@@ -758,6 +821,12 @@ def c639(r: R) -> tuple[bool, str]:
 
 
 def c640(r: R) -> tuple[bool, str]:
+    """§6.3.2, fig 6.40: "The number of oscillations is the same for both. Thus the controlled
+    system is slightly worse in response to a bump". The number of oscillations as a reader
+    counts them on the plot (car_tests.count_oscillations: swings past +-10 % of the peak
+    after a 30 Hz zero-phase low-pass, so that the chatter and the switching spikes do not
+    count, as §5.3 tells "oscillations" from "spikes"); "the same": within one
+    half-oscillation; "slightly worse": the controlled peak not below the passive one."""
     ob = _ct(r)['offset_bump']
     out, ok = [], True
     for k in sorted(ob, key=float):
@@ -767,7 +836,8 @@ def c640(r: R) -> tuple[bool, str]:
         ok &= pk_x >= pk_p and abs(x['oscillations'] - p['oscillations']) <= 1
         out.append(f'{float(k) * 1e3:g} ms: peak passive {pk_p:.2f}, controlled {pk_x:.2f} m/s2, '
                    f'half-oscillations {p["oscillations"]}/{x["oscillations"]}')
-    return ok, '; '.join(out)
+    return ok, ('; '.join(out) + f' (half-oscillations: swings past +-{OSC_FRACTION:.0%} of the '
+                f'peak after a {OSC_CUTOFF_HZ:g} Hz zero-phase low-pass; "the same": within 1)')
 
 
 def _sens(r: R) -> tuple[list[float], R]:
@@ -1064,16 +1134,25 @@ def catalogue() -> list[Finding]:
         F(('Figure 4.11', 'Figure 4.13', 'Figure 4.14', 'Figure 4.15'), '§4.4',
           '"starting from point C ... the original second order system has been transformed '
           'into a first order system"; the decay "resembles an overdamped second order '
-          'transient"', (sm + 'fig4_13-28_free_response.png',), c413,
+          'transient" ("in the sense that the response has no oscillation")',
+          (sm + 'fig4_13-28_free_response.png', sm + 'fig4_phase_plane.csv'), c413,
           'relay surface coefficient c1 (not in the thesis), the residual damping when '
-          'controlled (zeta 0.1 against 0.25 passive) and the back-pressure floor'),
+          'controlled (zeta 0.1, §4.4) and the chapter-4 set-up (no pressure when off)'),
         F(('Figure 4.16', 'Figure 4.17'), '§4.4', '"from C onwards sliding mode is promoted and '
           'the acceleration begins to chatter (with a frequency of around 100-150 Hz)"',
-          (sm + 'sliding_mode.csv',), c416, 'controller rate and drive dynamics'),
-        F(('Figure 4.12',), '§4.6', 'switching condition (4.42), x dx/dt < 0, "which allows '
-          'spring force cancellation"', (sm + 'sliding_mode.csv',), c412,
-          'signal chain: the controller sees x and its 100 Hz backward difference, not the ideal '
-          'rate (controller.signal_chain)'),
+          (sm + 'fig4_phase_plane.csv',), c416,
+          'the relay force (mu*A*Pc = 1.5 kN at 60 bar; chapter 4 gives no supply) against the '
+          'spring force: at the second reach of the line (0.48 s) the pad stops the mass '
+          'instead of sliding (held 0.48-0.64 s, C only at 0.74 s), so the chatter starts '
+          'before C; and the Coulomb sgn of the velocity held over the 2 ms plant-drive '
+          'exchange: while the pad holds the mass the friction force alternates at the 250 Hz '
+          'exchange Nyquist, which sets the chatter frequency (the 100 Hz controller switches '
+          'at most at 50 Hz; the 40 ms frictional memory on Fn lengthens each hold)'),
+        F(('Figure 4.12',), '§4.3', 'switching condition (4.42), x dx/dt < 0, "which allows '
+          'spring force cancellation": "the control must work only in the second and the '
+          'fourth quadrant of the phase plane"', (sm + 'sliding_mode.csv',), c412,
+          'signal chain (controller.signal_chain thesis: the ideal rate of §4.2.3; the project '
+          'chain\'s 100 Hz backward difference lags it) and the 100 Hz hold of the demand'),
         F(('Figure 4.13',), '§4.4', '"it evolves following second order underdamped dynamics, '
           'displaying the well-known logarithmic decay" (passive phase plane)',
           (sm + 'fig4_13-14_phase_plane_free_1dof.png', sm + 'fig4_phase_plane.csv'),
@@ -1093,8 +1172,9 @@ def catalogue() -> list[Finding]:
           'mode behaviour" (1-DOF, 3 cm / 1 Hz; the project\'s forced phase plane)',
           (sm + 'fig4_18_phase_plane_forced_1dof.png', sm + 'fig4_phase_plane.csv'),
           c418_phase, 'what counts as sliding (band, sliding_mode.T_SLIDE: team choice), the '
-          'supply level (the relay\'s A*PAmax; "a higher control action ... the clamping of the '
-          'mass"), c1 and drive dynamics'),
+          'supply level (chapter 4 gives none; the relay\'s A*Pc at 60 bar is 3.8 kN, ten times '
+          'ks*3 cm: "a higher control action ... the clamping of the mass"), c1 and drive '
+          'dynamics'),
         F(('Figure 4.21',), '§4.5', '"the first part of the trajectory (A-B) is governed by the '
           'high-frequency pole of the wheel-hop resonance ... making a loop in the phase plane. '
           'The second part ... starts to decay logarithmically"',
@@ -1104,8 +1184,10 @@ def catalogue() -> list[Finding]:
         F(('Figure 4.22',), '§4.5', '"the loop in the trajectory present in the passive case '
           'between A and B is now degenerated into an angular point"',
           (sm + 'fig4_21-22_phase_plane_free_2dof.png',), c422_loop,
-          '2-DOF initial condition read as a road step: the wheel starts 0.2 m from its '
-          'equilibrium too, so the wheel hop dominates the start with and without the pad'),
+          '2-DOF initial condition read as a road step (the thesis, §4.5: "a non-zero initial '
+          'condition for the displacement of the sprung mass"; the plant has no initial-state '
+          'input): the wheel starts 0.2 m from its equilibrium too, so the wheel hop dominates '
+          'the start with and without the pad'),
         F(('Figure 4.22',), '§4.5', '"the sliding phase is less stable than the corresponding '
           'one in the 1 DOF system ... between C and D the state abandons the sliding surface '
           'twice, making small jumps"',
@@ -1118,20 +1200,29 @@ def catalogue() -> list[Finding]:
         F(('Figure 4.19',), '§4.4', '"the curve is less smooth than the corresponding one in '
           'the passive case because of the presence of spikes"', (sm + 'sliding_mode.csv',),
           c419, 'drive dynamics'),
-        F(('Figure 4.20',), '§4.4', '"the control force has a square wave-like trend"',
-          (sm + 'sliding_mode.csv',), c420, 'drive dynamics'),
+        F(('Figure 4.20',), '§4.4', '"the control force has a square wave-like trend with the '
+          'above-mentioned three-state characteristic"',
+          (sm + 'sliding_mode.csv',), c420,
+          'hydraulic lag of the drive (Vt 1e-4 m3, B 5e2 bar: the pressure takes tens of ms to '
+          'rise across the 3.8 kN range) and the 40 ms frictional memory on Fn, which make the '
+          'friction force ramp between its three levels'),
         F(('Figure 4.21', 'Figure 4.23', 'Figure 4.24', 'Figure 4.25', 'Figure 4.26',
            'Figure 4.28'), '§4.5',
           '"Body acceleration is tending to zero with an overdamped trend, while wheel '
-          'acceleration is underdamped"', (sm + 'fig4_13-28_free_response.png',), c423,
-          '2-DOF initial condition read as a road step (both masses 0.2 m above the road)'),
+          'acceleration is underdamped"', (sm + 'sliding_mode.csv',), c423,
+          '2-DOF initial condition read as a road step: the thesis displaces the sprung mass '
+          'only (§4.5), the project starts both masses 0.2 m above the road because the plant '
+          'has no initial-state input, so the wheel hop dominates the body acceleration at the '
+          'start; and sliding is not attained in the 2-DOF case (the state leaves the band '
+          'hundreds of times)'),
         F(('Figure 4.22', 'Figure 4.27'), '§4.5', '"the boundary layer is greater compared to '
           'the 1 DOF system, hence the chattering amplitude is greater"',
           (sm + 'sliding_mode.csv',), c422, '2-DOF initial condition as a road step'),
         F(('Figure 4.29',), '§4.6', '"The resulting sliding motion now produces a more '
           'attentive tracking of the spring force from the normal force"',
-          (sm + 'sliding_mode.csv',), c429, 'force-tracking reference (controller.ft_reference) '
-          'and the back-pressure floor'),
+          (sm + 'sliding_mode.csv',), c429, 'force-tracking reference (controller.ft_reference), '
+          'the chapter-4 set-up (with the back-pressure floor the laws never switch on at 1 cm) '
+          'and the 40 ms frictional memory (the force outlasts the quadrant)'),
         F(('Figure 4.30',), '§4.6', '"Chattering however is fairly large and ... results in a '
           'jerky acceleration time trend"', (sm + 'sliding_mode.csv',), c430, 'drive dynamics'),
         # ------------------------------------------------------------------ chapter 5
@@ -1271,7 +1362,11 @@ def catalogue() -> list[Finding]:
           'white-noise level (3 mm RMS, lost in the thesis), ' + _MEMO),
         F(('Figure 6.40',), '§6.3.2', '"The number of oscillations is the same for both. Thus '
           'the controlled system is slightly worse in response to a bump"',
-          (ct + 'car_tests.csv',), c640, 'offset-bump shape/height, valve bandwidth'),
+          (ct + 'car_tests.csv',), c640, 'the controlled corner\'s late swings die out sooner '
+          '(balance-logic friction on top of the residual 160 N s/m, against the passive 400 N '
+          's/m; without the back-pressure floor 6/5/6, with friction memory reading (b) 9/5/6 '
+          'half-oscillations), offset-bump shape, height and periods (lost: team choice), '
+          'valve bandwidth'),
         F(('Figure 6.41',), '§6.4', '"Globally the simulation follows the overall trend of the '
           'measured acceleration well"', reason='needs the measured trace'),
         F(('Figure 6.42',), '§6.4', '"At low frequency the trend is virtually independent of the '

@@ -119,12 +119,63 @@ def right_track_phases(phase_left: np.ndarray, psi: np.ndarray, gamma: np.ndarra
     return np.angle(c)
 
 
+HARMONIC_RTOL = 64.0 * np.finfo(float).eps
+"""Relative tolerance of :func:`harmonic_spacing` on ``w_i = (k0 + i) w1`` [-] (a few roundings
+of ``2 pi df i``; a looser match would be a phase error ``rtol |w t|`` of the recurrence)."""
+
+
+def harmonic_spacing(omega: np.ndarray) -> float | None:
+    """Spacing ``w1`` of harmonic lines, or None when the lines are not harmonic.
+
+    The lines are harmonic when ``omega_i = (k0 + i) w1``, i = 0..N-1, for an integer
+    ``k0 >= 1`` (consecutive integer multiples of ``w1``: the pseudo-random lines ``i df``,
+    the ISO lines ``k dn V`` without the lowest ones, either with the top lines dropped above
+    the rig limit) to the relative tolerance :data:`HARMONIC_RTOL`. Lines with gaps or
+    arbitrary frequencies are not (they take the direct kernel).
+
+    Parameters
+    ----------
+    omega : numpy.ndarray, shape (N,)
+        Line angular frequencies [rad/s].
+
+    Returns
+    -------
+    float or None
+        ``w1 = omega_0 / k0`` [rad/s] (``omega_0`` itself when ``k0 = 1``).
+    """
+    omega = np.asarray(omega, dtype=float)
+    n = omega.size
+    if n == 0 or not np.all(np.isfinite(omega)) or omega[0] <= 0.0:
+        return None
+    if n == 1:
+        return float(omega[0])
+    d = (omega[-1] - omega[0]) / (n - 1)
+    if not d > 0.0:
+        return None
+    k0 = round(float(omega[0] / d))
+    if k0 < 1:
+        return None
+    w1 = float(omega[0]) if k0 == 1 else float(omega[0] / k0)
+    k = k0 + np.arange(n, dtype=float)
+    if np.all(np.abs(omega - k * w1) <= HARMONIC_RTOL * omega):
+        return w1
+    return None
+
+
 class _Harmonic:
     """Two-track sum of sines evaluated at the front time t and the rear time t - T.
 
-    ``one``/``each`` run the compiled explicit-loop kernel (:mod:`fd_road.core.kernel`, one
-    implementation for the node and the batch engine); ``many`` is the vectorised (BLAS)
-    evaluation for long time vectors, equal to it to rounding.
+    ``one``/``each`` run a compiled explicit-loop kernel (:mod:`fd_road.core.kernel`, one
+    implementation for the node and the batch engine): the rotation recurrence when the lines
+    are harmonic (:func:`harmonic_spacing`; one transcendental pair per axle instead of N,
+    equal to the direct sum to the bound of :mod:`~fd_road.core.kernel`), the direct sum of
+    sines otherwise. ``many`` is the vectorised (BLAS) evaluation for long time vectors, equal
+    to them to rounding.
+
+    Attributes
+    ----------
+    spacing : float or None
+        ``w1`` [rad/s] of harmonic lines (the rotation kernel is used), None (direct kernel).
     """
 
     def __init__(self, omega: np.ndarray, amp: np.ndarray, ph_l: np.ndarray, ph_r: np.ndarray,
@@ -143,17 +194,26 @@ class _Harmonic:
         self.n = n
         self.delay = float(delay)
         self.rear_zero = bool(rear_zero)
+        self.spacing = harmonic_spacing(self.omega)
 
     def one(self, t: float) -> Sample:
         z = np.empty(4)
         zd = np.empty(4)
-        kernel.harmonic_one(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
+        if self.spacing is not None:
+            kernel.rotation_one(t, float(self.omega[0]), self.spacing, self.matrix, self.delay,
+                                self.rear_zero, z, zd)
+        else:
+            kernel.harmonic_one(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
         return z, zd
 
     def each(self, t: np.ndarray) -> Sample:
         z = np.empty((t.size, 4))
         zd = np.empty((t.size, 4))
-        kernel.harmonic_each(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
+        if self.spacing is not None:
+            kernel.rotation_each(t, float(self.omega[0]), self.spacing, self.matrix, self.delay,
+                                 self.rear_zero, z, zd)
+        else:
+            kernel.harmonic_each(t, self.omega, self.matrix, self.delay, self.rear_zero, z, zd)
         return z, zd
 
     def _track(self, tau: np.ndarray) -> np.ndarray:

@@ -224,3 +224,18 @@ def test_a_realtime_run_is_visible_in_the_exported_domain(tmp_path):
             os.killpg(run.pid, signal.SIGKILL)
             raise
     assert f'ROS_DOMAIN_ID={d}' in err
+
+
+def test_bench_refuses_an_output_directory_that_holds_an_earlier_bench(tmp_path):
+    """`fdsim bench --out DIR` with DIR not empty: a one-line error and exit code 2 before any
+    run, nothing in DIR touched (bags are never overwritten, so the run would stop half-way)."""
+    out = tmp_path / 'b'
+    (out / 'round1').mkdir(parents=True)
+    keep = out / 'round1' / 'bench.json'
+    keep.write_text('{}')
+    res = _run('bench', '--smoke', '--out', str(out), timeout=300)
+    assert res.returncode == 2, res.stderr
+    assert 'not an empty directory' in res.stderr
+    assert 'Traceback' not in res.stderr
+    assert keep.read_text() == '{}' and sorted(p.name for p in out.rglob('*')) == [
+        'bench.json', 'round1']

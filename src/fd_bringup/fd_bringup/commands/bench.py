@@ -33,6 +33,11 @@ def main(argv: list[str]) -> int:
     if args.repeat is not None and args.repeat < 1:
         ap.error('--repeat must be at least 1')
     out = Path(args.out) if args.out else procs.REPO / 'runs' / time.strftime('bench-%Y%m%d-%H%M%S')
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        # refused before the first run, not at the first recorded one (bags are never
+        # overwritten, so a directory of an earlier bench would end this one half-way)
+        ap.error(f'--out {out}: exists and is not an empty directory (an earlier bench\'s '
+                 'runs and bags are never overwritten); name a new directory')
 
     def log(s: str) -> None:
         print(s, file=sys.stderr)

@@ -108,3 +108,28 @@ def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
     assert np.array_equal(graph_acc, batch_acc[steps])   # bit-identical: same cores, order
     assert rms_g > 0
     assert abs(rms_g - rms_b) <= 0.01 * rms_b, (rms_g, rms_b)
+
+
+def test_lockstep_graph_starts_from_the_initial_state_like_the_batch_engine(domain, tmp_path):
+    """Plant ``initial_body_displacement`` (the §4.5 free response: body 0.2 m above its
+    equilibrium, wheel at equilibrium, level road, relay SMC at the pad): the graph's first
+    plant/state is that state, and graph and batch engine agree bit for bit."""
+    from fd_bringup.bag import bagio
+    from fd_bringup.batch import engine as batch
+    from fd_bringup.studies import sliding_mode as sm
+    from rclpy.serialization import deserialize_message
+    variant, ov = sm._smc_ov('quarter_car', 'relay_smc', sm.FREE_ROAD_2DOF, body_x0=0.2)
+    scn = batch.load('quarter_car_random_50', variant, ov, duration=1.0)
+    run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
+              domain=domain, record={'output': str(tmp_path / 'g' / 'bag')})
+    states = {}
+    for rec in bagio.iterate(tmp_path / 'g' / 'bag', ['/plant/state']):
+        m = deserialize_message(rec.data, VehicleState)
+        states[int(m.step)] = m
+    assert list(states[0].q) == [0.2, 0.0] and list(states[0].q_dot) == [0.0, 0.0]
+    run = batch.simulate(scn)
+    steps = [k for k in sorted(states) if k < len(run['t'])]
+    assert len(steps) >= 450, len(steps)
+    assert np.array_equal(np.array([states[k].q for k in steps]), run['q'][steps])
+    assert np.array_equal(np.array([states[k].cg_acc for k in steps]), run['cg_acc'][steps])
+    assert np.any(np.array([states[k].friction_force[3] for k in steps]) != 0.0)

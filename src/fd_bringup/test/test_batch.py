@@ -18,11 +18,14 @@ def _load(name, variant=None, overrides=None, duration=SHORT):
     return batch.load(name, variant, overrides, duration=duration)
 
 
-def _plant_only(scn):
-    """The road and the plant cores stepped by hand with zero damper force."""
+def _plant_only(scn, x0=None):
+    """The road and the plant cores stepped by hand with zero damper force (from the state
+    ``x0`` set by hand with ``Plant.reset``, else from the plant's own start)."""
     vals = scn.nodes['/plant']
     road = batch.road_model(scn.nodes['/road'])
     plant = make_plant(vals['model'], batch.plant_model_params(vals))
+    if x0 is not None:
+        plant.reset(np.asarray(x0, dtype=float))
     n = int(round(scn.duration * scn.exchange_rate))
     step = dt_ns(scn.exchange_rate)
     ws, acc = [], []
@@ -44,6 +47,39 @@ def test_passive_batch_equals_plant_core_with_zero_friction(name):
     assert np.array_equal(run['cg_acc'], acc)
     assert np.all(run['friction_force'] == 0.0)
     assert run['t'].shape == (int(round(SHORT * scn.exchange_rate)),)
+
+
+FREE = {'road': {'mode': 'zero'}, 'plant': {'initial_body_displacement': 0.2}}
+
+
+def test_initial_body_displacement_is_the_first_record_and_the_core_run_by_hand():
+    """§4.5 free response: body 0.2 m above its equilibrium, wheel at equilibrium, at rest,
+    level road. The batch run starts there and is the plant core reset by hand to
+    [x1, x2, x1_dot, x2_dot] = [0.2, 0, 0, 0] and stepped without friction, bit for bit."""
+    scn = _load('quarter_car_random_50', 'passive', FREE)
+    assert scn.nodes['/plant']['initial_body_displacement'] == 0.2
+    run = batch.simulate(scn)
+    assert np.array_equal(run['q'][0], [0.2, 0.0])
+    assert run['working_space'][0, 3] == pytest.approx(0.2)
+    assert run['tyre_force'][0, 3] == 0.0 and np.all(run['road'] == 0.0)
+    ws, acc = _plant_only(scn, [0.2, 0.0, 0.0, 0.0])
+    assert np.array_equal(run['working_space'], ws)
+    assert np.array_equal(run['cg_acc'], acc)
+    # the default (0) is the static equilibrium, the plant's own start
+    ref = batch.simulate(_load('quarter_car_random_50', 'passive', {'road': {'mode': 'zero'}}))
+    assert np.all(ref['q'] == 0.0) and np.all(ref['working_space'] == 0.0)
+
+
+def test_initial_body_displacement_with_the_pad_and_the_full_car():
+    # controlled quarter car (compiled loop, friction on): starts displaced, only dissipates
+    run = batch.simulate(_load('quarter_car_random_50', None, FREE))
+    assert np.array_equal(run['q'][0], [0.2, 0.0])
+    assert np.all(run['friction_force'] * run['working_space_rate'] <= 0.0)
+    assert np.any(run['friction_force'] != 0.0)
+    # 7-DOF: the body bounce z only; wheels, axle, pitch and roll at equilibrium
+    car = batch.simulate(_load('full_car_random_50', 'passive', FREE, duration=0.1))
+    assert car['q'][0, 0] == 0.2 and np.all(car['q'][0, 1:] == 0.0)
+    assert car['cg_disp'][0] == pytest.approx(0.2)
 
 
 def test_pruned_drives_do_not_change_the_plant():

@@ -63,6 +63,25 @@ def _free_run(law, chapter4=True, duration=1.0, tmp='/tmp'):
     return res['phase']
 
 
+@pytest.mark.parametrize('law', [None, 'relay_smc'], ids=['passive', 'smc'])
+def test_free_2dof_starts_as_section_4_5_body_displaced_wheel_at_equilibrium(law):
+    """§4.5: "a non-zero initial condition for the displacement of the sprung mass": the
+    study's 2-DOF free response starts with the body X0_SMC above its equilibrium, the wheel
+    at its own (no tyre force), both at rest, over a level road (no road step); passive, the
+    response then decays towards the static equilibrium."""
+    variant, ov = st._smc_ov('quarter_car', law, st.FREE_ROAD_2DOF, body_x0=st.X0_SMC)
+    scn = batch.load('quarter_car_random_50', variant, ov, duration=3.0)
+    assert scn.nodes['/road']['mode'] == 'zero'
+    assert scn.nodes['/plant']['initial_body_displacement'] == st.X0_SMC
+    run = batch.simulate(scn)
+    assert np.array_equal(run['q'][0], [st.X0_SMC, 0.0])
+    assert run['working_space'][0, 3] == pytest.approx(st.X0_SMC)
+    assert run['tyre_force'][0, 3] == 0.0 and np.all(run['road'] == 0.0)
+    if law is None:
+        late = run['t'] >= 2.0
+        assert np.max(np.abs(run['q'][late])) < 0.05 * st.X0_SMC
+
+
 @pytest.mark.parametrize('chapter4', [True, False], ids=['chapter4', 'default_drive'])
 def test_free_1dof_smc_slides_towards_the_origin(chapter4, tmp_path):
     """§4.4: reaching phase with a first reach (B) that does not slide, then from C on the

@@ -5,6 +5,10 @@ publishes ``<corner>/damper_motion`` (true relative motion, for the drives, ever
 ``plant/working_space`` (measured, through the sensor model, at ``ws_publish_rate``: every
 step, or in lockstep scenarios at the controller's samples) and ``plant/state``.
 
+The model starts at its static equilibrium at rest, or with the sprung mass displaced by
+``initial_body_displacement`` (a free response, thesis §4.4/§4.5); the first published
+outputs (step 0) are of that state.
+
 Sign convention (stated once, in ``fd_plant.core``): a corner's friction force acts on the
 body corner, positive up, with the reaction on the wheel below.
 
@@ -45,6 +49,7 @@ from rosgraph_msgs.msg import Clock
 from fd_msgs.msg import DamperMotion, FrictionForce, RoadProfile, VehicleState, WorkingSpace
 from fd_plant.core import WorkingSpaceSensor, make_plant
 from fd_plant.params import (
+    apply_initial_state,
     apply_sensor_faults,
     build_model_params,
     build_sensor_params,
@@ -63,6 +68,7 @@ class PlantNode(FdNode):
         self.qos = stream_qos(self.lockstep)
         self.plant = make_plant(self.values['model'],
                                 build_model_params(self.values))
+        apply_initial_state(self.plant, self.values)    # once, at start (read-only)
         self.sensor = WorkingSpaceSensor(build_sensor_params(self.values),
                                          seed=self.values['seed'])
         self._apply_faults(self.values)

@@ -1,11 +1,13 @@
 """The schema of node ``plant`` (pure): common graph parameters, model selection, the
-parameters of every model group (``one_dof.*``, ``quarter_car.*``, ``full_car.*``), the
-working-space sensor (``sensor.*``) and the sensor faults (``fault.*``)."""
+initial state (``initial_body_displacement``), the parameters of every model group
+(``one_dof.*``, ``quarter_car.*``, ``full_car.*``), the working-space sensor (``sensor.*``)
+and the sensor faults (``fault.*``)."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from fd_common.lockstep import decimation
 from fd_common.params import node_schema
 from fd_common.schema import ParamSpec
@@ -13,6 +15,16 @@ from fd_common.schema import ParamSpec
 from fd_plant.core import MODEL_NAMES, PRESETS, flat_specs, params_from_flat
 
 GROUPS = ('one_dof', 'quarter_car', 'full_car', 'sensor')
+
+#: Largest |initial_body_displacement| accepted [m] (well beyond any suspension travel).
+INITIAL_BODY_MAX = 1.0
+INITIAL_BODY_DOC = (
+    'initial state of a free response: the sprung mass (1-DOF: the mass; quarter car: the '
+    'body x1; 7-DOF: the body bounce z at the CG, pitch and roll 0) starts this far from its '
+    'static equilibrium over a level road at 0, positive up, at rest, every other coordinate '
+    '(wheels, rear axle) at its equilibrium: q = [d, 0, ...], q_dot = 0 (thesis §4.4: the '
+    '1-DOF mass and §4.5: the 2-DOF body displaced 0.2 m, the wheel at equilibrium). Applied '
+    'once, when the plant starts (read-only at runtime); 0: static equilibrium at rest')
 
 
 def plant_specs() -> list[ParamSpec]:
@@ -25,6 +37,8 @@ def plant_specs() -> list[ParamSpec]:
                   'override it', choices=presets, read_only=True),
         ParamSpec('seed', 'int', 1, 'seed of the sensor noise', lo=0, hi=2**31 - 1,
                   read_only=True),
+        ParamSpec('initial_body_displacement', 'float', 0.0, INITIAL_BODY_DOC, unit='m',
+                  lo=-INITIAL_BODY_MAX, hi=INITIAL_BODY_MAX, read_only=True),
         ParamSpec('state_decimation', 'int', 1, 'publish plant/state every N exchange steps',
                   lo=1, hi=1000, read_only=True),
         ParamSpec('ws_publish_rate', 'float', 0.0, 'rate of the measured working spaces '
@@ -73,6 +87,27 @@ def build_model_params(values: dict[str, Any]):
     explicit = {k: v for k, v in values.items()
                 if k.startswith(model + '.') and v != specs[k].default}
     return params_from_flat(model, explicit, preset=values['preset'] or None)
+
+
+def initial_state(values: dict[str, Any], n_x: int) -> np.ndarray | None:
+    """The plant's state ``[q; q_dot]`` (``n_x`` values) at start from
+    ``initial_body_displacement`` (q[0], the sprung-mass bounce in every model, see
+    :mod:`fd_plant.core.models`), or None for the static equilibrium at rest (the plant's
+    own start, left untouched)."""
+    d = float(values['initial_body_displacement'])
+    if d == 0.0:
+        return None
+    x0 = np.zeros(n_x)
+    x0[0] = d
+    return x0
+
+
+def apply_initial_state(plant, values: dict[str, Any]) -> None:
+    """Reset a freshly built plant to :func:`initial_state` (nothing at equilibrium), as the
+    node and the batch engine both do, so that they start from the same bits."""
+    x0 = initial_state(values, plant.n_x)
+    if x0 is not None:
+        plant.reset(x0, time=plant.time)
 
 
 def ws_decimation(values: dict[str, Any]) -> int:

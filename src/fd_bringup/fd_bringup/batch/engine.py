@@ -119,6 +119,7 @@ from fd_drive.params import command_current, effective_drive_params
 from fd_plant.core import WorkingSpaceSensor, make_plant
 from fd_plant.core import kernel as pkernel
 from fd_plant.params import (
+    apply_initial_state,
     apply_sensor_faults,
     build_model_params,
     build_sensor_params,
@@ -326,6 +327,7 @@ class _Run:
         vals_plant = self.vals_plant
         self.road = road_model(self.vals_road)
         plant = self.plant = make_plant(vals_plant['model'], plant_model_params(vals_plant))
+        apply_initial_state(plant, vals_plant)    # as PlantNode: initial_body_displacement
         self.sensor = WorkingSpaceSensor(sensor_params(vals_plant), seed=vals_plant['seed'])
         _apply_sensor_faults(self.sensor, vals_plant)
         lm = plant.model

@@ -138,14 +138,18 @@ CH4_CONTROLLER: dict[str, Any] = {'signal_chain': 'thesis'}
 
 
 def _smc_ov(model: str, law: str | None, road: Mapping[str, Any], chapter4: bool = True,
-            **ctrl: Any) -> tuple[str | None, dict[str, Any]]:
+            *, body_x0: float = 0.0, **ctrl: Any) -> tuple[str | None, dict[str, Any]]:
     """Variant and overrides of one chapter-4 run; ``chapter4`` applies CH4_DRIVE and
-    CH4_CONTROLLER to a controlled run (False: the project defaults)."""
+    CH4_CONTROLLER to a controlled run (False: the project defaults); ``body_x0`` [m] starts
+    the sprung mass that far from its equilibrium, the wheel at its own, at rest (plant
+    ``initial_body_displacement``: the 2-DOF free response of §4.5)."""
     ov: dict[str, Any] = {'road': dict(road)}
     if model == 'one_dof':
         ov['plant'] = {'model': 'one_dof',
                        'preset': 'study_4_4' if law is None else 'study_4_4_controlled',
                        'one_dof': {'corner': RR}}
+    if body_x0:
+        ov.setdefault('plant', {})['initial_body_displacement'] = float(body_x0)
     if law is None:
         return 'passive', ov
     ov['controller'] = {'law': law, 'corners': [0.0, 0.0, 0.0, 1.0], 'ks': 12000.0,
@@ -155,7 +159,15 @@ def _smc_ov(model: str, law: str | None, road: Mapping[str, Any], chapter4: bool
     return None, ov
 
 
-X0_SMC = 0.2   # §4.4 free response from x(0) = 0.2 m
+X0_SMC = 0.2   # §4.4 and §4.5 free responses from x(0) = 0.2 m
+
+#: The 2-DOF free response's road: level at 0 all along. §4.5 displaces only the sprung
+#: mass ("a non-zero initial condition for the displacement of the sprung mass"): the body
+#: starts X0_SMC above its equilibrium, the wheel at its equilibrium, both at rest (plant
+#: ``initial_body_displacement``; x(0) = x1 - x2 = X0_SMC). A road step would displace the
+#: wheel by X0_SMC as well, and its hop would dominate the start. For the 1-DOF system
+#: (§4.4) a base held at -X0_SMC (:func:`_step_csv`) is the same as the initial displacement.
+FREE_ROAD_2DOF: dict[str, Any] = {'mode': 'zero'}
 
 # ---------------------------------------------------------------------- phase plane
 #: Width of the sliding band of the phase-plane check, as a fraction of |sigma| at the free
@@ -185,7 +197,7 @@ PHASE_FIGURES: dict[str, tuple[str, list[tuple[str, str]]]] = {
         '1-DOF forced response, 3 cm / 1 Hz (figs 4.18-4.20)',
         [('forced_1dof_passive', '--'), ('forced_1dof_smc', '-')]),
     'fig4_21-22_phase_plane_free_2dof': (
-        '2-DOF free response, road step 0.2 m (figs 4.21, 4.22)',
+        '2-DOF free response, body x1(0) = 0.2 m, wheel at equilibrium (figs 4.21, 4.22)',
         [('free_2dof_passive', '--'), ('free_2dof_smc', '-'),
          ('free_2dof_smc_default_drive', ':')]),
 }
@@ -465,8 +477,8 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
         'free_1dof_smc': ('one_dof', 'relay_smc', free_road, free_dur, 0.0, True),
         'forced_1dof_passive': ('one_dof', None, sine3, forced_dur, forced_t0, True),
         'forced_1dof_smc': ('one_dof', 'relay_smc', sine3, forced_dur, forced_t0, True),
-        'free_2dof_passive': ('quarter_car', None, free_road, free_dur, 0.0, True),
-        'free_2dof_smc': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0, True),
+        'free_2dof_passive': ('quarter_car', None, FREE_ROAD_2DOF, free_dur, 0.0, True),
+        'free_2dof_smc': ('quarter_car', 'relay_smc', FREE_ROAD_2DOF, free_dur, 0.0, True),
         'ft_2dof_passive': ('quarter_car', None, sine1, ft_dur, forced_t0, True),
         'ft_2dof_force_tracking': ('quarter_car', 'force_tracking_smc', sine1, ft_dur,
                                    forced_t0, True),
@@ -481,8 +493,8 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
                                         False),
         'forced_1dof_smc_default_drive': ('one_dof', 'relay_smc', sine3, forced_dur,
                                           forced_t0, False),
-        'free_2dof_smc_default_drive': ('quarter_car', 'relay_smc', free_road, free_dur, 0.0,
-                                        False),
+        'free_2dof_smc_default_drive': ('quarter_car', 'relay_smc', FREE_ROAD_2DOF, free_dur,
+                                        0.0, False),
         'ft_2dof_force_tracking_default_drive': ('quarter_car', 'force_tracking_smc', sine1,
                                                  ft_dur, forced_t0, False),
         'ft_2dof_lyapunov_default_drive': ('quarter_car', 'lyapunov_force_tracking', sine1,
@@ -499,8 +511,11 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
     phase_cases = {c for _, cs in PHASE_FIGURES.values() for c, _ in cs}
     jobs = []
     for name, (model, law, road, dur, t0, ch4) in cases.items():
-        variant, ov = _smc_ov(model, law, road, ch4)
-        args: dict[str, Any] = {'t_start': t0, 'x0': X0_SMC if road is free_road else 0.0}
+        free = name.startswith('free_')
+        # 2-DOF free responses: the body displaced from rest over a level road (§4.5)
+        body_x0 = X0_SMC if free and model == 'quarter_car' else 0.0
+        variant, ov = _smc_ov(model, law, road, ch4, body_x0=body_x0)
+        args: dict[str, Any] = {'t_start': t0, 'x0': X0_SMC if free else 0.0}
         reduce: Any = red_smc
         if name in phase_cases:
             reduce = red_phase
@@ -524,7 +539,8 @@ def study_sliding_mode(ctx: Ctx) -> dict[str, Any]:
     axes[0].bar(range(len(ks)), [out[k]['crossings'] for k in ks])
     axes[0].set_xticks(range(len(ks)), ks, rotation=20, fontsize='small')
     axes[0].set_ylabel('sign changes of x')
-    axes[0].set_title('Free response from x(0) = 0.2 m (figs 4.13-4.17, 4.21-4.28)')
+    axes[0].set_title('Free response from x(0) = 0.2 m (figs 4.13-4.17; 2-DOF: body '
+                      'displaced, wheel at equilibrium, figs 4.21-4.28)', fontsize='small')
     fig.savefig(os.path.join(ctx.out, 'fig4_13-28_free_response.png'), dpi=110)
     # phase planes: traces in one CSV, the regime's numbers in the JSON (without the traces)
     cols = ('t', 'x', 'v', 'sigma', 'body', 'body_v', 'demand')

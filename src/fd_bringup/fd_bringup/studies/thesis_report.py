@@ -1179,20 +1179,25 @@ def catalogue() -> list[Finding]:
           'high-frequency pole of the wheel-hop resonance ... making a loop in the phase plane. '
           'The second part ... starts to decay logarithmically"',
           (sm + 'fig4_21-22_phase_plane_free_2dof.png', sm + 'fig4_phase_plane.csv'),
-          c421_phase, '2-DOF initial condition read as a road step (both masses 0.2 m above '
-          'the road)'),
+          c421_phase, 'the wheel-hop window of the count (sliding_mode.WHEEL_HOP_WINDOW, '
+          '0.15 s: team choice); the initial condition is the thesis\'s (§4.5: body 0.2 m '
+          'from its equilibrium, wheel at equilibrium, at rest; plant '
+          'initial_body_displacement)'),
         F(('Figure 4.22',), '§4.5', '"the loop in the trajectory present in the passive case '
           'between A and B is now degenerated into an angular point"',
           (sm + 'fig4_21-22_phase_plane_free_2dof.png',), c422_loop,
-          '2-DOF initial condition read as a road step (the thesis, §4.5: "a non-zero initial '
-          'condition for the displacement of the sprung mass"; the plant has no initial-state '
-          'input): the wheel starts 0.2 m from its equilibrium too, so the wheel hop dominates '
-          'the start with and without the pad'),
+          'the 40 ms frictional memory (eq 4.3, reading (a)) and the pressure rise of the '
+          'drive: from the §4.5 start (body 0.2 m from its equilibrium, wheel at equilibrium, '
+          'plant initial_body_displacement) the friction force stays about 0 for the first '
+          '40 ms although the demand is on at once, longer than the first half-period of the '
+          '14 Hz wheel hop, so the loop is there with the pad as without it; and the relay\'s '
+          'c1 (not in the thesis), with which the wheel-hop velocity switches the demand off '
+          'after about 10 ms'),
         F(('Figure 4.22',), '§4.5', '"the sliding phase is less stable than the corresponding '
           'one in the 1 DOF system ... between C and D the state abandons the sliding surface '
           'twice, making small jumps"',
           (sm + 'fig4_21-22_phase_plane_free_2dof.png', sm + 'fig4_phase_plane.csv'),
-          c422_jumps, 'sliding band (team choice), 2-DOF initial condition as a road step'),
+          c422_jumps, 'sliding band (team choice)'),
         F(('Figure 4.18',), '§4.4', '"the presence of a negative offset of 0.01 m ... due to '
           'the mean value different from null of the control force ... The acceleration ... '
           'does not present any offset"', (sm + 'sliding_mode.csv',), c418,
@@ -1210,14 +1215,15 @@ def catalogue() -> list[Finding]:
            'Figure 4.28'), '§4.5',
           '"Body acceleration is tending to zero with an overdamped trend, while wheel '
           'acceleration is underdamped"', (sm + 'sliding_mode.csv',), c423,
-          '2-DOF initial condition read as a road step: the thesis displaces the sprung mass '
-          'only (§4.5), the project starts both masses 0.2 m above the road because the plant '
-          'has no initial-state input, so the wheel hop dominates the body acceleration at the '
-          'start; and sliding is not attained in the 2-DOF case (the state leaves the band '
-          'hundreds of times)'),
+          'sliding is not attained in the 2-DOF case (the state leaves the band hundreds of '
+          'times: the 100 Hz relay, its c1, not in the thesis, and the 40 ms frictional memory '
+          'of eq 4.3, reading (a)), and only a state held on the line decays without '
+          'oscillating; the initial condition is the thesis\'s (§4.5: body 0.2 m from its '
+          'equilibrium, wheel at equilibrium; plant initial_body_displacement)'),
         F(('Figure 4.22', 'Figure 4.27'), '§4.5', '"the boundary layer is greater compared to '
           'the 1 DOF system, hence the chattering amplitude is greater"',
-          (sm + 'sliding_mode.csv',), c422, '2-DOF initial condition as a road step'),
+          (sm + 'sliding_mode.csv',), c422, 'the relay\'s c1 and the 100 Hz controller (at '
+          'most 100 demand reversals per second)'),
         F(('Figure 4.29',), '§4.6', '"The resulting sliding motion now produces a more '
           'attentive tracking of the spring force from the normal force"',
           (sm + 'sliding_mode.csv',), c429, 'force-tracking reference (controller.ft_reference), '

@@ -69,8 +69,12 @@ def test_full_car_layout(tmp_path):
         assert set(e) == set(FC)
     assert set(res['bump']) == {'passive', 'semi_active'}
     for e in res['bump'].values():
-        assert set(e) == {'rr_max_acc', 'rr_min_acc', 'rl_max_acc', 'rl_min_acc'}
+        # the Table 7.2 keys, plus the half-oscillation counts of §7.7 ("the number of
+        # oscillations is the same")
+        assert set(e) == {'rr_max_acc', 'rr_min_acc', 'rl_max_acc', 'rl_min_acc', 'rr_osc',
+                          'rl_osc'}
         assert e['rr_max_acc'] > 0 > e['rr_min_acc']
+        assert isinstance(e['rr_osc'], int) and e['rr_osc'] >= 1
     assert _finite(res)
     assert (tmp_path / 'thesis-full-car' / 'fig7_5-8_roll.png').exists()
 

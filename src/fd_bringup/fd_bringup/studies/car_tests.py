@@ -18,7 +18,7 @@ from scipy.signal import butter, sosfilt, sosfiltfilt
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.common import RR, Ctx, curves_png, fmt, run_batch, table, write_csv
-from fd_bringup.studies.four_poster import CAR, car_sine_job, grid, series
+from fd_bringup.studies.four_poster import CAR, car_sine_job, grid, red_car, series
 
 #: Rig actuator bandwidth used to filter the generated rig inputs (§3.6.3: 0-25 Hz) [Hz].
 RIG_BANDWIDTH = 25.0
@@ -28,6 +28,17 @@ WHITE_NOISE_RMS = 0.003
 #: periods ... to emulate different speeds"; the values are lost, team choice).
 OFFSET_BUMP_HEIGHT = 0.02
 OFFSET_BUMP_PERIODS = (0.1, 0.2, 0.4)
+#: The accelerometer conditioning of the car tests [Hz]: §3.6.3 "a second order Butterworth
+#: filter with a break frequency of 40 Hz was chosen" (analogue, so causal), and §6.3 "The
+#: instrumentation is the same employed in the tests on the passively-damped car". The
+#: chapter-6 accelerations (ratios, harmonic content, jerk, random RMS and bump peaks) are
+#: taken through it, as the thesis measured them; the raw simulated accelerations carry the
+#: 170-250 Hz alternation of the friction force, which the instrument did not pass.
+INSTRUMENT_CUTOFF_HZ = 40.0
+#: The friction coefficient of the §6.4 validation runs: "a trade-off value of 0.15 has been
+#: chosen" from the mu sweep of fig 6.42, before the tauL, volume and back-pressure
+#: sensitivities of figs 6.43-6.45 (the controller stays referred to the rated 0.4).
+VALIDATION_MU = 0.15
 
 
 # ============================================================================ helpers
@@ -68,6 +79,43 @@ def count_oscillations(x: np.ndarray, dt: float, frac: float = OSC_FRACTION,
     if len(x) > 12 and 0.0 < cutoff < 0.5 / dt:
         x = sosfiltfilt(butter(2, cutoff, fs=1.0 / dt, output='sos'), x)
     return half_cycles(x, frac)
+
+
+def instrument_filter(x: np.ndarray, dt: float, cutoff: float = INSTRUMENT_CUTOFF_HZ
+                      ) -> np.ndarray:
+    """``x`` (sampled every ``dt`` [s], from the start of the run) through the car tests'
+    accelerometer conditioning: a 2nd-order Butterworth low-pass at ``cutoff`` [Hz], causal
+    (an analogue filter), along the first axis."""
+    x = np.asarray(x, float)
+    if len(x) < 3 or not 0.0 < cutoff < 0.5 / dt:
+        return x
+    return sosfilt(butter(2, cutoff, fs=1.0 / dt, output='sos'), x, axis=0)
+
+
+def measured(run: Mapping[str, Any], cutoff: float = INSTRUMENT_CUTOFF_HZ) -> dict[str, Any]:
+    """A copy of ``run`` whose body corner accelerations and wheel velocities (the wheel
+    accelerometers' signal after differentiation, a linear operation the filter commutes
+    with) passed :func:`instrument_filter`."""
+    t = np.asarray(run['t'], float)
+    dt = float(np.median(np.diff(t)))
+    out = dict(run)
+    for k in ('corner_acc', 'unsprung_vel'):
+        out[k] = instrument_filter(np.asarray(run[k], float), dt, cutoff)
+    return out
+
+
+def red_car_measured(run: Mapping[str, Any], freq: float, t_start: float) -> dict[str, Any]:
+    """:func:`fd_bringup.studies.four_poster.red_car` of the accelerations as the car tests
+    measured them (:func:`measured`, 40 Hz conditioning, §3.6.3); same keys."""
+    return red_car(measured(run), freq, t_start)
+
+
+def car_test_job(f: float, amp: float, variant: str | None, settle: float, periods: int,
+                 win: float, extra: Mapping[str, Mapping[str, Any]] | None = None) -> Job:
+    """A chapter-6 single-wheel sine run at RR, reduced by :func:`red_car_measured`."""
+    job = car_sine_job(f, 'single', amp, variant, settle, periods, win, extra=extra)
+    job.reduce = red_car_measured
+    return job
 
 
 def _first_order(z: np.ndarray, dt: float, fc: float) -> np.ndarray:
@@ -111,9 +159,10 @@ def offset_bump_csv(path: str, period: float, height: float = OFFSET_BUMP_HEIGHT
 # ============================================================================ reductions
 def red_car_transient(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, Any]:
     """Random / bump responses at RR: rms, peaks and half-oscillation count of the body
-    corner acceleration, rms working space; the road input's rms."""
+    corner acceleration as measured (:func:`measured`, the 40 Hz conditioning of §3.6.3),
+    rms working space; the road input's rms."""
     m = from_time(run['t'], t_start)
-    body = np.asarray(run['corner_acc'])[m, RR]
+    body = np.asarray(measured(run)['corner_acc'])[m, RR]
     return {'rms_acc': rms(body), 'max_acc': float(body.max()), 'min_acc': float(body.min()),
             'oscillations': count_oscillations(body, float(np.median(np.diff(
                 np.asarray(run['t'])[m])))),
@@ -139,16 +188,36 @@ CAR_CASES: dict[str, tuple[str | None, dict[str, dict[str, Any]], float]] = {
     'lubricated': ('lubricated', {}, 0.007),
 }
 #: Sensitivities of §6.4 (figs 6.42-6.45) and of the drive fit (figs 6.13-6.14), coarse grid.
+#: Figs 6.43-6.45 vary one parameter of the validation model, whose friction coefficient §6.4
+#: set to VALIDATION_MU after fig 6.42; their baseline is ``validation mu=0.15``. The drive-fit
+#: cases (underlap, kls) stay around ``X`` (``nominal``, mu 0.4).
+_VAL = {'mu': VALIDATION_MU}
 SENS_CASES: dict[str, dict[str, dict[str, Any]]] = {
     'mu=0.1': {'drive': {'mu': 0.1}}, 'mu=0.2': {'drive': {'mu': 0.2}},
     'mu=0.3': {'drive': {'mu': 0.3}},
-    'tauL-50%': {'drive': {'tau_l': 0.02}}, 'tauL+50%': {'drive': {'tau_l': 0.06}},
-    'volume x10': {'drive': {'actuator_volume': 1e-3}},
-    'back-pressure +2 bar': {'drive': {'tank_pressure': 2e5}},
+    'validation mu=0.15': {'drive': dict(_VAL)},
+    'tauL-50%': {'drive': {**_VAL, 'tau_l': 0.02}},
+    'tauL+50%': {'drive': {**_VAL, 'tau_l': 0.06}},
+    'volume x10': {'drive': {**_VAL, 'actuator_volume': 1e-3}},
+    'back-pressure +2 bar': {'drive': {**_VAL, 'tank_pressure': 2e5}},
     'underlap x0.5': {'drive': {'underlap': 5e-5}}, 'underlap x2': {'drive': {'underlap': 2e-4}},
     'kls=0.5': {'drive': {'leakage_coefficient': 0.5}},
     'kls=2.5': {'drive': {'leakage_coefficient': 2.5}},
 }
+
+
+#: Cases of CAR_CASES repeated on the coarse grid without the drive's back-pressure floor
+#: (``drive.leakage`` false), the diagnosis of figs 6.24 and 6.26 (``no_floor`` in the JSON):
+#: the real car had the floor (§6.2: "A 2-bar back pressure is present"), so this is the
+#: alternative reading, not the set-up.
+NO_FLOOR_CASES = ('X_3mm', 'X_5mm', 'X', 'XV', 'XVV')
+
+
+def _no_floor(label: str) -> tuple[str | None, dict[str, dict[str, Any]], float]:
+    v, ov, a = CAR_CASES[label]
+    out = {k: dict(x) for k, x in ov.items()}
+    out['drive'] = {**out.get('drive', {}), 'leakage': False}
+    return v, out, a
 
 
 def _csv_job(path: str, variant: str | None, duration: float, t_start: float) -> Job:
@@ -176,9 +245,12 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
     tim = (settle, periods, win)
     jobs: list[Job] = []
     for v, ov, a in CAR_CASES.values():
-        jobs += [car_sine_job(f, 'single', a, v, *tim, extra=ov) for f in freqs]
+        jobs += [car_test_job(f, a, v, *tim, extra=ov) for f in freqs]
     for ov in sens.values():
-        jobs += [car_sine_job(f, 'single', 0.007, None, *tim, extra=ov) for f in coarse]
+        jobs += [car_test_job(f, 0.007, None, *tim, extra=ov) for f in coarse]
+    for label in NO_FLOOR_CASES:
+        v, ov, a = _no_floor(label)
+        jobs += [car_test_job(f, a, v, *tim, extra=ov) for f in coarse]
     noise = white_noise_csv(os.path.join(ctx.out, 'white_noise_25hz.csv'), noise_dur + 0.5)
     for v in ('passive', None):
         jobs.append(_csv_job(noise, v, noise_dur, noise_t0))
@@ -189,7 +261,7 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
             jobs.append(_csv_job(path, v, bump_dur, 0.0))
     res = run_batch(ctx, jobs, 'car tests')
     out: dict[str, Any] = {'freq_hz': freqs, 'sensitivity_freq_hz': coarse, 'cases': {},
-                           'sensitivity': {}}
+                           'sensitivity': {}, 'no_floor': {}}
     i = 0
     keys = ('body_wheel', 'body_road', 'wheel_road', 'ws_road', 'body_acc_rms', 'wheel_acc_rms')
     rows = []
@@ -206,7 +278,8 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
         c.update({k: series(rs, None, k) for k in ('thd_body', 'thd_ws', 'jerk_peak',
                                                    'acc_peak')})
         out[group][label] = c
-        rows.extend([label, f] + [c[k][j] for k in c] for j, f in enumerate(fs))
+        name = f'{label} no floor' if group == 'no_floor' else label
+        rows.extend([name, f] + [c[k][j] for k in c] for j, f in enumerate(fs))
         return c
 
     for label in CAR_CASES:
@@ -214,6 +287,8 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
     ck = list(c)
     for label in sens:
         case('sensitivity', label, coarse)
+    for label in NO_FLOOR_CASES:
+        case('no_floor', label, coarse)
     write_csv(os.path.join(ctx.out, 'car_tests.csv'), ['case', 'freq_hz'] + ck, rows)
     nz = take(2)
     out['white_noise'] = {'passive': nz[0], 'X': nz[1], 'rms_input_m': WHITE_NOISE_RMS,
@@ -242,9 +317,11 @@ def study_car_tests(ctx: Ctx) -> dict[str, Any]:
             freqs, {k: cs[k] for k in labels}))
     for name, labels, title in (
             ('fig6_42_mu', ['nominal', 'mu=0.1', 'mu=0.2', 'mu=0.3'], 'mu 0.1-0.3 (fig 6.42)'),
-            ('fig6_43_tauL', ['nominal', 'tauL-50%', 'tauL+50%'], 'tauL +-50 % (fig 6.43)'),
-            ('fig6_44-45_volume_backpressure', ['nominal', 'volume x10', 'back-pressure +2 bar'],
-             'volume x10, back-pressure (figs 6.44, 6.45)'),
+            ('fig6_43_tauL', ['validation mu=0.15', 'tauL-50%', 'tauL+50%'],
+             'tauL +-50 %, mu 0.15 (fig 6.43)'),
+            ('fig6_44-45_volume_backpressure', ['validation mu=0.15', 'volume x10',
+                                                'back-pressure +2 bar'],
+             'volume x10, back-pressure, mu 0.15 (figs 6.44, 6.45)'),
             ('fig6_13-14_underlap_leakage', ['nominal', 'underlap x0.5', 'underlap x2',
                                              'kls=0.5', 'kls=2.5'],
              'underlap and leakage coefficient (figs 6.13, 6.14)')):

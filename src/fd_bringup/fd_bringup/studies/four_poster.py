@@ -143,17 +143,35 @@ def series(res: Sequence[Mapping[str, Any]], corner: str | None, key: str) -> li
 FP_AMPS = (0.003, 0.005, 0.007)          # §3.6.4 linearity check, fig 3.6
 ROLL_AMPS = (0.00274, 0.00411, 0.00548)  # fig 3.11 (2.74, 4.11, 5.48 mm)
 C_VALUES = (350.0, 375.0, 400.0, 425.0)  # §3.7.2 sensitivity
+#: Settling time of the bounce, pitch and roll sweeps (figs 3.9-3.12) [s]: the passive car's
+#: bounce and roll modes have zeta 0.059 and 0.078 (time constants 2.3 and 1.4 s), so after
+#: the common 2 s the start transient was still 42 % / 25 % of its size and moved the roll
+#: peak ratio by 10 %; after 6 s it is 7 % / 1.5 %.
+MODES_SETTLE_S = 6.0
+
+
+def modes_grid() -> list[float]:
+    """Frequencies of the bounce, pitch and roll sweeps (figs 3.9-3.12) [Hz]: §3.6.4 limits
+    them to 6 Hz; 0.1 Hz steps over 1-3 Hz resolve the model's body resonances (bounce 1.17
+    Hz at zeta 0.059, a peak ~0.15 Hz wide, which the 0.5 Hz grid put on its first point;
+    roll 1.44, pitch 2.38 Hz), 0.5 Hz above, where the model has no mode before the 13 Hz
+    wheel hop."""
+    return grid(1.0, 3.0, 0.1) + grid(3.5, 6.0, 0.5)
 
 
 def study_four_poster(ctx: Ctx) -> dict[str, Any]:
     """Chapter 3: passive four-poster tests of the 7-DOF car (figs 3.4-3.16)."""
     if ctx.quick:
         single, lin, six = [3.0, 15.0], [3.0], [3.0]
+        modes = six
         settle, periods, win = 0.5, 2, 0.4
+        tim_modes = (settle, periods, win)
     else:
         single, six = grid(1.0, 22.0, 1.0), grid(1.0, 6.0, 0.5)
+        modes = modes_grid()
         lin = [1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 18.0]
         settle, periods, win = 2.0, 3, 1.5
+        tim_modes = (MODES_SETTLE_S, periods, win)
     tim = (settle, periods, win)
     groups: list[tuple[str, list[float], list[Job]]] = []
     groups.append(('single_3mm', single, [car_sine_job(f, 'single', 0.003, 'passive', *tim)
@@ -161,11 +179,15 @@ def study_four_poster(ctx: Ctx) -> dict[str, Any]:
     for a in FP_AMPS[1:]:
         groups.append((f'single_{a * 1e3:g}mm', lin,
                        [car_sine_job(f, 'single', a, 'passive', *tim) for f in lin]))
+    # §3.6.4: bounce "applied to all four wheels" (in phase), pitch front/rear in antiphase
+    # (fig 3.10: "pitch input to all wheels; amplitude: 3 mm"), roll left/right in antiphase
+    # (fd_road PATTERN_SIGNS); 1-6 Hz ("the frequency range was limited to 6 Hz")
     for pat in ('bounce', 'pitch'):
-        groups.append((pat, six, [car_sine_job(f, pat, 0.003, 'passive', *tim) for f in six]))
+        groups.append((pat, modes, [car_sine_job(f, pat, 0.003, 'passive', *tim_modes)
+                                    for f in modes]))
     for a in ROLL_AMPS:
-        groups.append((f'roll_{a * 1e3:g}mm', six,
-                       [car_sine_job(f, 'roll', a, 'passive', *tim) for f in six]))
+        groups.append((f'roll_{a * 1e3:g}mm', modes,
+                       [car_sine_job(f, 'roll', a, 'passive', *tim_modes) for f in modes]))
     for c in C_VALUES:
         cc = [400.0, 400.0, 400.0, c]
         groups.append((f'c_{c:g}', six, [car_sine_job(
@@ -210,11 +232,11 @@ def study_four_poster(ctx: Ctx) -> dict[str, Any]:
         os.path.join(ctx.out, 'fig3_9-10_bounce_pitch.png'),
         'Bounce and pitch, 3 mm, all wheels (figs 3.9, 3.10)',
         [('rr_body_wheel', 'RR body/wheel acc [-]'), ('rl_body_wheel', 'RL body/wheel acc [-]')],
-        six, {'bounce': out['bounce'], 'pitch': out['pitch']}))
+        modes, {'bounce': out['bounce'], 'pitch': out['pitch']}))
     files.append(curves_png(
         os.path.join(ctx.out, 'fig3_11-12_roll.png'), 'Roll, three amplitudes (figs 3.11, 3.12)',
         [('rr_body_wheel', 'RR body/wheel acc [-]'), ('rr_ws_road', 'RR working space/input [-]'),
-         ('roll', 'roll [rad]')], six,
+         ('roll', 'roll [rad]')], modes,
         {f'{a * 1e3:g} mm': out[f'roll_{a * 1e3:g}mm'] for a in ROLL_AMPS}))
     files.append(curves_png(
         os.path.join(ctx.out, 'fig3_16_c_sensitivity.png'),

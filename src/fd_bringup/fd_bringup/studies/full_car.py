@@ -15,6 +15,7 @@ import numpy as np
 
 from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.batch.sweep import Job
+from fd_bringup.studies.car_tests import count_oscillations
 from fd_bringup.studies.common import (
     RL,
     RR,
@@ -27,6 +28,9 @@ from fd_bringup.studies.common import (
     table,
     write_csv,
 )
+
+#: Settling time before the RMS window of the full-car sine sweeps [s] (see study_full_car).
+SINE_SETTLE_S = 10.0
 
 
 # ============================================================================ reductions
@@ -46,10 +50,14 @@ def red_full_random(run: Mapping[str, Any], t_start: float = 0.0) -> dict[str, A
 
 
 def red_full_bump(run: Mapping[str, Any]) -> dict[str, float]:
-    """Table 7.2 entry: rear-right and rear-left corner acceleration peaks."""
+    """Table 7.2 entry: rear-right and rear-left corner acceleration peaks, and the number of
+    half-oscillations of each trace (§7.7: "the number of oscillations is the same";
+    :func:`~fd_bringup.studies.car_tests.count_oscillations`)."""
     a = np.asarray(run['corner_acc'])
+    dt = float(np.median(np.diff(np.asarray(run['t']))))
     return {'rr_max_acc': float(a[:, RR].max()), 'rr_min_acc': float(a[:, RR].min()),
-            'rl_max_acc': float(a[:, RL].max()), 'rl_min_acc': float(a[:, RL].min())}
+            'rl_max_acc': float(a[:, RL].max()), 'rl_min_acc': float(a[:, RL].min()),
+            'rr_osc': count_oscillations(a[:, RR], dt), 'rl_osc': count_oscillations(a[:, RL], dt)}
 
 
 def red_full_sine(run: Mapping[str, Any], t_start: float) -> dict[str, float]:
@@ -74,7 +82,11 @@ def study_full_car(ctx: Ctx) -> dict[str, Any]:
     else:
         rnd_dur, rnd_t0, bump_dur = 8.0, 4.0, 3.0
         freqs = [1.0 + 0.5 * i for i in range(9)]
-        settle, periods, win = 3.0, 4, 3.0
+        # 10 s before the RMS window: the passive car's bounce mode (zeta ~0.06 at 1.17 Hz,
+        # time constant ~2.3 s) decays to ~1 %, so the figs 7.1-7.8 ratios compare steady
+        # states (after 3 s the start transient was still ~27 % and tripled the passive
+        # 5 Hz CG displacement, where the road-following input hardly excites bounce)
+        settle, periods, win = SINE_SETTLE_S, 4, 3.0
     ctrl = (('passive', 'passive'), ('semi_active', None))
     jobs: list[Job] = []
     for _, v in ctrl:
@@ -82,6 +94,10 @@ def study_full_car(ctx: Ctx) -> dict[str, Any]:
                         reduce_args={'t_start': rnd_t0}))
     for _, v in ctrl:
         jobs.append(Job('full_car_bump_rr_20', v, duration=bump_dur, reduce=red_full_bump))
+    # §7.4: "an input resembling that applied to the tyres when the vehicle is driven on a
+    # straight road" (eq 7.9-7.10: left = right, the rear delayed by T = (a+b)/V; no speed is
+    # given for the sine, 50 km/h as the random test), then "a 2-cm sinusoidal pure roll input"
+    # (left/right in antiphase); four dampers, a = diag(k1|x1|, k1|x2|, k2|x3|, k2|x4|)
     sweeps = (('road_following', 'full_car_road_sine_2cm'), ('roll', 'full_car_roll_sine_2cm'))
     for _, scn in sweeps:
         for _, v in ctrl:

@@ -29,6 +29,44 @@ from fd_bringup.studies.common import RR, Ctx, fmt, run_batch, sine_timing, stat
 #: the drive's pressure floor and ceiling, which weigh less at larger amplitudes.
 SWEEP_AMPLITUDE = 0.02
 
+#: The drive and signal chain of the thesis's chapter-5 simulations, applied to every
+#: controlled run of thesis-quarter-car, thesis-transmissibility and the quarter-car traces
+#: of thesis-time-histories (the passive runs have no pad). Chapter 5 simulates the chapter-4
+#: model ("plotted with Simulink", §5.3; "the simulation circuit uses a 3-way 3-position
+#: valve", §5.4), so it takes chapter 4's drive (sliding_mode.CH4_DRIVE), not its relay
+#: chain:
+#:
+#: * no back-pressure floor (``drive.leakage`` false): §5.3 describes the off state of figs
+#:   5.7-5.9 as Fn set to zero and singles out fig 5.10 because its "control force is never
+#:   set to zero"; the ~2 bar back-pressure enters the thesis only with the measured
+#:   pressure gain of the car's valve (§6.2, fig 6.5). With the leakage law the ~145 N floor
+#:   stays on and masks the z2 term (2 z2 w1 M1 |x'| is about 110-170 N at 2 cm).
+#: * the demand map stays the project's inverse static map (pressure proportional to the
+#:   demand): the switched state feedback laws use "the linear range of the pressure gain
+#:   characteristic of the valve" (§2.5.5; §5.1 "the valve mainly works in the linear zone
+#:   of its characteristic"). The thesis chain's linear map across the whole rated drive
+#:   (``controller.signal_chain`` thesis, used for the chapter-4 relays, which "switch
+#:   between +-Vmax") puts the small z-term demands in the flat zone of eq 4.30 near z = -u,
+#:   where they give almost no pressure; its results are the alternative reading of the
+#:   rows (STUDIES.md, thesis-transmissibility).
+CH5_DRIVE: dict[str, Any] = {'leakage': False}
+CH5_CONTROLLER: dict[str, Any] = {}
+
+
+def ch5_overrides(variant: str | None, ov: Mapping[str, Any] | None = None
+                  ) -> dict[str, Any]:
+    """``ov`` (``{section: {param: value}}``) with the chapter-5 set-up (CH5_DRIVE,
+    CH5_CONTROLLER) added under a controlled ``variant`` (not ``'passive'``); ``ov``'s own
+    values win."""
+    out: dict[str, Any] = {k: dict(v) for k, v in (ov or {}).items()}
+    if variant != 'passive':
+        out['drive'] = {**CH5_DRIVE, **out.get('drive', {})}
+        ctrl = {**CH5_CONTROLLER, **out.get('controller', {})}
+        if ctrl:
+            out['controller'] = ctrl
+    return out
+
+
 QC_CONTROLLERS = (('passive', 'passive'), ('b=2.5,z1=0,z2=0', None),
                   ('b=2.5,z1=0.2,z2=0', 'z1'), ('b=2.5,z1=0,z2=0.2', 'z2'),
                   ('b=2.5,z1=0.2,z2=0.2', 'z1z2'))
@@ -76,8 +114,8 @@ def study_quarter_car(ctx: Ctx) -> dict[str, Any]:
     jobs, keys = [], []
     for road, (scn, dur, t0) in roads.items():
         for label, variant in QC_CONTROLLERS:
-            jobs.append(Job(scn, variant, duration=dur, reduce=red_quarter,
-                            reduce_args={'t_start': t0}))
+            jobs.append(Job(scn, variant, ch5_overrides(variant), duration=dur,
+                            reduce=red_quarter, reduce_args={'t_start': t0}))
             keys.append((road, label))
     res = run_batch(ctx, jobs, 'quarter car')
     out: dict[str, Any] = {road: {} for road in roads}
@@ -124,7 +162,8 @@ def _qc_sine_job(f: float, amp: float, variant: str | None, mu: float | None, se
                                    'single_corner': 'rr', 'amplitude': amp, 'frequency': f}}
     if mu is not None:
         ov['drive'] = {'mu': mu}
-    return Job(scenario, variant, ov, duration=dur, reduce=red_transmissibility,
+    return Job(scenario, variant, ch5_overrides(variant, ov), duration=dur,
+               reduce=red_transmissibility,
                reduce_args={'freq': f, 't_start': t0, 'kt': kt})
 
 

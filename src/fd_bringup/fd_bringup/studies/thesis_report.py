@@ -184,13 +184,44 @@ def c37_sine(r: R) -> tuple[bool, str]:
                                 f'space {hw:.2%} (< 5 %: "nearly sinusoidal")')
 
 
-def _two_res(key: str, corner: str, lo: float = 1.5, hi: float = 6.0):
+#: Frequency range of the bounce, pitch and roll tests (figs 3.9-3.12) [Hz]: "For subsequent
+#: studies, the frequency range was limited to 6 Hz" (§3.6.4), from the 1 Hz of fig 3.4. (The
+#: check used to start at 1.5 Hz, which cut the model's bounce resonance at 1.1 Hz out.)
+FP_RANGE_HZ = (1.0, 6.0)
+
+
+def _nearest_mode(r: R, f: float) -> tuple[str, float]:
+    """(dominant coordinate, frequency [Hz]) of the model's undamped mode nearest ``f``."""
+    mm = _fp(r)['model_modes']
+    i = int(np.argmin(np.abs(_arr(mm['freq_hz']) - f)))
+    return str(mm['dominant'][i]), float(mm['freq_hz'][i])
+
+
+def _two_res(key: str, corner: str, need: Sequence[str], thesis: str):
+    """Figs 3.9-3.11, "two resonances": at least two local maxima of the ``corner``
+    body/wheel acceleration ratio (eq 3.21; fig 3.10's caption) in :data:`FP_RANGE_HZ`, the
+    model modes ``need`` (dominant coordinates) among the modes nearest to them. The
+    frequencies (``thesis``, measured on the car) are reported, not tested: see the rows."""
     def chk(r: R) -> tuple[bool, str]:
         g = _fp(r)[key]
+        lo, hi = FP_RANGE_HZ
         pk = _peaks_in(g['freq_hz'], g[f'{corner}_body_wheel'], lo, hi)
-        return len(pk) >= 2, (f'local maxima of the {corner.upper()} body/wheel ratio in '
-                              f'{lo:g}-{hi:g} Hz: {pk or "none"} (thesis: two)')
+        modes = [_nearest_mode(r, f) for f in pk]
+        ok = len(pk) >= 2 and all(m in [d for d, _ in modes] for m in need)
+        found = ', '.join(f'{f:g} Hz (nearest mode: {d} {fm:.2f} Hz)'
+                          for f, (d, fm) in zip(pk, modes)) or 'none'
+        return ok, (f'local maxima of the {corner.upper()} body/wheel ratio in {lo:g}-{hi:g} Hz '
+                    f'(§3.6.4): {found}; thesis (measured on the car): two, {thesis}; needed '
+                    f'among them: {", ".join(need)}; {FP_FREQ_NOTE}')
     return chk
+
+
+#: Why the four-poster resonance frequencies differ from the measured ones (figs 3.9-3.11).
+FP_FREQ_NOTE = ('the frequencies are the model\'s body modes (literal a/b, App. D inertias), '
+                'not the measured car\'s: the thesis\'s own 7-DOF simulation puts the first two '
+                'resonances at "about 1.2 Hz and 2.6 Hz" (§7.5) as this model does, and it was '
+                'validated on the single-wheel test only (§3.7.2), so the gap lies between the '
+                'thesis\'s model and the car')
 
 
 def c39_lr(r: R) -> tuple[bool, str]:
@@ -711,17 +742,25 @@ def _cases(r: R) -> R:
     return _ct(r)['cases']
 
 
+#: Two plotted ratios differ visibly when they differ by more than this share [-]: "The
+#: passive system response is marginally better only up to 1.8 Hz" (§6.3.1) names where the
+#: passive curve lies below, not where the two curves coincide (at 5 Hz both tend to the
+#: same asymptote; a 0.1 % difference is no "better").
+VISIBLE = 0.01
+
+
 def c622(r: R) -> tuple[bool, str]:
     c, f = _cases(r), _ct(r)['freq_hz']
     p, x = _arr(c['passive']['body_wheel']), _arr(c['X']['body_wheel'])
     better = x < p
     frac = float(np.mean(better))
-    low = [fi for fi, b in zip(f, better) if not b]
+    low = [fi for fi, b, pv, xv in zip(f, better, p, x) if not b and xv > pv * (1 + VISIBLE)]
     fp, xp = _resonance(f, p)
     fx, xx = _resonance(f, x)
     ok = frac > 0.5 and all(fi <= 2.0 for fi in low) and fx <= fp and xx < xp
-    return ok, (f'controlled better at {frac:.0%} of 1-5 Hz; passive better at {low or "none"} '
-                f'Hz (thesis: only up to 1.8 Hz); resonance peak at {fx:g} Hz (passive {fp:g} '
+    return ok, (f'controlled better at {frac:.0%} of 1-5 Hz; passive better (by more than '
+                f'{VISIBLE:.0%}) at {low or "none"} Hz (thesis: only up to 1.8 Hz); '
+                f'resonance peak at {fx:g} Hz (passive {fp:g} '
                 f'Hz), {xx:.3f} vs {xp:.3f}; at {f[0]:g} Hz {x[0]:.3f} vs {p[0]:.3f}')
 
 
@@ -743,11 +782,23 @@ def c623(r: R) -> tuple[bool, str]:
     return fr > 0.5, f'passive working space smaller at {fr:.0%} of the frequencies'
 
 
+def _no_floor(r: R) -> R:
+    """The car-test cases rerun without the back-pressure floor (car_tests.NO_FLOOR_CASES;
+    empty for older results)."""
+    return _ct(r).get('no_floor') or {}
+
+
 def c624(r: R) -> tuple[bool, str]:
     c = _cases(r)
-    sp = _spread([c['X_3mm']['body_wheel'], c['X_5mm']['body_wheel'], c['X']['body_wheel']])
-    return sp < 0.25, f'largest relative spread of the 3/5/7 mm ratios {sp:.0%} ("fairly similar"'\
-        ': < 25 %)'
+    amps = ('X_3mm', 'X_5mm', 'X')
+    sp = _spread([c[k]['body_wheel'] for k in amps])
+    out = (f'largest relative spread of the 3/5/7 mm ratios {sp:.0%} ("fairly similar": '
+           '< 25 %)')
+    nf = _no_floor(r)
+    if all(k in nf for k in amps):
+        out += (f'; without the back-pressure floor (drive.leakage false, coarse grid) '
+                f'{_spread([nf[k]["body_wheel"] for k in amps]):.0%}')
+    return sp < 0.25, out
 
 
 def _mean(c: R, k: str, q: str = 'body_wheel') -> float:
@@ -762,20 +813,32 @@ def c625(r: R) -> tuple[bool, str]:
 
 def c626(r: R) -> tuple[bool, str]:
     c = _cases(r)
-    m = {k: _mean(c, k) for k in ('X', 'XV', 'XVV')}
-    return m['X'] < m['XV'] < m['XVV'], 'mean body/wheel ratio: ' + ', '.join(
-        f'{k} {v:.3f}' for k, v in m.items())
+    laws = ('X', 'XV', 'XVV')
+    m = {k: _mean(c, k) for k in laws}
+    same = bool(np.array_equal(c['X']['body_wheel'], c['XV']['body_wheel']))
+    out = 'mean body/wheel ratio: ' + ', '.join(f'{k} {v:.3f}' for k, v in m.items())
+    if same:
+        out += ' (XV identical to X at every frequency)'
+    nf = _no_floor(r)
+    if all(k in nf for k in laws):
+        out += ('; without the back-pressure floor (coarse grid): ' + ', '.join(
+            f'{k} {_mean(nf, k):.3f}' for k in laws))
+    return m['X'] < m['XV'] < m['XVV'], out
 
 
 def c627(r: R) -> tuple[bool, str]:
     c = _cases(r)
     m = {k: _mean(c, k, 'wheel_road') for k in ('passive', 'X', 'XV', 'XVV')}
-    worse = all(_frac_better(c['passive']['wheel_road'], c[k]['wheel_road']) == 1.0
+    # "always superior": no controller visibly (VISIBLE) below the passive curve; at 1 Hz
+    # the wheel follows the road (ratio ~1) whatever the suspension, a tie, not a reversal
+    p = _arr(c['passive']['wheel_road'])
+    worse = all(bool(np.all(p <= _arr(c[k]['wheel_road']) * (1 + VISIBLE)))
                 for k in ('X', 'XV', 'XVV'))
     ok = worse and m['XVV'] == max(m[k] for k in ('X', 'XV', 'XVV')) and m['X'] <= m['XVV']
     return ok, ('mean wheel/road acceleration ratio: ' + ', '.join(f'{k} {v:.3f}' for k, v in
                                                                     m.items())
-                + f'; passive below every controller at every frequency: {worse}')
+                + f'; passive below (or within {VISIBLE:.0%} of) every controller at every '
+                  f'frequency: {worse}')
 
 
 def c628(r: R) -> tuple[bool, str]:
@@ -856,38 +919,53 @@ def c642(r: R) -> tuple[bool, str]:
                 f'{mus[-1][3:]} {c[-1].max():.3f}')
 
 
-def _rel(s: R, k: str) -> np.ndarray:
-    return _arr(s[k]['body_wheel']) / _arr(s['nominal']['body_wheel']) - 1.0
+#: Baseline of the §6.4 sensitivities of figs 6.43-6.45: the validation model with the
+#: friction coefficient §6.4 chose after fig 6.42 ("a trade-off value of 0.15 has been
+#: chosen"; car_tests.VALIDATION_MU); older results without it fall back to ``nominal``.
+VALIDATION = 'validation mu=0.15'
+
+
+def _rel(s: R, k: str, base: str = 'nominal') -> np.ndarray:
+    return _arr(s[k]['body_wheel']) / _arr(s[base]['body_wheel']) - 1.0
+
+
+def _vbase(s: R) -> str:
+    return VALIDATION if VALIDATION in s else 'nominal'
 
 
 def c643(r: R) -> tuple[bool, str]:
     f, s = _sens(r)
-    d = np.maximum(np.abs(_rel(s, 'tauL-50%')), np.abs(_rel(s, 'tauL+50%')))
+    v = _vbase(s)
+    d = np.maximum(np.abs(_rel(s, 'tauL-50%', v)), np.abs(_rel(s, 'tauL+50%', v)))
     hi = [i for i, fi in enumerate(f) if fi >= 2.0]
-    return float(d[hi].max()) < 0.10, (f'largest change from 2 Hz up {d[hi].max():.0%} (no '
-                                       f'remarkable effect: < 10 %); at {f[0]:g} Hz {d[0]:.0%}')
+    return float(d[hi].max()) < 0.10, (f'around {v}: largest change from 2 Hz up '
+                                       f'{d[hi].max():.0%} (no remarkable effect: < 10 %); '
+                                       f'at {f[0]:g} Hz {d[0]:.0%}')
 
 
 def c644(r: R) -> tuple[bool, str]:
     f, s = _sens(r)
-    d = _rel(s, 'volume x10')
+    v = _vbase(s)
+    d = _rel(s, 'volume x10', v)
     hi = [i for i, fi in enumerate(f) if fi > 2.5]
     lo = [i for i, fi in enumerate(f) if fi <= 2.5]
     if not hi or not lo:
         raise ValueError('needs frequencies on both sides of 2.5 Hz')
     ok = d[hi].mean() > 0.10 and d[hi].mean() > np.abs(d[lo]).mean()
-    return ok, (f'volume x10: mean change above 2.5 Hz {d[hi].mean():+.0%}, below '
-                f'{d[lo].mean():+.0%}')
+    return ok, (f'volume x10 around {v}: mean change above 2.5 Hz {d[hi].mean():+.0%}, '
+                f'below {d[lo].mean():+.0%}')
 
 
 def c645(r: R) -> tuple[bool, str]:
     f, s = _sens(r)
+    v = _vbase(s)
     hi = [i for i, fi in enumerate(f) if fi > 2.5]
     if not hi:
         raise ValueError('needs frequencies above 2.5 Hz')
-    a = float(np.abs(_rel(s, 'back-pressure +2 bar'))[hi].mean())
-    b = float(np.abs(_rel(s, 'volume x10'))[hi].mean())
-    return a < b, f'mean |change| above 2.5 Hz: back-pressure {a:.0%}, volume x10 {b:.0%}'
+    a = float(np.abs(_rel(s, 'back-pressure +2 bar', v))[hi].mean())
+    b = float(np.abs(_rel(s, 'volume x10', v))[hi].mean())
+    return a < b, (f'around {v}: mean |change| above 2.5 Hz: back-pressure {a:.0%}, volume '
+                   f'x10 {b:.0%}')
 
 
 def c613(r: R) -> tuple[bool, str]:
@@ -945,12 +1023,25 @@ def _roll_split(q: str, what: str):
     return chk
 
 
-def _roll_increase(q: str, what: str):
-    def chk(r: R) -> tuple[bool, str]:
+#: Figs 7.7-7.8 "show an increase": the controlled curve above the passive one at more than
+#: this share of the sweep frequencies (the sentence names no band) [-].
+INCREASE_SHARE = 0.5
+
+
+def c77_78(r: R) -> tuple[bool, str]:
+    """Figs 7.7 and 7.8 (§7.5): with the roll input, RMS RR working space AND RR dynamic tyre
+    force larger than passive, frequency by frequency. (The check used to compare the sweep
+    means of working space alone: a mean of RMS values is the resonance point's value, and
+    fig 7.8's tyre force was not looked at.)"""
+    ok, parts = True, []
+    for q, what in (('rr_ws', 'RR working space'), ('rr_tyre_force', 'RR tyre force')):
         f, p, s = _fc(r, 'roll', q)
-        return float(s.mean()) > float(p.mean()), (
-            f'mean {what} over the sweep: semi-active {s.mean():.4g}, passive {p.mean():.4g}')
-    return chk
+        share = _frac_better(p, s)
+        ok = ok and share > INCREASE_SHARE
+        parts.append(f'{what}: larger at {share:.0%} of the frequencies (' + ', '.join(
+            f'{fi:g} Hz {a / b:.2f}' for fi, a, b in zip(f, s, p)) + ')')
+    return ok, ('semi-active/passive, roll input: ' + '; '.join(parts)
+                + f' ("an increase": > {INCREASE_SHARE:.0%} of the sweep, each)')
 
 
 def t71(r: R) -> tuple[bool, str]:
@@ -984,12 +1075,20 @@ def t72_passive(r: R) -> tuple[bool, str]:
 
 
 def t72(r: R) -> tuple[bool, str]:
+    """§7.7: "the overshoot is only slightly smaller than the passive one and the undershoot
+    higher and furthermore the number of oscillations is the same", at the bumped rear-right
+    corner (its overshoot within 20 % below passive, its undershoot deeper, the same count of
+    half-oscillations, car_tests.count_oscillations); the rear-left corner is reported."""
     d = r['thesis-full-car']['bump']
     p, s = d['passive'], d['semi_active']
+    same_osc = s['rr_osc'] == p['rr_osc']
     ok = (s['rr_max_acc'] < p['rr_max_acc'] and s['rr_max_acc'] > 0.8 * p['rr_max_acc']
-          and s['rr_min_acc'] < p['rr_min_acc'])
+          and s['rr_min_acc'] < p['rr_min_acc'] and same_osc)
     return ok, (f'RR overshoot semi-active {s["rr_max_acc"]:.2f} vs passive {p["rr_max_acc"]:.2f}'
-                f', undershoot {s["rr_min_acc"]:.2f} vs {p["rr_min_acc"]:.2f} m/s2')
+                f', undershoot {s["rr_min_acc"]:.2f} vs {p["rr_min_acc"]:.2f} m/s2, '
+                f'half-oscillations {s["rr_osc"]} vs {p["rr_osc"]}; RL overshoot '
+                f'{s["rl_max_acc"]:.2f} vs {p["rl_max_acc"]:.2f}, undershoot {s["rl_min_acc"]:.2f} '
+                f'vs {p["rl_min_acc"]:.2f} m/s2, half-oscillations {s["rl_osc"]} vs {p["rl_osc"]}')
 
 
 # --- time histories (thesis-time-histories) -------------------------------------------------------
@@ -1010,16 +1109,27 @@ def c57_10(r: R) -> tuple[bool, str]:
     p, v2 = nf['b=2.5,z1=0,z2=0']['fn'], nf['b=2.5,z1=0,z2=0.2']['fn']
     v1, v12 = nf['b=2.5,z1=0.2,z2=0']['fn'], nf['b=2.5,z1=0.2,z2=0.2']
     others = [k for k in nf if k != 'b=2.5,z1=0.2,z2=0']
-    smooth_off = v2['fall_index'] < p['fall_index']
-    worst = all(v1['rise_index'] > nf[k]['fn']['rise_index']
-                and v1['fall_index'] > nf[k]['fn']['fall_index'] for k in others)
+    # §5.3: z2's "viscous action in the first and third quadrants smoothes the control force
+    # trend" (a fall index visibly, > VISIBLE, below X's); fig 5.9 "is probably the worst ...
+    # The additional viscous damping in the second and fourth quadrants sharpens both the on
+    # and off transitions": both indices above those of X (fig 5.7, the law without it), and
+    # the sharpest of the four in rise + fall (z1=z2=0.2 shares its on transition, not its
+    # off one, so it need not rise more slowly)
+    smooth_off = v2['fall_index'] < p['fall_index'] * (1.0 - VISIBLE)
+
+    def both(e: R) -> float:
+        return float(e['rise_index'] + e['fall_index'])
+    worst = (v1['rise_index'] > p['rise_index'] and v1['fall_index'] > p['fall_index']
+             and all(both(v1) > both(nf[k]['fn']) for k in others))
     never_off = v12['fn_off_share'] < NEVER_OFF
     ok = smooth_off and worst and never_off
     return ok, ('Fn rise/fall index (max rate over that of a sine of the same peak, 1.5 Hz 2 cm '
                 'sine): ' + ', '.join(f'{k} {e["fn"]["rise_index"]:.2f}/{e["fn"]["fall_index"]:.2f}'
                                       for k, e in nf.items())
-                + f'; z2=0.2 smooths the off transition: {smooth_off}; z1=0.2,z2=0 sharpest '
-                  f'on and off: {worst}; z1=z2=0.2 at its off level '
+                + f'; z2=0.2 smooths the off transition (fall index more than {VISIBLE:.0%} '
+                  f'below X\'s): {smooth_off} (Fn jerk index X {p["jerk_index"]:.2f}, z2=0.2 '
+                  f'{v2["jerk_index"]:.2f}); z1=0.2,z2=0 sharpens on and off against X and is '
+                  f'the sharpest in rise + fall: {worst}; z1=z2=0.2 at its off level '
                   f'{v12["fn_off_share"]:.0%} of the time (never off below {NEVER_OFF:.0%}): '
                   f'{never_off}')
 
@@ -1033,9 +1143,14 @@ def c513_16(r: R) -> tuple[bool, str]:
     sa = float(np.mean(_arr(tc['b=2.5,z1=0,z2=0']['acc']) / _arr(tc['passive']['acc'])))
     sw = float(np.mean(_arr(tc['b=2.5,z1=0,z2=0']['ws']) / _arr(tc['passive']['ws'])))
     ok = ra > sa and rw > sw
+    # for information: the sine ratio at the passive resonance peak of each quantity
+    pk = {q: int(np.argmax(tc['passive'][q])) for q in ('acc', 'ws')}
+    at_pk = {q: tc['b=2.5,z1=0,z2=0'][q][i] / tc['passive'][q][i] for q, i in pk.items()}
     return ok, (f'b=2.5,z1=z2=0 over passive, pseudo-random 50 km/h: RMS acc {ra:.3f}, RMS ws '
                 f'{rw:.3f}; mean over the 1-5 Hz sines: acc {sa:.3f}, ws {sw:.3f} (the random '
-                f'test "more severe", the controller "less outstanding"); RMS jerk controlled '
+                f'test "more severe", the controller "less outstanding"; at the passive '
+                f'resonance peaks the sines give acc {at_pk["acc"]:.3f}, ws {at_pk["ws"]:.3f}, '
+                f'for information); RMS jerk controlled '
                 f'{c["cg_acc"]["jerk_rms"]:.0f} vs passive {p["cg_acc"]["jerk_rms"]:.0f} m/s3')
 
 
@@ -1064,6 +1179,56 @@ _BENCH = 'bench measurement of the hardware (no simulated counterpart in the the
 _TIME = 'time history; the project reports its summary numbers, not the trace'
 _MEMO = 'frictional memory reading (drive.sign_memory), residual damping, drive model'
 
+# Chapter 7 "Depends on": what the thesis-full-car rows give under the readings the study runs,
+# measured once (src/fd_bringup/STUDIES.md, thesis-full-car): (a) the default frictional
+# memory, (b) --set drive.friction_memory=velocity_sign, the thesis signal chain
+# (--set controller.signal_chain=thesis), b_mv = 1 (--set controller.b_mv=1.0, th. 7.5
+# literal), and the residual damping at the friction corners raised to the passive 400 N s/m.
+_PAD_HF = ('the pad force above the body resonances (Fn = b_mv k abs(x) is largest where the '
+           'working space follows the road input)')   # no '|' here: it splits the table cell
+_FC72 = (_PAD_HF + ': the controlled CG displacement exceeds passive above ~3 Hz under every '
+         'reading ((a) up to 1.37 at 3-5 Hz, (b) 1.03 at 3-4 Hz, thesis chain 1.11 at 3.5-4.5 '
+         'Hz, b_mv = 1 1.06 at 2.5-3.5 Hz, residual damping 400 N s/m 1.92); at 3-4.5 Hz the CG '
+         'displacement and acceleration ratios agree within 3 % in every reading (the '
+         'controlled response stays near-sinusoidal), so the model cannot give the pair '
+         '"acceleration worse above 3.5 Hz" (fig 7.1) and "displacement reduced over the whole '
+         'range", which needs a smaller fundamental with the acceleration raised by harmonics; '
+         'the sweep speed, 50 km/h (§7.4 gives none for the sine; T = (a+b)/V makes the input '
+         'pure pitch at 1.64 and 4.93 Hz)')
+_FC73 = ('larger than passive at 1.5 Hz in every reading ((a) 1.50, (b) 1.38, thesis chain '
+         '1.38, b_mv = 1 1.21), where at 50 km/h the road-following input is nearly pure pitch '
+         '(rear in antiphase at 1.64 Hz; §7.4 gives no speed for the sine), and 1-26 % larger '
+         'at 3.5-4.5 Hz in every reading; ' + _PAD_HF + '; literal a/b (sets T = (a+b)/V and '
+         'the 2.38 Hz pitch mode)')
+_FC74 = ('the controlled RR tyre force is larger from 3 Hz on under (a) (1.16-1.60) and the '
+         'thesis chain (1.03-1.43), from 2.5 Hz under b_mv = 1, and at 3-4 Hz under (b), which '
+         'is better again at 4.5-5 Hz; (b), the chain and b_mv = 1 are also worse at 1 Hz '
+         '(1.04-1.08): the crossing sits near 3 Hz, not 4.3 Hz, in every reading; ' + _PAD_HF
+         + ', drive bandwidth')
+_FC75 = ('the opposite shape in every reading: smaller at 1 Hz ((a) 0.82, (b) 0.86, thesis '
+         'chain 0.90, b_mv = 1 0.93) and at the 1.44 Hz roll mode (0.35-0.63 at 1.5 Hz), '
+         'larger at 2.5-4.5 Hz (1.01-1.21; residual damping 400 N s/m: 0.77 at 1 Hz, 1.23-1.35 '
+         'above); the thesis\'s shape (worse below the resonance, better above) is a '
+         'resonance moved down by the spring-force cancellation, here the pad adds dissipation '
+         'at the resonance and ' + _PAD_HF)
+_FC76 = ('as figure 7.5 (the RR acceleration follows the roll): smaller at 1 Hz ((a) 0.86, (b) '
+         '0.91, thesis chain 0.92, b_mv = 1 0.94) and at 1.5 Hz (0.36-0.63), larger at 2.5-4.5 '
+         'Hz (1.01-1.21); ' + _PAD_HF)
+_FC77 = ('the working space cannot rise above the roll resonance: there the wheel follows the '
+         'road and the body hardly moves, so the RR working space equals the 2 cm input (ratio '
+         '0.98-1.01 at 2.5-5 Hz in every reading), and the controlled car reduces it at the '
+         'resonance (0.35-0.65 at 1.5 Hz); the tyre force (fig 7.8) does increase at 2-5 Hz '
+         'under (a) (78 % of the sweep) and the thesis chain (67 %), not under (b) or b_mv = 1 '
+         '(44 %); ' + _MEMO)
+_FC72B = ('the residual viscous damping at the friction corners (0.4 x 400 N s/m, the §4.4 '
+          'ratio; model-notes §10): the overshoot is set before the pad force builds up (RR '
+          '10.12 m/s2 under (a), the thesis chain and b_mv = 1 alike, 9.63 under (b)); with 160 '
+          'N s/m it is 18 % below passive and the undershoot smaller (-11.95 to -12.19 against '
+          '-14.05 in every reading), with 400 N s/m the overshoot is 5 % above passive, the '
+          'undershoot deeper (-14.64) and the half-oscillations equal (7/7); with 160 N s/m the '
+          'controlled count is 8 (thesis chain) to 13 ((b)) against 7; the literal bump (Table '
+          '5.3)')
+
 
 def catalogue() -> list[Finding]:
     """Every table and figure of chapters 3-7 with the thesis's finding and its check."""
@@ -1091,20 +1256,32 @@ def catalogue() -> list[Finding]:
           (fp + 'four_poster.csv',), c37_sine, 'linear model'),
         F(('Figure 3.9',), '§3.6.4', '"Two resonances are evident ... (around 2.3 Hz) is the '
           'bounce resonance while the second (around 3.8 Hz) is due to the pitch-bounce '
-          'coupled motion"', (fp + 'fig3_9-10_bounce_pitch.png',), _two_res('bounce', 'rr'),
-          'car geometry (literal a/b) and the single damping value'),
+          'coupled motion" (bounce "applied to all four wheels", in phase; body/wheel ratio)',
+          (fp + 'fig3_9-10_bounce_pitch.png',),
+          _two_res('bounce', 'rr', ('bounce', 'pitch'), '2.3 and 3.8 Hz'),
+          'the model\'s body modes (literal a/b, App. D inertias) and the single damping '
+          'value'),
         F(('Figure 3.9',), '§3.6.4', '"The right and left corner trends exhibit some '
           'differences" (a replaced rear-left damper, CG off the symmetry plane)',
           (fp + 'fig3_9-10_bounce_pitch.png',), c39_lr,
           'the model car is left-right symmetric (one damper value, CG on the plane)'),
         F(('Figure 3.10',), '§3.6.4', '"Two resonances again are present as before, the pitch '
-          'resonance at around 2.3 Hz, plus another one at around 3.8 Hz"',
-          (fp + 'fig3_9-10_bounce_pitch.png',), _two_res('pitch', 'rl'),
-          'car geometry (literal a/b) and inertias'),
+          'resonance at around 2.3 Hz, plus another one at around 3.8 Hz" (caption: "Body to '
+          'wheel acceleration ratio of the rear-left corner ... pitch input to all wheels; '
+          'amplitude: 3 mm"; front and rear in antiphase)', (fp + 'fig3_9-10_bounce_pitch.png',),
+          _two_res('pitch', 'rl', ('pitch',), '2.3 and 3.8 Hz'),
+          'the model\'s body modes (literal a/b, App. D inertias)'),
         F(('Figure 3.11',), '§3.6.4', '"the roll resonance at around 2.3 Hz and another spurious '
           'cross-coupling resonance at about 6 Hz"', (fp + 'fig3_11-12_roll.png',),
-          _two_res('roll_2.74mm', 'rr', 1.5, 6.0), 'roll inertia and track; 6 Hz is the end of '
-          'the range'),
+          _two_res('roll_2.74mm', 'rr', ('roll',), '2.3 and 6 Hz'),
+          'the left-right symmetric model (one damper value, CG on the symmetry plane): a pure '
+          'roll input (left/right in antiphase) excites the roll mode alone (RMS pitch ~1e-19 '
+          'rad) and the model has no mode between its pitch mode (2.38 Hz) and the '
+          'rear wheel hop (13 Hz), so no input reading gives the second, "spurious '
+          'cross-coupling" resonance; the thesis ascribes the car\'s asymmetry to the '
+          'replaced rear-left damper and the CG off the symmetry plane (§3.6.4), and the 6 Hz '
+          'peak sits at the end of the range; the roll resonance itself is the model\'s 1.44 '
+          'Hz roll mode against the measured 2.3 Hz (model limitation, §3.7.2)'),
         F(('Figure 3.11',), '§3.6.4', '"The closeness of the three responses confirms once again '
           'the hypothesis of linearity"', (fp + 'fig3_11-12_roll.png',), c311_lin,
           'linear model'),
@@ -1248,7 +1425,14 @@ def catalogue() -> list[Finding]:
           'tyre force"', ('thesis-transmissibility/fig5_4_acc.png',
                           'thesis-transmissibility/fig5_5_ws.png',
                           'thesis-transmissibility/fig5_6_tyre_force.png'), c54,
-          _MEMO + ', z scaling (controller.z_scaling)'),
+          'the sign of the z2 term\'s effect: in quadrants 1 and 3 (x dx/dt > 0) the spring '
+          'already decelerates the body and the z2 friction adds to it, so in the model z2 '
+          'raises the body acceleration (at the 1.25 Hz resonance 1.79 against 1.72 without '
+          'it) under both z scalings (controller.z_scaling friction, 1-5 Hz in 0.5 Hz steps: '
+          'mean acc X 0.724, z1 0.728, z2 0.794, z1z2 0.790), and under the thesis signal chain '
+          '(controller.signal_chain thesis: X/z1/z2/z1z2 0.669/0.662/0.670/0.664, within 1 %); '
+          'chapter-5 set-up quarter_car.CH5_DRIVE (no back-pressure floor, §5.3), '
+          + _MEMO),
         F(('Eq. 5.10', 'Eq. 5.11'), '§5.2', '"with an operating pressure of 15 bar the power '
           'required is about 150 W per damper" (W = Ps*Qp/eta, eta = 0.90*0.95; W = 0.90*W_el)',
           ('thesis-power/power_estimate.csv',), c52_power, 'App. D pump flow (the thesis does '
@@ -1262,22 +1446,39 @@ def catalogue() -> list[Finding]:
           'z1=0.2 z2=0 "probably the worst", z1=z2=0.2 "never set to zero"',
           ('thesis-time-histories/fig5_7-10_normal_force.png',
            'thesis-time-histories/time_histories.csv'), c57_10,
-          'z scaling (controller.z_scaling: the z2 term is small against b ks |x|), the '
-          "drive's pressure floor (Fn never reaches zero, drive.cracking_pressure) and "
-          'hydraulic lag, the 1.5 Hz 2 cm sine (caption lost)'),
+          'the shape of the z2 force: eq 5.7 switches it on at the off switch (x = 0), where '
+          '|dx/dt| is largest, so the z2 trace falls as fast as the pure position law\'s and '
+          'is jerkier (the drive\'s pressure dynamics are the only smoothing: '
+          'drive.actuator_volume, spool bandwidth); z scaling (controller.z_scaling); the '
+          '1.5 Hz 2 cm sine (caption lost); chapter-5 set-up quarter_car.CH5_DRIVE (no '
+          'back-pressure floor, §5.3: with the floor no law reaches zero, so z1=z2=0.2 was '
+          'not the only one "never set to zero")'),
         F(('Figure 5.11', 'Figure 5.12'), '§5.3', 'the pseudo-random road model (spectrum, '
           'phases)', reason='road input; calibrated to the passive results (STUDIES.md)'),
         F(expand('Figure 5.13-5.16'), '§5.3', 'working space and acceleration time responses '
           'to the pseudo-random input; "The pseudo-random test is a much more severe test than '
           'the sinusoidal one"', ('thesis-time-histories/fig5_13-16_random.png',
                                   'thesis-time-histories/time_histories.csv'), c513_16,
-          'road calibration (§10), ' + _MEMO),
+          'what the random result is compared with: the mean of the sine ratios over 1-5 Hz '
+          '(working space ratio near 1 above 2 Hz); against the sine ratio at the passive '
+          'resonance (figs 5.1-5.3 speak of the reduction "in the vicinity of the resonance") '
+          'the random road is less outstanding in both; road calibration (§10), ' + _MEMO),
         F(('Table 5.1',), '§5.3', '"RMS acceleration is only slightly better in two cases out '
           'of the four benchmark controllers"', ('thesis-quarter-car/quarter_car_tables.csv',),
-          t51, _MEMO + ', road calibration (§10)'),
+          t51, 'residual damping of the controlled quarter car (quarter_car.zeta 0.1, §4.4, '
+          'against the passive 0.25): with 0.25 in the controlled runs too none of the four is '
+          'better (RMS acc 1.63-1.75 against 1.59 m/s2), with 0.1 all four (1.42-1.52); '
+          'neither reading gives two; the thesis signal chain (controller.signal_chain '
+          'thesis) also gives four; chapter-5 set-up quarter_car.CH5_DRIVE, road calibration '
+          '(§10), ' + _MEMO),
         F(('Table 5.2',), '§5.3', '"RMS working space response is instead always slightly '
           'smaller than the corresponding passive one, all but in one case"',
-          ('thesis-quarter-car/quarter_car_tables.csv',), t52, _MEMO + ', road calibration'),
+          ('thesis-quarter-car/quarter_car_tables.csv',), t52,
+          'residual damping of the controlled quarter car (quarter_car.zeta 0.1 against the '
+          'passive 0.25: four of four smaller; with 0.25 in the controlled runs also four, '
+          '1.31-1.37 against 1.70 cm); the signal chain (controller.signal_chain thesis: none '
+          'of the four smaller, its linear map gives little force at small demands); '
+          'chapter-5 set-up quarter_car.CH5_DRIVE, road calibration, ' + _MEMO),
         F(('Figure 5.17', 'Figure 5.18', 'Table 5.3'), '§5.3', '"The controlled system '
           'acceleration overshoot and undershoot are much smaller"',
           ('thesis-quarter-car/quarter_car_tables.csv',), t53, 'bump reading, ' + _MEMO),
@@ -1285,7 +1486,13 @@ def catalogue() -> list[Finding]:
         F(('Figure 5.21',), '§5.4', '"The algorithm is effective in the neighbourhood of the '
           'resonance ... Far from the resonance frequency the behaviour is the same as in case '
           'without control"', ('pilot-rig/fig5_21_pilot_rig.png',), c521,
-          'rig supply and back-pressure (team choice)'),
+          'the velocity signal and the friction memory: the rig measured the relative velocity '
+          'with a velocity transducer (§5.4), the project differentiates the displacement at '
+          '100 Hz (controller.signal_chain project); with the ideal velocity of the thesis '
+          'chain (signal_chain thesis) 2.40 at 1.35 Hz and 0.503/0.304 at 2.5/3.2 Hz against '
+          'the passive 0.502/0.300 (holds, weaker at resonance), with friction memory reading '
+          '(b) (drive.friction_memory velocity_sign) 1.55 and 0.495/0.310 (holds); rig supply '
+          'and back-pressure (team choice)'),
         F(('Figure 5.22',), '§5.4', 'controlled transient: "the positive overshoot is different '
           'from the negative one" (control off, on, off, then the dead zone)',
           ('pilot-rig-transient/fig5_22_transient.png', 'pilot-rig-transient/'
@@ -1334,26 +1541,55 @@ def catalogue() -> list[Finding]:
           'range ... The passive system response is marginally better only up to 1.8 Hz ... '
           '[the semi-active chassis resonance] frequency is lower ... and its amplitude is '
           'smaller"', (ct + 'fig6_22-23_passive_vs_X.png',), c622,
-          'back-pressure floor of the drive (leakage law), residual damping, ' + _MEMO),
+          'the back-pressure floor (leakage law: about 58 N of friction when off): it makes '
+          'the low end a tie (1 Hz 1.082 against 1.078), not the clear passive advantage '
+          'up to 1.8 Hz; without it the controlled car is better at 1 Hz (0.954) and worse '
+          'at 5 Hz (0.267 against 0.235); the 5 Hz deficit (the floor friction and the '
+          'residual 160 N s/m against the passive 400 N s/m above the resonance), '
+          + _MEMO + '; accelerations through the 40 Hz conditioning of §3.6.3'),
         F(('Figure 6.23',), '§6.3.1', '"the passive response is generally better in particular '
           'close to the resonance"', (ct + 'fig6_22-23_passive_vs_X.png',), c623,
-          'residual damping at the friction corner'),
+          'the friction holding the corner: with mu b = 1 the pad cancels the spring in '
+          'quadrants 2 and 4 and the floor friction acts in 1 and 3, so the controlled '
+          'working space is smaller up to 3.5 Hz (2 Hz: 0.135 against 0.604 of the input); '
+          'without the floor still smaller at 2 and 3 Hz (0.489, 1.457 against 0.604, '
+          '1.554); the thesis\'s "force tracking ... inherently promotes higher '
+          'displacements" needs a softer corner than the model\'s pad and residual '
+          '160 N s/m give'),
         F(('Figure 6.24',), '§6.3.1', '"the acceleration response with three different input '
           'amplitudes. Within reasonable approximations they are fairly similar"',
-          (ct + 'fig6_24_amplitudes.png',), c624, 'drive pressure floor (back-pressure)'),
+          (ct + 'fig6_24_amplitudes.png',), c624,
+          'the drive\'s back-pressure floor (leakage law): a constant friction of about 58 N '
+          'weighs most on the 3 mm input (spread largest at 1.5-2.2 Hz); without the floor '
+          'the spread is the one in the result (balance logic then piecewise linear, as '
+          'the thesis argues)'),
         F(('Figure 6.25',), '§6.3.1', '"The performance with the \'lower\' gain [b=2] are overall '
-          'slightly better"', (ct + 'fig6_25_b.png',), c625, _MEMO),
+          'slightly better"', (ct + 'fig6_25_b.png',), c625,
+          'the cancellation ratio mu/mu_assumed: with the pad at the rated mu 0.4, b = 2 '
+          'cancels 80 % of the spring force and b = 3.33 133 %, and in the model the larger '
+          'force wins at all but one of the frequencies from 1.5 to 4.5 Hz; the thesis '
+          'explains its result through b as the reciprocal of an assumed friction '
+          'coefficient, whereas in the model a larger b is simply a larger pad force; '
+          + _MEMO),
         F(('Figure 6.26',), '§6.3.1', '"The pure position feedback control logic achieves the '
           'best results in terms of chassis acceleration ... (b=2.5, z1=0.1, z2=0.1) produces '
           'the least chassis acceleration reduction"', (ct + 'fig6_26-27_laws.png',), c626,
-          'z scaling (controller.z_scaling), ' + _MEMO),
+          'the back-pressure floor and the inverse demand map: XV\'s z2 force (2 z2 w1 M1 '
+          '|dx/dt| = 440 N s/m x |dx/dt|, a few tens of N) lies below the floor (about '
+          '145 N) and the inverse map clips a demand below the floor to it, so XV is X at '
+          'every frequency; without the floor XV is the best of the three (the result), so '
+          'the order also depends on the size of the z terms (z scaling, '
+          'controller.z_scaling), ' + _MEMO),
         F(('Figure 6.27',), '§6.3.1', '"the passive system is always superior" in wheel '
           'acceleration; XVV gives "the worst wheel acceleration"',
           (ct + 'fig6_26-27_laws.png',), c627, 'tyre damping, ' + _MEMO),
         F(('Figure 6.28',), '§6.3.1', '"At low frequencies dry friction system response is '
           'better than the lubricated ... although both worse than the passive ... in any case '
           'better than the passive response"', (ct + 'fig6_28_lubricated.png',), c628,
-          'lubricated read as mu 0.15 only (no viscous term)'),
+          'lubricated read as mu 0.15 only (no viscous term), and the floor: at 1 Hz the dry '
+          'pad\'s floor friction (about 58 N) makes the dry car a tie with the passive one, '
+          'the lubricated pad\'s (about 22 N) leaves it better than passive (0.931), so '
+          'neither is visibly worse than passive at the low end'),
         F(('Figure 6.29', 'Figure 6.30'), '§6.3.2', '"The latter [semi-active] trend presents '
           'slightly higher peak values" of jerk', (ct + 'car_tests.csv',), c629,
           'drive dynamics'),
@@ -1365,7 +1601,10 @@ def catalogue() -> list[Finding]:
           _MEMO),
         F(('Figure 6.39',), '§6.3.2', '"the semi-active random response, the RMS is ... smaller '
           'than the passive one"', (ct + 'white_noise_25hz.csv',), c639,
-          'white-noise level (3 mm RMS, lost in the thesis), ' + _MEMO),
+          'white-noise level (3 mm RMS, lost in the thesis) and band (25 Hz: much of the '
+          'input lies above the 1.5-3.5 Hz band where balance logic helps; at 5 Hz the '
+          'controlled corner is worse, fig 6.22), ' + _MEMO
+          + '; acceleration through the 40 Hz conditioning of §3.6.3'),
         F(('Figure 6.40',), '§6.3.2', '"The number of oscillations is the same for both. Thus '
           'the controlled system is slightly worse in response to a bump"',
           (ct + 'car_tests.csv',), c640, 'the controlled corner\'s late swings die out sooner '
@@ -1385,11 +1624,17 @@ def catalogue() -> list[Finding]:
         F(('Figure 6.44',), '§6.4', '"A change of an order of magnitude in the volume produces a '
           'noticeable effect ... starting from frequencies higher than 2.5 Hz ... a higher '
           'acceleration"', (ct + 'fig6_44-45_volume_backpressure.png',), c644,
-          'bulk modulus model (dissolving air), actuator volume'),
+          'the hydraulic lag the volume sets: at 60 bar and B = 5e7 Pa the model\'s drive '
+          'keeps up with a 1e-3 m3 actuator at 1-5 Hz (the body/wheel ratio changes by a few '
+          '%), whereas the thesis saw a decade of bandwidth lost (fig 6.19); bulk modulus '
+          'model (dissolving air), supply (ideal_supply), actuator volume; baseline the §6.4 '
+          'validation model (mu 0.15)'),
         F(('Figure 6.45',), '§6.4', '"[back-pressure] is not that crucial and it is not as '
           'critical as the presence of a larger volume"',
           (ct + 'fig6_44-45_volume_backpressure.png',), c645,
-          'back-pressure read as tank_pressure +2 bar on top of the leakage law'),
+          'fig 6.44\'s volume effect, which stays small in the model (the comparison is with '
+          'it); back-pressure read as tank_pressure +2 bar on top of the leakage law; baseline '
+          'the §6.4 validation model (mu 0.15)'),
         # ------------------------------------------------------------------ chapter 7
         F(('Figure 7.1',), '§7.5', '"a RMS reduction is obtained close to the first two '
           'resonances (at about 1.2 Hz and 2.6 Hz) and a worsening for frequencies higher than '
@@ -1397,22 +1642,22 @@ def catalogue() -> list[Finding]:
           'residual damping at the friction corners, ' + _MEMO),
         F(('Figure 7.2',), '§7.5', '"The CG chassis displacement is reduced over the whole range '
           'of frequencies investigated"', ('thesis-full-car/fig7_1-4_road_following.png',),
-          _all_below('road_following', 'cg_disp', 'CG displacement'), _MEMO),
+          _all_below('road_following', 'cg_disp', 'CG displacement'), _FC72),
         F(('Figure 7.3',), '§7.5', '"a RMS pitch angle smaller than the passive one, over all '
           'the frequency range"', ('thesis-full-car/fig7_1-4_road_following.png',),
-          _all_below('road_following', 'pitch', 'pitch'), _MEMO + ', literal a/b'),
+          _all_below('road_following', 'pitch', 'pitch'), _FC73),
         F(('Figure 7.4',), '§7.5', '"a reduction of the force up to 4.3 Hz. At higher '
           'frequencies instead the passive system behaves better"',
-          ('thesis-full-car/fig7_1-4_road_following.png',), c74, _MEMO),
+          ('thesis-full-car/fig7_1-4_road_following.png',), c74, _FC74),
         F(('Figure 7.5',), '§7.5', '"roll is slightly larger up to 1.4 Hz, but for higher '
           'frequencies is reduced"', ('thesis-full-car/fig7_5-8_roll.png',),
-          _roll_split('roll', 'roll'), _MEMO),
+          _roll_split('roll', 'roll'), _FC75),
         F(('Figure 7.6',), '§7.5', '"Analogous conclusions can be drawn for rear-right '
           'acceleration"', ('thesis-full-car/fig7_5-8_roll.png',),
-          _roll_split('rr_acc', 'RR acceleration'), _MEMO),
+          _roll_split('rr_acc', 'RR acceleration'), _FC76),
         F(('Figure 7.7', 'Figure 7.8'), '§7.5', '"working space and dynamic tyre force ... show '
           'an increase when a roll input is applied"', ('thesis-full-car/fig7_5-8_roll.png',),
-          _roll_increase('rr_ws', 'RR working space'), _MEMO),
+          c77_78, _FC77),
         F(expand('Figure 7.9-7.12'), '§7.5', '"The local accelerations at each corner are by far '
           'much jerkier ... than the CG acceleration"; CG acceleration and displacement smooth; '
           'roll "fairly smooth whereas acceleration is somewhat spiky"',
@@ -1430,8 +1675,9 @@ def catalogue() -> list[Finding]:
           'E/2 above the axle end (P of eq. A.5, lost in the OCR), literal a/b; the bump '
           'reading is settled by Table 5.3'),
         F(('Figure 7.15', 'Figure 7.16', 'Table 7.2'), '§7.7', '"the overshoot is only slightly '
-          'smaller than the passive one and the undershoot higher"',
-          ('thesis-full-car/full_car_tables.csv',), t72, 'bump reading, ' + _MEMO),
+          'smaller than the passive one and the undershoot higher and furthermore the number '
+          'of oscillations is the same"', ('thesis-full-car/full_car_tables.csv',), t72,
+          _FC72B),
     ]
 
 

@@ -30,7 +30,7 @@ from fd_bringup.analysis.metrics import from_time, rms
 from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.common import RR, Ctx, run_batch, sine_timing, table, write_csv
-from fd_bringup.studies.quarter_car import QC_CONTROLLERS, SWEEP_AMPLITUDE
+from fd_bringup.studies.quarter_car import QC_CONTROLLERS, SWEEP_AMPLITUDE, ch5_overrides
 
 #: Frequency of the sine time trends [Hz]: §7.5 states 1.5 Hz for figs 7.9-7.12; the
 #: captions of figs 5.7-5.10 with theirs are lost, the same 1.5 Hz is used (team choice).
@@ -153,7 +153,8 @@ def _qc_job(label_variant: str | None, f: float, settle: float, periods: int) ->
     dur, t0 = sine_timing(f, settle, periods, 0.0)
     ov = {'road': {'mode': 'four_poster', 'pattern': 'single', 'single_corner': 'rr',
                    'amplitude': SWEEP_AMPLITUDE, 'frequency': f}}
-    return Job('quarter_car_random_50', label_variant, ov, duration=dur, reduce=red_trace,
+    return Job('quarter_car_random_50', label_variant, ch5_overrides(label_variant, ov),
+               duration=dur, reduce=red_trace,
                reduce_args={'t_start': t0, 'signals': ['rr_fn', 'rr_spring', 'cg_acc'],
                             'freq': f})
 
@@ -187,7 +188,8 @@ def study_time_histories(ctx: Ctx) -> dict[str, Any]:
     bench = [(lab, v) for lab, v in QC_CONTROLLERS if lab != 'passive']
     jobs = [_qc_job(v, f, settle, periods) for _, v in bench]
     rnd_ctrl = (('passive', 'passive'), ('b=2.5,z1=0,z2=0', None))
-    jobs += [Job('quarter_car_random_50', v, duration=rnd[0], reduce=red_trace,
+    jobs += [Job('quarter_car_random_50', v, ch5_overrides(v), duration=rnd[0],
+                 reduce=red_trace,
                  reduce_args={'t_start': rnd[1], 'signals': ['rr_ws', 'cg_acc']})
              for _, v in rnd_ctrl]
     fc = (('road', 'full_car_road_sine_2cm', ('cg_acc', 'cg_disp', 'rr_acc')),

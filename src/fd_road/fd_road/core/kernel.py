@@ -93,25 +93,24 @@ def _track_rotation(t, w_first, w_step, m):
     return zl, zr, dl, dr
 
 
+def _put_axle(z, zd, j, zl, zr, dl, dr):
+    """One axle's heights and rates into ``z[j:j+2]`` [m] and ``zd[j:j+2]`` [m/s]."""
+    z[j] = zl
+    z[j + 1] = zr
+    zd[j] = dl
+    zd[j + 1] = dr
+
+
 def _harmonic_one(t, omega, m, delay, rear_zero, z, zd):
     """Road at the four corners at time ``t`` [s] into ``z`` [m] and ``zd`` [m/s] (4,),
     FL, FR, RL, RR; the rear axle at ``t - delay``, zero before ``delay`` if ``rear_zero``."""
     zl, zr, dl, dr = track(t, omega, m)
-    z[0] = zl
-    z[1] = zr
-    zd[0] = dl
-    zd[1] = dr
+    put_axle(z, zd, 0, zl, zr, dl, dr)
     if rear_zero and t < delay:
-        z[2] = 0.0
-        z[3] = 0.0
-        zd[2] = 0.0
-        zd[3] = 0.0
+        put_axle(z, zd, 2, 0.0, 0.0, 0.0, 0.0)
     else:
         zl, zr, dl, dr = track(t - delay, omega, m)
-        z[2] = zl
-        z[3] = zr
-        zd[2] = dl
-        zd[3] = dr
+        put_axle(z, zd, 2, zl, zr, dl, dr)
 
 
 def _harmonic_each(ts, omega, m, delay, rear_zero, z, zd):
@@ -124,21 +123,12 @@ def _rotation_one(t, w_first, w_step, m, delay, rear_zero, z, zd):
     """:func:`harmonic_one` for the harmonic lines ``w_first + i w_step`` [rad/s], by the
     rotation recurrence (one or two transcendental pairs per axle instead of N)."""
     zl, zr, dl, dr = track_rotation(t, w_first, w_step, m)
-    z[0] = zl
-    z[1] = zr
-    zd[0] = dl
-    zd[1] = dr
+    put_axle(z, zd, 0, zl, zr, dl, dr)
     if rear_zero and t < delay:
-        z[2] = 0.0
-        z[3] = 0.0
-        zd[2] = 0.0
-        zd[3] = 0.0
+        put_axle(z, zd, 2, 0.0, 0.0, 0.0, 0.0)
     else:
         zl, zr, dl, dr = track_rotation(t - delay, w_first, w_step, m)
-        z[2] = zl
-        z[3] = zr
-        zd[2] = dl
-        zd[3] = dr
+        put_axle(z, zd, 2, zl, zr, dl, dr)
 
 
 def _rotation_each(ts, w_first, w_step, m, delay, rear_zero, z, zd):
@@ -147,6 +137,7 @@ def _rotation_each(ts, w_first, w_step, m, delay, rear_zero, z, zd):
         rotation_one(ts[k], w_first, w_step, m, delay, rear_zero, z[k], zd[k])
 
 
+put_axle = compile_kernel(_put_axle)
 track = compile_kernel(_track)
 harmonic_one = compile_kernel(_harmonic_one)
 harmonic_each = compile_kernel(_harmonic_each)

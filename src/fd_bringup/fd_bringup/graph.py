@@ -60,7 +60,8 @@ class RunResult:
         return self.sim_time / wall if wall > 0 else float('inf')
 
 
-def ready_topics(record: bool, law: str = '', signal_chain: str = 'project') -> str:
+def ready_topics(record: bool, law: str = '', signal_chain: str = 'project',
+                 velocity_source: str = 'auto') -> str:
     """Readiness conditions of a lockstep graph (``law``: the controller's, whose extra
     inputs must be matched before t_0: their publishers skip messages nobody subscribes)."""
     from fd_controller.params import needs_plant_state, needs_pressure  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
@@ -70,7 +71,8 @@ def ready_topics(record: bool, law: str = '', signal_chain: str = 'project') -> 
     for c in CORNERS:
         items += [(f'/{c}/damper_motion', 1, 1 + extra), (f'/{c}/valve_current', 1, 1 + extra),
                   (f'/{c}/friction_force', 1, 1 + extra)]
-    n_state = extra + (1 if law and needs_plant_state(law, signal_chain) else 0)
+    n_state = extra + (1 if law and needs_plant_state(law, signal_chain, velocity_source)
+                       else 0)
     n_press = extra + (1 if law and needs_pressure(law) else 0)
     if record:
         items += [('controller/status', 1, 1)]
@@ -131,7 +133,8 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             'clock_rate': clock_rate,
             'ready_topics': merge_ready(ready_topics(
                 record is not None, str(scn.nodes['/controller']['law']),
-                str(scn.nodes['/controller'].get('signal_chain', 'project'))),
+                str(scn.nodes['/controller'].get('signal_chain', 'project')),
+                str(scn.nodes['/controller'].get('velocity_source', 'auto'))),
                 ready_extra),
             'ready_nodes': ','.join(nodes),
             'ready_timeout': float(ready_timeout),

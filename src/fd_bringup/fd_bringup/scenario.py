@@ -228,7 +228,8 @@ def _check_lockstep_consistency(nodes: dict[str, dict[str, Any]], where: str,
                             f'every controller step ({controller_rate:g} Hz)')
     from fd_controller.params import needs_plant_state, needs_pressure  # noqa: PLC0415 (model package: numba+scipy, +1 s on fdsim run --help)
     law = ctrl['law']
-    if needs_plant_state(law, str(ctrl.get('signal_chain', 'project'))) and \
+    if needs_plant_state(law, str(ctrl.get('signal_chain', 'project')),
+                         str(ctrl.get('velocity_source', 'auto'))) and \
             nodes['/plant']['state_decimation'] != 1:
         raise ScenarioError(f'{where}: law {law} needs plant/state at every step: '
                             '/plant state_decimation must be 1')

@@ -60,6 +60,7 @@ def _counting(monkeypatch):
     ('quarter_car_random_50', None, {'controller': {'law': 'spring_friction_switching'}}, {},
      False),
     ('full_car_random_50', None, {'controller': {'signal_chain': 'thesis'}}, {}, False),
+    ('full_car_random_50', None, {'controller': {'velocity_source': 'plant'}}, {}, False),
 ])
 def test_compiled_controller_equals_the_python_controller(monkeypatch, name, variant,
                                                           overrides, kw, periods):

@@ -14,7 +14,10 @@ pytestmark = pytest.mark.graph
     # reading (b) of the frictional memory (Python pad) and the thesis's signal chain (ideal
     # rate from plant/state, linear demand map)
     {'drive': {'friction_memory': 'velocity_sign'}, 'controller': {'signal_chain': 'thesis'}},
-], ids=['default', 'memory_b_thesis_chain'])
+    # the plant velocity with the project's demand map (controller.velocity_source plant, the
+    # pilot rig's velocity transducer of §5.4): the controller subscribes plant/state
+    {'controller': {'velocity_source': 'plant'}},
+], ids=['default', 'memory_b_thesis_chain', 'plant_velocity'])
 def test_lockstep_graph_equals_batch_engine(tmp_path, overrides):
     run_arrays = pytest.importorskip('fd_bringup.analysis.run_arrays')
     pytest.importorskip('rclpy')

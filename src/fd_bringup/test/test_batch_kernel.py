@@ -52,6 +52,7 @@ def test_bench_scenarios_take_the_compiled_loop_and_equal_the_python_loop(name):
     ('full_car_random_50', None, {'controller': {'law': 'skyhook_on_off'}}, {}),
     ('quarter_car_random_50', None, {'controller': {'law': 'force_tracking_smc'}}, {}),
     ('full_car_random_50', None, {'controller': {'signal_chain': 'thesis'}}, {}),
+    ('quarter_car_random_50', None, {'controller': {'velocity_source': 'plant'}}, {}),
     ('car_rr_sine_7mm', 'lubricated', {'drive': {'friction_model': 'stribeck', 'v_eps': 0.01,
                                                  'bulk_model': 'dissolving_air'}}, {}),
 ])

@@ -144,3 +144,29 @@ def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
                         for j in seen)
     # the pilot rig's own drive setting wins over the study-wide one
     assert all(j.overrides['drive']['leakage'] is False for j in seen)
+
+
+@pytest.mark.parametrize('overrides, source', [
+    (None, 'plant'), ({'controller': {'velocity_source': 'differentiator'}}, 'differentiator')])
+def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, monkeypatch, overrides, source):
+    """§5.4: the rig measured the relative velocity with a velocity transducer, so the
+    controlled pilot-rig runs take the plant rate (controller.velocity_source plant) with the
+    project's demand map; a study-wide --set controller.velocity_source replaces it."""
+    from fd_bringup.studies import pilot_rig
+    assert pilot_rig.PILOT_VELOCITY_SOURCE == 'plant'
+    seen = []
+    real = common.run_jobs
+
+    def spy(jobs, *a, **kw):
+        seen.extend(jobs)
+        return real(jobs, *a, **kw)
+    monkeypatch.setattr(common, 'run_jobs', spy)
+    res = studies.run_study('pilot-rig', out=str(tmp_path / 'p'), jobs=1, quick=True,
+                            progress=False, text=io.StringIO(), overrides=overrides)
+    assert set(res) == {'freq_hz', 'passive', 'balance_logic', 'b_sweep'}
+    controlled = [j for j in seen if j.variant != 'passive']
+    assert controlled and len(controlled) < len(seen)
+    for j in controlled:
+        c = j.overrides['controller']
+        assert c['velocity_source'] == source
+        assert c.get('signal_chain', 'project') == 'project'

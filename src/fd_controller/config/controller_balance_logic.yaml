@@ -18,4 +18,5 @@ controller:
     dither_amplitude: 0.0               # [A]    off
     current_saturation: 0.0             # [A]    0 = drive rated current
     signal_chain: project              # thesis: ideal velocity (§4.2.3) + linear map (§8.2.2)
+    velocity_source: auto              # plant: velocity transducer (§5.4), ideal rate from plant/state
     use_inverse_map: true

@@ -15,4 +15,5 @@ controller:
     velocity_filter: none
     filter_cutoff: 20.0                 # [Hz]
     signal_chain: project              # thesis: ideal velocity (§4.2.3) + linear map (§8.2.2)
+    velocity_source: auto              # plant: velocity transducer (§5.4), ideal rate from plant/state
     use_inverse_map: true

@@ -1,8 +1,9 @@
 """ROS node ``controller``: every control law of the thesis behind one interface.
 
 Subscribes ``plant/working_space`` (and, only for the laws that need them,
-``<corner>/drive_state`` for the actuator pressures or ``plant/state`` for accelerations and
-absolute velocities); publishes ``<corner>/valve_current`` at ``rate`` (default 100 Hz) and
+``<corner>/drive_state`` for the actuator pressures or ``plant/state`` for accelerations,
+absolute velocities and, with ``velocity_source`` plant or ``signal_chain`` thesis, the ideal
+working-space rate); publishes ``<corner>/valve_current`` at ``rate`` (default 100 Hz) and
 ``controller/status``.
 
 Law and gains are parameters, changeable at runtime and validated; a change is bumpless
@@ -109,7 +110,8 @@ class ControllerNode(FdNode):
     # inputs the law needs ---------------------------------------------------------------
     def _ensure_inputs(self, cp: Any) -> None:
         law = cp.law
-        if needs_plant_state(law, cp.signal_chain) and self._state_sub is None:
+        if needs_plant_state(law, cp.signal_chain, cp.velocity_source) and \
+                self._state_sub is None:
             self._state_sub = self.fd_subscription(VehicleState, 'plant/state',
                                                        self._on_state, self.qos)
         if needs_pressure(law) and not self._pressure_subs:
@@ -122,7 +124,7 @@ class ControllerNode(FdNode):
     def _needs_of(cp: Any) -> tuple[str, ...]:
         law = cp.law
         names: tuple[str, ...] = ('ws',)
-        if needs_plant_state(law, cp.signal_chain):
+        if needs_plant_state(law, cp.signal_chain, cp.velocity_source):
             names += ('state',)
         if needs_pressure(law):
             names += tuple(f'p_{c}' for c in CORNERS)
@@ -267,9 +269,10 @@ class ControllerNode(FdNode):
         if stale:
             out = self.ctrl.stale()
         else:
-            law = self.ctrl.params.law
-            chain = self.ctrl.params.signal_chain
-            extras = self._extras(self.latest_state if needs_plant_state(law, chain) else None,
+            cp = self.ctrl.params
+            law = cp.law
+            state = needs_plant_state(law, cp.signal_chain, cp.velocity_source)
+            extras = self._extras(self.latest_state if state else None,
                                   self.pressure.copy() if needs_pressure(law) else None)
             out = self.ctrl.update(now, self.x, self.valid, extras)
         self._publish(getattr(self, 'ws_step', 0), out, stale=stale)

@@ -28,10 +28,11 @@ def node_specs() -> list[ParamSpec]:
     return node_schema(100.0, controller_node_specs())
 
 
-def needs_plant_state(law: str, signal_chain: str = 'project') -> bool:
+def needs_plant_state(law: str, signal_chain: str = 'project',
+                      velocity_source: str = 'auto') -> bool:
     """True when the controller reads ``plant/state`` (see
     :func:`fd_controller.core.params.needs_state`)."""
-    return needs_state(law, signal_chain)
+    return needs_state(law, signal_chain, velocity_source)
 
 
 def needs_pressure(law: str) -> bool:

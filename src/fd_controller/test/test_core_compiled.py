@@ -40,6 +40,10 @@ VARIANTS = [
                     'z_scaling': 'friction', 'z1': 0.3, 'z2': 0.1}, DRIVE),
     ('thesis_chain', {'signal_chain': 'thesis', 'smc_surface': 'conventional', 'c1': 8.0,
                       'ft_reference': 'signed'}, DRIVE),
+    ('plant_velocity', {'velocity_source': 'plant', 'velocity_filter': 'first_order',
+                        'filter_cutoff': 15.0}, DRIVE),
+    ('thesis_map_differentiator', {'signal_chain': 'thesis',
+                                   'velocity_source': 'differentiator'}, DRIVE),
     ('corner_drives_mask', {'corners': (1.0, 0.0, 1.0, 1.0), 'fn_max': 1500.0},
      [DRIVE, DRIVE_B, DRIVE, DRIVE_B]),
 ]
@@ -145,3 +149,21 @@ def test_plain_python_fallback_equals_the_python_controller():
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(r.stdout)
     assert not res['jit'] and res['active'] > 0
+
+
+@pytest.mark.parametrize('chain, source, ideal', [
+    ('project', 'auto', 0.0), ('thesis', 'auto', 1.0), ('project', 'differentiator', 0.0),
+    ('thesis', 'differentiator', 0.0), ('project', 'plant', 1.0), ('thesis', 'plant', 1.0)])
+def test_velocity_source_sets_the_compiled_ideal_rate_flag(chain, source, ideal):
+    """auto keeps the flag of the chain (the arrays of every existing run unchanged); the
+    other sources set it whatever the chain; the rest of the arrays follow the chain only."""
+    p = ControllerParams(law='balance_logic', signal_chain=chain, velocity_source=source)
+    pc = ck.arrays(Controller(p, DRIVE))[0]
+    assert pc[ck.P_IDEAL] == ideal
+    ref = ck.arrays(Controller(ControllerParams(law='balance_logic', signal_chain=chain),
+                               DRIVE))
+    pc_ref = ref[0].copy()
+    pc_ref[ck.P_IDEAL] = ideal
+    assert pc.tobytes() == pc_ref.tobytes()
+    for a, b in zip(ck.arrays(Controller(p, DRIVE))[1:], ref[1:]):
+        assert a.tobytes() == b.tobytes()

@@ -303,3 +303,97 @@ def test_thesis_chain_without_the_ideal_rate_gives_zero_demand():
     out = ctrl.update(T, x, None, ControllerExtras(ws_rate=[-0.1, math.nan, -0.1, -0.1]))
     np.testing.assert_array_equal(out.active, [True, False, True, True])
     assert out.current[1] == pytest.approx(ctrl._maps[1].i_min)
+
+
+# --- the velocity source (velocity_source: auto | differentiator | plant) ----------------
+def _noisy_history(n: int = 200, seed: int = 5):
+    """Working spaces with sensor noise and a 2 mm step (the differentiator sees both) and a
+    plant rate that differs from the backward difference of them."""
+    rng = np.random.default_rng(seed)
+    t, x = sine_inputs(n, amp=0.015, f=1.7)
+    x = x + rng.normal(0.0, 5e-4, x.shape)
+    x[n // 2:] += 0.002
+    wsr = 0.015 * 2.0 * math.pi * 1.7 * np.cos(2.0 * math.pi * 1.7 * t[:, None]
+                                               + np.array([0.0, 0.7, 1.9, 2.6])[None, :])
+    return t, x, wsr
+
+
+def _outputs(p: ControllerParams, t, x, wsr) -> list:
+    ctrl = Controller(p, DRIVE)
+    return [ctrl.update(float(tk), xk, np.ones(4, bool), ControllerExtras(ws_rate=wk))
+            for tk, xk, wk in zip(t, x, wsr)]
+
+
+def _same(a: list, b: list) -> None:
+    for oa, ob in zip(a, b, strict=True):
+        for f in ('current', 'fn_demand', 'active', 'surface', 'x', 'x_dot', 'valid'):
+            assert np.asarray(getattr(oa, f)).tobytes() == np.asarray(getattr(ob, f)).tobytes(), f
+
+
+def test_velocity_source_auto_is_the_chains_own_velocity_bit_for_bit():
+    """auto (the default) = differentiator with signal_chain project, plant with thesis."""
+    assert ControllerParams().velocity_source == 'auto'
+    t, x, wsr = _noisy_history()
+    for chain, same_as in (('project', 'differentiator'), ('thesis', 'plant')):
+        auto = _outputs(ControllerParams(signal_chain=chain), t, x, wsr)
+        _same(auto, _outputs(ControllerParams(signal_chain=chain, velocity_source=same_as),
+                             t, x, wsr))
+        assert ControllerParams(signal_chain=chain).ideal_velocity == (chain == 'thesis')
+
+
+def test_velocity_source_plant_takes_the_plant_rate_and_keeps_the_project_map():
+    """velocity_source plant (the pilot rig's velocity transducer, §5.4): the law acts on the
+    plant rate, not on the differentiated noisy, stepped samples, and the demand still goes
+    through the project's inverse static map."""
+    t, x, wsr = _noisy_history()
+    p = ControllerParams(law='balance_logic', velocity_source='plant')
+    assert p.ideal_velocity and p.inverse_map
+    plant = _outputs(p, t, x, wsr)
+    diff = _outputs(ControllerParams(law='balance_logic'), t, x, wsr)
+    for o, w in zip(plant, wsr):
+        np.testing.assert_array_equal(o.x_dot, w)
+    # the differentiator's rate differs from it (noise, the step), and so do the decisions
+    assert max(float(np.max(np.abs(d.x_dot - w))) for d, w in zip(diff, wsr)) > 0.05
+    assert any(not np.array_equal(a.active, b.active) for a, b in zip(plant, diff))
+    # balance logic on the plant rate, demand -> current through the inverse map
+    ctrl = Controller(p, DRIVE)
+    m = ctrl._maps[0]
+    assert m.use_inverse_map
+    for o, xk, w in zip(plant, x, wsr):
+        on = xk * w < 0.0
+        np.testing.assert_array_equal(o.active, on)
+        np.testing.assert_allclose(o.fn_demand[on], np.minimum(2.5 * p.ks * np.abs(xk[on]),
+                                                               m.fn_max))
+        if on.any():
+            np.testing.assert_allclose(o.current, m.currents(o.fn_demand))
+    # the thesis chain with the differentiator: the differentiator's rate, the span map
+    td = _outputs(ControllerParams(law='balance_logic', signal_chain='thesis',
+                                   velocity_source='differentiator'), t, x, wsr)
+    for a, b in zip(td, diff):
+        np.testing.assert_array_equal(a.x_dot, b.x_dot)
+        np.testing.assert_array_equal(a.fn_demand, b.fn_demand)
+
+
+def test_velocity_source_plant_without_the_plant_rate_gives_zero_demand():
+    ctrl = Controller(ControllerParams(law='balance_logic', velocity_source='plant'), DRIVE)
+    x = np.full(4, 0.01)
+    out = ctrl.update(0.0, x, None, None)
+    assert not out.active.any() and not out.valid.any()
+    np.testing.assert_array_equal(out.current, ctrl._i_zero)
+    out = ctrl.update(T, x, None, ControllerExtras(ws_rate=[-0.1, math.nan, -0.1, -0.1]))
+    np.testing.assert_array_equal(out.active, [True, False, True, True])
+
+
+def test_velocity_source_needs_the_plant_state_and_refuses_unknown_values():
+    from fd_controller.core.params import needs_state
+    from fd_controller.params import needs_plant_state
+    assert not needs_state('balance_logic')
+    assert needs_state('balance_logic', 'project', 'plant')
+    assert needs_state('balance_logic', 'thesis')
+    assert needs_state('balance_logic', 'thesis', 'auto')
+    assert not needs_state('balance_logic', 'thesis', 'differentiator')
+    assert not needs_state('passive', 'project', 'plant')
+    assert needs_state('skyhook_on_off', 'thesis', 'differentiator')
+    assert needs_plant_state('relay_smc', 'project', 'plant')
+    with pytest.raises(ParameterError, match='velocity_source'):
+        replace_validated(ControllerParams(), velocity_source='transducer')

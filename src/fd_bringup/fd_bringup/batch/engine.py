@@ -19,9 +19,9 @@ integer-nanosecond period of the graph):
    controller node fills them: plant state of step k (corner accelerations, absolute corner
    and wheel velocities; the wheel velocity uses the road rate of step k-1, which is what
    the plant node holds when it publishes step k; the working-space rate for
-   ``signal_chain`` thesis) for the laws and chains that need it, the actuator
-   pressures after step k-1 (the drive states stamped k-1) for the pressure laws, NaN at
-   k = 0;
+   ``velocity_source`` plant or ``signal_chain`` thesis) for the laws and chains that need
+   it, the actuator pressures after step k-1 (the drive states stamped k-1) for the
+   pressure laws, NaN at k = 0;
 4. each drive: current clipped to +-rated (non-finite -> vent current) as the drive node
    does, the stuck-valve fault applied (``command_current``); ``fd, fn = drive.output(x_j,
    x_dot_j)``, ``fd = 0`` where ``friction_enabled`` is false, then ``drive.advance(i_j,
@@ -63,7 +63,8 @@ compiled too (:mod:`fd_controller.core.kernel`, the signal chain of
 :class:`~fd_controller.core.Controller` on arrays, the laws of
 :mod:`fd_controller.core.laws` compiled from their own source, bit for bit the Python
 controller): with an ideal sensor and a law that reads no plant state (every law but
-skyhook, groundhook, spring x friction switching and the thesis chain) one call of
+skyhook, groundhook, spring x friction switching, the thesis chain and the plant velocity
+source) one call of
 :func:`~fd_bringup.batch.kernel.run_periods` advances the plant, the drives and the
 controller over a whole road block (4095 steps, or up to the next progress report);
 otherwise the sensor and the extras run in Python and one call of
@@ -399,7 +400,8 @@ class _Run:
         if not compiled:
             return 'python'
         if (self.use_ck and self.ideal_sensor
-                and not needs_state(self.cp.law, self.cp.signal_chain)):
+                and not needs_state(self.cp.law, self.cp.signal_chain,
+                                    self.cp.velocity_source)):
             return 'periods'
         return 'steps'
 
@@ -447,7 +449,7 @@ class _Run:
                pa: Any) -> ControllerExtras | None:
         # as the controller node fills them (plant/state of step k, drive_state of k-1)
         law = cpar.law
-        state = needs_state(law, cpar.signal_chain)
+        state = needs_state(law, cpar.signal_chain, cpar.velocity_source)
         if not state and law not in NEEDS_PRESSURE:
             return None
         kw: dict[str, Any] = {}

@@ -66,7 +66,8 @@ def load_inputs(bag: str) -> dict[str, Any]:
     counts = bagio.topic_counts(bag)
     law = str(params.get('law', ''))
     need = ['/plant/working_space'] + [f'/{c}/valve_current' for c in CORNERS]
-    if needs_plant_state(law, str(params.get('signal_chain', 'project'))):
+    if needs_plant_state(law, str(params.get('signal_chain', 'project')),
+                         str(params.get('velocity_source', 'auto'))):
         need.append('/plant/state')
     if needs_pressure(law):
         need += [f'/{c}/drive_state' for c in CORNERS]

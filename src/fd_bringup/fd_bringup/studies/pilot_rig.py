@@ -24,10 +24,18 @@ from fd_bringup.studies.quarter_car import red_transmissibility
 
 #: Shaker amplitude of the pilot-rig runs [m] (not given in the thesis; team choice).
 PILOT_AMPLITUDE = 0.005
+#: Velocity source of the controlled ``pilot-rig`` runs (figures 5.21, 5.23, 5.24): the rig
+#: "measured [the relative velocity] with a velocity transducer (Schaevitz VT-Z series
+#: inductive transducer)" (§5.4), so the controller takes the plant's working-space rate
+#: (``controller.velocity_source`` plant) instead of differentiating the displacement at
+#: 100 Hz, and keeps the project's demand map (inverse static map; ``signal_chain``
+#: project). A study-wide ``--set controller.velocity_source=...`` replaces it.
+PILOT_VELOCITY_SOURCE = 'plant'
 
 
 # ============================================================================ pilot rig
-def _pilot_overrides(amp: float, f: float, b: float | None) -> dict[str, Any]:
+def _pilot_overrides(amp: float, f: float, b: float | None,
+                     velocity_source: str | None = None) -> dict[str, Any]:
     ov: dict[str, Any] = {
         'plant': {'model': 'one_dof', 'preset': 'pilot_rig', 'one_dof': {'corner': RR}},
         'road': {'mode': 'four_poster', 'pattern': 'single', 'single_corner': 'rr',
@@ -42,18 +50,29 @@ def _pilot_overrides(amp: float, f: float, b: float | None) -> dict[str, Any]:
                             # 3 % dead-band (§5.4) read as 3 % of the 5 cm transducer half range
                             'dead_band_x': 0.03 * 0.05, 'dead_band_v': 0.0,
                             'dead_band_logic': 'or'}
+        if velocity_source is not None:
+            ov['controller']['velocity_source'] = velocity_source
     return ov
 
 
-def _pilot_job(f: float, b: float | None, settle: float, periods: int, win: float) -> Job:
+def _velocity_source(ctx: Ctx) -> str:
+    """The velocity source of the controlled pilot-rig runs: PILOT_VELOCITY_SOURCE unless a
+    study-wide ``--set controller.velocity_source`` gives another."""
+    return str((ctx.overrides or {}).get('controller', {}).get('velocity_source',
+                                                               PILOT_VELOCITY_SOURCE))
+
+
+def _pilot_job(f: float, b: float | None, settle: float, periods: int, win: float,
+               velocity_source: str | None = None) -> Job:
     dur, t0 = sine_timing(f, settle, periods, win)
     return Job('quarter_car_random_50', 'passive' if b is None else None,
-               _pilot_overrides(PILOT_AMPLITUDE, f, b), duration=dur,
+               _pilot_overrides(PILOT_AMPLITUDE, f, b, velocity_source), duration=dur,
                reduce=red_transmissibility, reduce_args={'freq': f, 't_start': t0})
 
 
 def study_pilot_rig(ctx: Ctx) -> dict[str, Any]:
-    """§5.4: 1-DOF pilot rig, balance logic vs passive up to 3.2 Hz, and the b sweep."""
+    """§5.4: 1-DOF pilot rig, balance logic vs passive up to 3.2 Hz, and the b sweep; the
+    controlled runs take the rig's transducer velocity (PILOT_VELOCITY_SOURCE, §5.4)."""
     if ctx.quick:
         freqs = [1.5, 3.0]
         bs = [1.0, 2.5]
@@ -63,9 +82,10 @@ def study_pilot_rig(ctx: Ctx) -> dict[str, Any]:
         bs = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0]
         settle, periods, win = 4.0, 4, 3.0
     b_nom = 2.5
+    vs = _velocity_source(ctx)
     jobs = [_pilot_job(f, None, settle, periods, win) for f in freqs]
-    jobs += [_pilot_job(f, b_nom, settle, periods, win) for f in freqs]
-    jobs += [_pilot_job(1.5, b, settle, periods, win) for b in bs]
+    jobs += [_pilot_job(f, b_nom, settle, periods, win, vs) for f in freqs]
+    jobs += [_pilot_job(1.5, b, settle, periods, win, vs) for b in bs]
     jobs.append(_pilot_job(1.5, None, settle, periods, win))
     res = run_batch(ctx, jobs, 'pilot rig')
     nf = len(freqs)

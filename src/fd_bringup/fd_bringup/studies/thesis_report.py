@@ -1486,13 +1486,15 @@ def catalogue() -> list[Finding]:
         F(('Figure 5.21',), '§5.4', '"The algorithm is effective in the neighbourhood of the '
           'resonance ... Far from the resonance frequency the behaviour is the same as in case '
           'without control"', ('pilot-rig/fig5_21_pilot_rig.png',), c521,
-          'the velocity signal and the friction memory: the rig measured the relative velocity '
-          'with a velocity transducer (§5.4), the project differentiates the displacement at '
-          '100 Hz (controller.signal_chain project); with the ideal velocity of the thesis '
-          'chain (signal_chain thesis) 2.40 at 1.35 Hz and 0.503/0.304 at 2.5/3.2 Hz against '
-          'the passive 0.502/0.300 (holds, weaker at resonance), with friction memory reading '
-          '(b) (drive.friction_memory velocity_sign) 1.55 and 0.495/0.310 (holds); rig supply '
-          'and back-pressure (team choice)'),
+          'the demand map and the friction memory, not the velocity signal: the runs take the '
+          'rig\'s velocity transducer (§5.4: controller.velocity_source plant, the ideal plant '
+          'rate) with the project\'s inverse static map; the 100 Hz differentiator instead '
+          '(velocity_source differentiator) gives 1.31 at 1.35 Hz and 0.579/0.387 at 2.5/3.2 Hz '
+          '(the same verdict); the thesis chain\'s linear demand map (signal_chain thesis: '
+          'little force at small demands) 2.40 and 0.503/0.304 against the passive 0.502/0.300 '
+          '(holds, weaker at resonance), 2.40 and 0.503/0.303 with the differentiator; friction '
+          'memory reading (b) (drive.friction_memory velocity_sign) 1.59 and 0.515/0.312 '
+          '(holds); rig supply and back-pressure (team choice)'),
         F(('Figure 5.22',), '§5.4', 'controlled transient: "the positive overshoot is different '
           'from the negative one" (control off, on, off, then the dead zone)',
           ('pilot-rig-transient/fig5_22_transient.png', 'pilot-rig-transient/'
@@ -1503,8 +1505,13 @@ def catalogue() -> list[Finding]:
           'rig supply (team choice)'),
         F(('Figure 5.24',), '§5.4', '"If b is increased the acceleration ratio at that '
           'frequency decreases tending to an asymptotic value"',
-          ('pilot-rig/fig5_24_b_sweep.png',), c524, 'friction law: Coulomb without stiction '
-          'here (stiction and the §5.4 lock-up: the next item, seven-parameter law)'),
+          ('pilot-rig/fig5_24_b_sweep.png',), c524, 'the sweep\'s end and the velocity '
+          'source: the ratio falls to b = 4 with shrinking steps and rises at b = 5 (b*mu = 2, '
+          'twice full cancellation), where the pad starts to lock the mass to the table with '
+          'the rig\'s transducer velocity (controller.velocity_source plant, §5.4); with the '
+          'differentiated velocity the rise comes from b = 6. §5.4 itself reports lock-up '
+          'near full cancellation and measured away from it (the next item); friction law: '
+          'Coulomb without stiction here'),
         F(('Figure 5.24',), '§5.4', '"an undesired lockup of the mass from time to time; such a '
           'behaviour occurs when the stiction force is higher than inertial forces. Care had to '
           'be taken in choosing values of the control force not to lie extremely close to the '

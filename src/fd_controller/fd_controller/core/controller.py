@@ -4,9 +4,10 @@ Signal chain at each sample (rate ``ControllerParams.rate``, App. C):
 
 1. reject invalid / non-finite corners (zero demand there, differentiator restarted);
 2. rate estimate: backward difference + named low-pass (:mod:`.differentiator`), or with
-   ``signal_chain`` thesis the ideal working-space rate of :class:`ControllerExtras`
-   (``ws_rate``, from the plant state; §4.2.3 took velocity as an algebraic signal; the
-   differentiator still runs so that a switch of chain is bumpless);
+   ``velocity_source`` plant (or auto with ``signal_chain`` thesis) the ideal working-space
+   rate of :class:`ControllerExtras` (``ws_rate``, from the plant state; §4.2.3 took velocity
+   as an algebraic signal, the §5.4 pilot rig measured it with a velocity transducer; the
+   differentiator still runs so that a switch of source is bumpless);
 3. the selected law (:mod:`.laws`) -> normal-force demand Fn* >= 0, capped at fn_max;
 4. ``corners`` mask and dead-band (§5.4) -> zero demand where they apply;
 5. demand -> current through the drive's inverse static map (:mod:`.mapping`), the
@@ -61,7 +62,8 @@ class ControllerExtras:
         Absolute vertical wheel (unsprung) velocity under the corner [m/s] (groundhook); from
         the plant state as well.
     ws_rate : array (4,) or None
-        True working-space rate [m/s] from the plant state (``signal_chain`` thesis).
+        True working-space rate [m/s] from the plant state (``velocity_source`` plant, or
+        auto with ``signal_chain`` thesis).
     """
 
     pressure: Sequence[float] | None = None

@@ -40,11 +40,24 @@ NEEDS_BODY_VEL = frozenset({'skyhook_on_off', 'skyhook_continuous'})
 NEEDS_WHEEL_VEL = frozenset({'groundhook_on_off', 'groundhook_continuous'})
 
 
-def needs_state(law: str, signal_chain: str = 'project') -> bool:
-    """True when a controller with ``law`` and ``signal_chain`` reads the plant state
-    (absolute velocities, body acceleration, or the ideal working-space rate)."""
+#: Sources of the working-space rate the laws act on (``ControllerParams.velocity_source``).
+VELOCITY_SOURCES = ('auto', 'differentiator', 'plant')
+
+
+def ideal_rate(signal_chain: str = 'project', velocity_source: str = 'auto') -> bool:
+    """True when the laws take the ideal working-space rate from the plant state instead of
+    the differentiator: ``velocity_source`` plant, or auto with ``signal_chain`` thesis."""
+    if velocity_source == 'auto':
+        return signal_chain == 'thesis'
+    return velocity_source == 'plant'
+
+
+def needs_state(law: str, signal_chain: str = 'project', velocity_source: str = 'auto') -> bool:
+    """True when a controller with ``law``, ``signal_chain`` and ``velocity_source`` reads the
+    plant state (absolute velocities, body acceleration, or the ideal working-space rate,
+    :func:`ideal_rate`)."""
     return (law in NEEDS_BODY_ACC or law in NEEDS_BODY_VEL or law in NEEDS_WHEEL_VEL
-            or (signal_chain == 'thesis' and law != 'passive'))
+            or (law != 'passive' and ideal_rate(signal_chain, velocity_source)))
 
 
 class ControllerError(FdError):
@@ -178,8 +191,20 @@ class ControllerParams:
         '= vent, fn_max = full drive; no inverse model of the drive, §8.2.2). Default project '
         '(the improvements; the car tests also differentiated at 100 Hz, §4.2.3); the thesis '
         'chain reproduces one more of the thesis\'s stated findings (pilot rig off resonance) '
-        'but weakens the effect at resonance (src/fd_bringup/STUDIES.md)',
+        'but weakens the effect at resonance (src/fd_bringup/STUDIES.md); velocity_source '
+        'other than auto sets the velocity independently of the chain',
         choices=('project', 'thesis'))
+    velocity_source: str = pfield(
+        'auto',
+        'working-space rate the laws act on, independently of the demand map of '
+        'signal_chain: auto = as signal_chain (plant with thesis, differentiator with '
+        'project); differentiator = the 100 Hz backward difference of the measured working '
+        'space + velocity_filter; plant = the ideal rate from plant/state, i.e. a velocity '
+        'transducer (the pilot rig "measured with a velocity transducer", §5.4; the ideal '
+        'algebraic signal of the simulations, §4.2.3). With plant the controller subscribes '
+        'plant/state (a corner without a finite rate there gets zero demand); the '
+        'differentiator keeps running, so a switch at run time is bumpless',
+        choices=VELOCITY_SOURCES)
     use_inverse_map: bool = pfield(
         True, 'true: inverse static pressure map of the drive; false: thesis-like linear map '
               'i* = i_bias + Fn*/(A*Kp*kz) (model-notes 6.4)')
@@ -190,8 +215,9 @@ class ControllerParams:
     @property
     def ideal_velocity(self) -> bool:
         """True when the law takes the working-space rate from the plant state
-        (``signal_chain`` thesis) instead of the differentiator."""
-        return self.signal_chain == 'thesis'
+        (``velocity_source`` plant, or auto with ``signal_chain`` thesis) instead of the
+        differentiator."""
+        return ideal_rate(self.signal_chain, self.velocity_source)
 
     @property
     def inverse_map(self) -> bool:

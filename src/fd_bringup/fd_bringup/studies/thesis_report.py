@@ -137,13 +137,35 @@ def _rear_hop_modes(r: R) -> list[float]:
     return [f for f, d in zip(mm['freq_hz'], mm['dominant']) if d.startswith('axle')]
 
 
+#: Fig 3.4 (§3.6.4): the chassis resonance "at about 3 Hz; this is fairly high: typically
+#: this resonance occurs at about 1.5 Hz". "About 3 Hz" as against the usual 1.5 Hz: nearer 3
+#: than 1.5 Hz, i.e. above their midpoint. (The check used to accept any grid peak in 2-4 Hz:
+#: on the 1 Hz grid, a peak at 2, 3 or 4 Hz.)
+CHASSIS_TYPICAL_HZ, CHASSIS_THESIS_HZ = 1.5, 3.0
+
+
+def _refined_peak(f: np.ndarray, y: np.ndarray, i: int) -> float:
+    """Frequency of the vertex of the parabola through the grid peak ``i`` and its two
+    neighbours (the grid frequency itself at an end of the grid or without a maximum)."""
+    if 0 < i < len(f) - 1:
+        a, b, _ = np.polyfit(f[i - 1:i + 2], y[i - 1:i + 2], 2)
+        if a < 0.0:
+            return float(-b / (2.0 * a))
+    return float(f[i])
+
+
 def c34_body(r: R) -> tuple[bool, str]:
     s = _fp(r)['single_3mm']
-    f = s['freq_hz']
-    lo = [i for i, v in enumerate(f) if v <= 6.0]
-    fpk = f[int(np.argmax(_arr(s['rr_body_wheel'])[lo]))]
-    return 2.0 <= fpk <= 4.0, (f'chassis peak of the RR body/wheel ratio at {fpk:g} Hz '
-                               '(thesis: about 3 Hz, above the usual 1.5 Hz)')
+    f, y = _arr(s['freq_hz']), _arr(s['rr_body_wheel'])
+    lo = np.flatnonzero(f <= 6.0)
+    i = int(lo[np.argmax(y[lo])])
+    fpk = _refined_peak(f, y, i)
+    mid = 0.5 * (CHASSIS_TYPICAL_HZ + CHASSIS_THESIS_HZ)
+    return fpk > mid, (f'chassis peak of the RR body/wheel ratio at {fpk:.2f} Hz (grid peak '
+                       f'{f[i]:g} Hz, refined by a parabola through its neighbours); thesis: '
+                       f'about {CHASSIS_THESIS_HZ:g} Hz, "fairly high" against the usual '
+                       f'{CHASSIS_TYPICAL_HZ:g} Hz (check: nearer {CHASSIS_THESIS_HZ:g} than '
+                       f'{CHASSIS_TYPICAL_HZ:g} Hz, above {mid:g} Hz)')
 
 
 def c34_no85(r: R) -> tuple[bool, str]:
@@ -162,6 +184,14 @@ def c35_hop(r: R) -> tuple[bool, str]:
                 + ' Hz; thesis measured 18 Hz')
 
 
+#: Notes for the passive four-poster/car-test rows whose "holds" follows from the model's
+#: linearity (linear springs, viscous dampers, bilateral tyre) rather than from a result
+_BY_LINEARITY = (' (true by construction: the passive model is linear, so its response ratios '
+                 'cannot depend on the input amplitude; the thesis tests the measured car)')
+_BY_LINEARITY_SINE = (' (true by construction: a sine into the linear passive model comes out a '
+                      'sine; the thesis tests the measured car)')
+
+
 def _spread(curves: Sequence[Sequence[float]]) -> float:
     c = np.vstack([_arr(x) for x in curves])
     return float(np.max((c.max(0) - c.min(0)) / c.mean(0)))
@@ -172,7 +202,8 @@ def c36_lin(r: R) -> tuple[bool, str]:
     lin = fp['single_5mm']['freq_hz']
     s3 = [_at(fp['single_3mm']['freq_hz'], fp['single_3mm']['rr_body_wheel'], f) for f in lin]
     sp = _spread([s3, fp['single_5mm']['rr_body_wheel'], fp['single_7mm']['rr_body_wheel']])
-    return sp < 0.05, f'largest relative spread of the 3/5/7 mm ratios: {sp:.2%} (< 5 %)'
+    return sp < 0.05, (f'largest relative spread of the 3/5/7 mm ratios: {sp:.2%} (< 5 %)'
+                       + _BY_LINEARITY)
 
 
 def c37_sine(r: R) -> tuple[bool, str]:
@@ -181,7 +212,8 @@ def c37_sine(r: R) -> tuple[bool, str]:
     hw = _at(s['freq_hz'], s['thd_ws'], 3.3)
     fr = s['freq_hz'][int(np.argmin(np.abs(_arr(s['freq_hz']) - 3.3)))]
     return max(hb, hw) < 0.05, (f'harmonic content at {fr:g} Hz: body acc {hb:.2%}, working '
-                                f'space {hw:.2%} (< 5 %: "nearly sinusoidal")')
+                                f'space {hw:.2%} (< 5 %: "nearly sinusoidal")'
+                                + _BY_LINEARITY_SINE)
 
 
 #: Frequency range of the bounce, pitch and roll tests (figs 3.9-3.12) [Hz]: "For subsequent
@@ -235,7 +267,8 @@ def c311_lin(r: R) -> tuple[bool, str]:
     fp = _fp(r)
     ks = [k for k in fp if k.startswith('roll_')]
     sp = _spread([fp[k]['rr_body_wheel'] for k in ks])
-    return sp < 0.05, f'largest relative spread of the three roll amplitudes: {sp:.2%}'
+    return sp < 0.05, (f'largest relative spread of the three roll amplitudes: {sp:.2%}'
+                       + _BY_LINEARITY)
 
 
 def c312(r: R) -> tuple[bool, str]:
@@ -259,7 +292,8 @@ def c314(r: R) -> tuple[bool, str]:
 def c315(r: R) -> tuple[bool, str]:
     g = _fp(r)['c_400']
     h = _at(g['freq_hz'], g['thd_body'], 2.5)
-    return h < 0.05, f'harmonic content of the RR body acceleration at 2.5 Hz, 7 mm: {h:.2%}'
+    return h < 0.05, (f'harmonic content of the RR body acceleration at 2.5 Hz, 7 mm: {h:.2%}'
+                      + _BY_LINEARITY_SINE)
 
 
 def c316(r: R) -> tuple[bool, str]:
@@ -359,7 +393,9 @@ def c412(r: R) -> tuple[bool, str]:
     v = _num(c['on_q24'])
     return v > 0.99, (f'{_CH4}: share of the "on" time in quadrants 2/4 (up to one controller '
                       f'period of hold): {_fmt(v)}; without that allowance '
-                      f'{_fmt(_num(c["on_with_xv_neg"]))}' + _default_note(s))
+                      f'{_fmt(_num(c["on_with_xv_neg"]))} (true by construction: law (4.44) '
+                      'switches on only where x dx/dt < 0 at its samples, the allowance covering '
+                      'the hold between them)' + _default_note(s))
 
 
 def c423(r: R) -> tuple[bool, str]:
@@ -379,9 +415,26 @@ def c423(r: R) -> tuple[bool, str]:
 
 
 def c422(r: R) -> tuple[bool, str]:
-    s = _sm(r)
+    """§4.5: "the boundary layer is greater compared to the 1 DOF system, hence the
+    chattering amplitude is greater" ("The higher level of chattering is shown off in the time
+    histories of body and wheel accelerations", figs 4.23-4.24). The demand reversal rate is
+    the chatter's frequency; the amplitude is the RMS of the body-acceleration chatter (above
+    the 10 Hz split of :func:`sliding_mode.acc_chatter`) on the line: 1-DOF from C; 2-DOF from
+    C, or, where the state settles on the line too late for that window (fewer than 16
+    samples), from its first reach of the line to it. Both must be larger for the 2-DOF
+    system (the check used to compare the reversal rates only)."""
+    s, pp = _sm(r), _pp(r)
     a, b = s['free_1dof_smc']['switch_rate'], s['free_2dof_smc']['switch_rate']
-    return b > a, f'{_CH4}: demand reversals per second: 1-DOF {a:.0f}, 2-DOF {b:.0f}'
+    c1, c2 = pp['cases']['free_1dof_smc'], pp['cases']['free_2dof_smc']
+    ch1 = _num(c1['acc_chatter_rms_after'])
+    ch2, w2 = _num(c2['acc_chatter_rms_after']), 'from C'
+    if not math.isfinite(ch2):
+        ch2, w2 = _num(c2['acc_chatter_rms_before']), 'from its first reach of the line to C'
+    ok = b > a and math.isfinite(ch1) and math.isfinite(ch2) and ch2 > ch1
+    return ok, (f'{_CH4}: demand reversals per second: 1-DOF {a:.0f}, 2-DOF {b:.0f}; body-'
+                f'acceleration chatter (above 10 Hz, RMS) on the line: 1-DOF from C {_fmt(ch1)}, '
+                f'2-DOF {w2} {_fmt(ch2)} m/s2 (greater chattering amplitude: both larger for '
+                'the 2-DOF system)')
 
 
 def c429(r: R) -> tuple[bool, str]:
@@ -433,7 +486,8 @@ def c413_phase(r: R) -> tuple[bool, str]:
     return ok, ('passive 1-DOF: successive |x| extrema ratios '
                 + ', '.join(f'{v:.3f}' for v in ratios)
                 + f' (logarithmic decay, zeta 0.25: {theory:.3f}); it crosses the line '
-                f'{p["reaches_before_slide"]} times and never slides along it')
+                f'{p["reaches_before_slide"]} times and never slides along it (true by '
+                'construction: the passive 1-DOF model is a linear oscillator with zeta 0.25)')
 
 
 def c414_phase(r: R) -> tuple[bool, str]:
@@ -519,8 +573,9 @@ def c48(r: R) -> tuple[bool, str]:
     i0 = int(np.argmin(np.abs(cur)))
     d = st['appendix_d_60bar']
     pa, ps = d['pressure_pa'][i0], d['supply_pa'][i0]
-    return abs(pa - ps / 2) <= 0.01 * ps / 2, (f'PA(0) = {pa / 1e5:.2f} bar, half the supply '
-                                               f'{ps / 2e5:.2f} bar')
+    return abs(pa - ps / 2) <= 0.01 * ps / 2, (
+        f'PA(0) = {pa / 1e5:.2f} bar, half the supply {ps / 2e5:.2f} bar (true by construction: '
+        'the drive implements eq 4.30 with Ps = Pc and a valve symmetric at zero current)')
 
 
 # --- chapter 5 ---------------------------------------------------------------------------------
@@ -585,14 +640,21 @@ def t52(r: R) -> tuple[bool, str]:
     return n == 3, f'controllers with a smaller RMS working space than passive: {n} of 4 (thesis 3)'
 
 
+#: "much smaller" / "much reduced" (Table 5.3, fig 5.23): the passive value at least this
+#: factor above the controlled one, the report's reading of "by far" (JERKIER, figs 7.9-7.12);
+#: these checks used to need only "smaller"
+MUCH = 1.5
+
+
 def t53(r: R) -> tuple[bool, str]:
     q = r['thesis-quarter-car']['bump']
     ctrl = [k for k in q if k not in ('input', 'passive')]
-    ok = all(q[k]['max_acc'] < q['passive']['max_acc'] and q[k]['min_acc'] > q['passive']
-             ['min_acc'] for k in ctrl)
+    ok = all(q[k]['max_acc'] * MUCH <= q['passive']['max_acc'] and q[k]['min_acc'] * MUCH
+             >= q['passive']['min_acc'] for k in ctrl)
     return ok, (f'passive peaks {q["passive"]["max_acc"]:.2f}/{q["passive"]["min_acc"]:.2f}; '
                 'controlled ' + ', '.join(f'{q[k]["max_acc"]:.2f}/{q[k]["min_acc"]:.2f}'
-                                          for k in ctrl) + ' m/s2')
+                                          for k in ctrl) + ' m/s2 ("much smaller": passive '
+                f'overshoot and undershoot each >= {MUCH:g} x every controlled one)')
 
 
 def c521(r: R) -> tuple[bool, str]:
@@ -608,7 +670,8 @@ def c521(r: R) -> tuple[bool, str]:
 def c523(r: R) -> tuple[bool, str]:
     p = r['pilot-rig']
     a, b = _at(p['freq_hz'], p['balance_logic'], 1.5), _at(p['freq_hz'], p['passive'], 1.5)
-    return a < b, f'1.5 Hz: balance logic {a:.3f}, passive {b:.3f}'
+    return a * MUCH <= b, (f'1.5 Hz: balance logic {a:.3f}, passive {b:.3f} ("much reduced": '
+                           f'passive >= {MUCH:g} x controlled)')
 
 
 def c524(r: R) -> tuple[bool, str]:
@@ -734,7 +797,9 @@ def c52_underlap(r: R) -> tuple[bool, str]:
         parts.append(f'{k}: ' + ', '.join(f'u {u * 1e3:g} mm {x:.0f} W' for u, x in
                                           zip(s['underlap'], w)))
     return ok, ('mean power dissipated in the valve lands, drive core with a sine current over '
-                '+-u at 2 Hz: ' + '; '.join(parts))
+                '+-u at 2 Hz: ' + '; '.join(parts) + ' (true by construction: the openings of '
+                'the underlapped lands, eq 4.30, and so their flow grow with u, as the thesis '
+                'reads from the equation)')
 
 
 # --- chapter 6 ---------------------------------------------------------------------------------
@@ -865,7 +930,8 @@ def c629(r: R) -> tuple[bool, str]:
 def c631(r: R) -> tuple[bool, str]:
     c, f = _cases(r), _ct(r)['freq_hz']
     h = [_at(f, c['passive']['thd_body'], fr) for fr in (2.2, 4.5)]
-    return max(h) < 0.1, f'passive harmonic content at 2.2/4.5 Hz: {h[0]:.1%}/{h[1]:.1%}'
+    return max(h) < 0.1, (f'passive harmonic content at 2.2/4.5 Hz: {h[0]:.1%}/{h[1]:.1%}'
+                          + _BY_LINEARITY_SINE)
 
 
 def c635(r: R) -> tuple[bool, str]:
@@ -1241,7 +1307,10 @@ def catalogue() -> list[Finding]:
           reason=_DIAG + '; the parameters are the plant defaults (Appendix D)'),
         F(('Figure 3.4',), '§3.6.4', '"the first one is the chassis resonance at about 3 Hz; '
           'this is fairly high: typically this resonance occurs at about 1.5 Hz"',
-          (fp + 'fig3_4-5_single_wheel.png',), c34_body, 'car geometry (literal a/b of App. D)'),
+          (fp + 'fig3_4-5_single_wheel.png',), c34_body, 'car geometry (literal a/b of App. D)'
+          ' and the App. D masses and stiffnesses: the model\'s body modes (bounce 1.17 Hz) are '
+          'those of the thesis\'s own 7-DOF simulation ("about 1.2 Hz", §7.5), not the measured '
+          'car\'s'),
         F(('Figure 3.4',), '§3.7.2', '"At 8.5 Hz a resonance is present ... such a resonance is '
           'not predicted by the model"', (fp + 'fig3_4-5_single_wheel.png',), c34_no85,
           '7-DOF model'),

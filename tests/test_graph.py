@@ -15,6 +15,7 @@ import pytest
 from fd_bringup.graph import GraphError, run_graph
 from fd_bringup.probe import BackgroundProbe
 from fd_bringup.scenario import load_scenario
+from fd_common.corners import CORNERS
 
 from fd_bringup import procs
 from fd_msgs.msg import ValveCommand, VehicleState, WorkingSpace
@@ -261,6 +262,28 @@ def test_ipc_floor_exchanges_every_step(domain):
     assert res['corners'] == 2 and res['steps'] == 200, res
     assert res['steps_per_s'] > 0 and res['hub_cpu_ms_per_step'] > 0, res
     assert 'TRANSIENT_LOCAL' in res['qos']
+
+
+def test_ipc_floor_of_the_whole_graph_exchange_sends_the_graphs_pattern(domain):
+    """The floor of the whole graph exchange (``ipc_floor --graph``): eight processes in the
+    graph's places run the lockstep steps and publish, per exchange step, what the per-node
+    lockstep graph publishes at 1 kHz with a 100 Hz controller (the road 1, the plant 4
+    motions and a working space every 10th step, each drive 1, the controller 4 currents and
+    the master one /clock tick every 10th step). A figure otherwise: its speed is not asserted."""
+    out = subprocess.run([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--graph',
+                          '--steps', '300', '--json'], capture_output=True, text=True,
+                         timeout=300, env=procs.ros_env(domain))
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res['processes'] == 8 and res['steps'] == 300, res
+    assert res['steps_per_s'] > 0 and res['cpu_ms_per_step'] > 0, res
+    want = {'master': 0.1, 'road': 1.0, 'plant': 4.1, 'controller': 0.4,
+            **{f'drive:{c}': 1.0 for c in CORNERS}}
+    sent = res['sent_per_step']
+    assert set(sent) == set(want), sent
+    for role, n in want.items():
+        # the steps run (400: 100 of warm-up) plus the road's look-ahead and the final step
+        assert sent[role] == pytest.approx(n, rel=0.08), (role, sent)
 
 
 def test_ipc_floor_realtime_skeleton_reports_every_role(domain):

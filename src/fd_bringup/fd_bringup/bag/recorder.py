@@ -10,8 +10,12 @@ every node) plus the git revision and the recorder's own parameters, as
 ``/fd/run_metadata`` message.
 
 Lockstep mode: subscriptions use the lockstep stream QoS (transient-local, depth
-``queue_depth``); after writing each ``plant/state`` the recorder publishes ``recorder/ack``
-(std_msgs/UInt64, the highest state step written), which the lockstep master waits for.
+``queue_depth``); the recorder publishes ``recorder/ack`` (std_msgs/UInt64, the highest
+``plant/state`` step written), which the lockstep master waits for. It acknowledges when the
+master can be waiting for it, not after every state: on each ``/clock`` tick (if it has
+written a newer state), on the first state at or past the tick, and on its timer; so the
+master never waits longer than for the state itself, and the graph carries one
+acknowledgement per tick instead of one per exchange step.
 
 Stopping: as its own process (``main``) SIGINT/SIGTERM stop the spin, the recorder keeps
 taking what DDS already delivered for ``drain_time`` (at most ``drain_max``), then closes the
@@ -34,7 +38,7 @@ import rclpy
 from fd_common.main import check_discoverable, init_rclpy, make_executor, stop_signals
 from fd_common.msgtypes import message_class
 from fd_common.node import FdNode
-from fd_common.qos import QOS_LATCHED, stream_qos
+from fd_common.qos import QOS_CLOCK, QOS_LATCHED, stream_qos
 from fd_common.repo import git_revision
 from fd_common.schema import FdError, ParameterError
 from fd_common.startup import mark_ready
@@ -42,6 +46,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String, UInt64
 
 from fd_bringup.bag import bagqos
@@ -159,7 +164,13 @@ class RecorderNode(FdNode):
         self.meta_pub = self.fd_publisher(String, METADATA_TOPIC, QOS_LATCHED)
         self.meta_pub.publish(String(data=meta_text))
         self.ack_pub = self.fd_publisher(UInt64, 'recorder/ack', stream_qos(True))
-        self.ack = -1
+        self.ack = -1             # last step acknowledged
+        self.seen = -1            # last plant/state step written
+        self.seen_ns = -1         # its stamp [ns]
+        self.tick_ns = -1         # last /clock tick (lockstep), sim time [ns]
+        self.ack_ns = -1          # the last tick an acknowledgement covered [ns]
+        if self.lockstep:
+            self.fd_subscription(ClockMsg, '/clock', self._on_tick, QOS_CLOCK)
         self.state_handle = -1
         self.handles: dict[str, int] = {}
         self.counts: list[int] = []
@@ -272,11 +283,26 @@ class RecorderNode(FdNode):
         self.counts[h] += 1
         if h == self.state_handle:
             step = header_step(data)
-            if step > self.ack:
-                self.ack = step
-                self.ack_pub.publish(UInt64(data=step))
+            if step > self.seen:
+                self.seen, self.seen_ns = step, ts
+                # the first state at or past the master's tick: the master may wait for it
+                if ts >= self.tick_ns > self.ack_ns:
+                    self._send_ack()
         if w.due(self.last_rx):
             self._rotate()
+
+    def _send_ack(self) -> None:
+        """Acknowledge the newest state written (``recorder/ack``), if not yet."""
+        if self.seen > self.ack:
+            self.ack = self.seen
+            if self.seen_ns >= self.tick_ns:    # it covers the tick
+                self.ack_ns = self.tick_ns
+            self.ack_pub.publish(UInt64(data=self.seen))
+
+    def _on_tick(self, msg: ClockMsg) -> None:
+        self.tick_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if not self.closed:
+            self._send_ack()
 
     def _write_meta(self, ts: int) -> None:
         store = typestore()
@@ -296,6 +322,7 @@ class RecorderNode(FdNode):
             return
         if self.writer.due():
             self._rotate()
+        self._send_ack()     # whatever the clock did (a run without a master, realtime)
         # the periodic status goes straight into the diagnostics table (set_status would log
         # every change of the message count)
         vals = {'messages': self.writer.total, 'segments': self.writer.index + 1,

@@ -24,7 +24,12 @@
   just before each per-node 1 kHz run: ``lockstep_floor_per_node_1khz`` is the highest
   real-time factor at 1 kHz that rclpy processes reach here, the ceiling of
   ``lockstep_rtf_per_node_1khz``, and ``lockstep_per_node_1khz_of_floor`` the median share of
-  it the graph reaches (a figure that varies less with the machine's speed); the per-node
+  it the graph reaches (a figure that varies less with the machine's speed); the floor of
+  the graph's whole lockstep exchange (``ipc_floor --graph``: eight empty processes in the
+  places of road, plant, drives, controller and master, sending everything the graph sends
+  per step), ``lockstep_floor_graph_exchange_1khz``, and the graph's share of it,
+  ``lockstep_per_node_1khz_of_graph_exchange_floor``: what is left between the two is the
+  nodes' own work; the per-node
   500 Hz graph with the recorder (the main job's configuration), right after the same graph
   without it in each round (``lockstep_rtf_per_node_500hz_recorded``, and
   ``lockstep_per_node_500hz_recorded_of_unrecorded`` the median ratio of the two); and the
@@ -77,23 +82,29 @@ def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path, *,
     return res.rtf
 
 
-def ipc_floor(realtime: bool = False, steps: int = 3000) -> dict[str, Any]:
-    """:mod:`fd_bringup.perf.ipc_floor` (lockstep exchange, or ``realtime`` skeleton) in its own
-    processes and DDS domain."""
+def ipc_floor(realtime: bool = False, steps: int = 3000, graph: bool = False) -> dict[str, Any]:
+    """:mod:`fd_bringup.perf.ipc_floor` (the lockstep motion/force exchange, with ``graph`` the
+    graph's whole lockstep exchange, or the ``realtime`` skeleton) in its own processes and DDS
+    domain."""
     d = procs.allocate_domain()
-    args = ['--realtime'] if realtime else ['--steps', str(steps)]
+    args = ['--realtime'] if realtime else ['--steps', str(steps)] + (['--graph'] if graph
+                                                                       else [])
     try:
         out = subprocess.run([sys.executable, '-m', 'fd_bringup.perf.ipc_floor', '--json', *args],
                              env=procs.ros_env(d), capture_output=True, text=True, timeout=300)
         res = json.loads(out.stdout.strip().splitlines()[-1])
     except (subprocess.SubprocessError, ValueError, IndexError) as e:
-        key = 'realtime_floor_error' if realtime else 'lockstep_floor_error'
+        key = ('realtime_floor_error' if realtime else
+               'lockstep_floor_graph_exchange_error' if graph else 'lockstep_floor_error')
         return {key: str(e).splitlines()[0] if str(e) else repr(e)}
     finally:
         procs.release_domain(d)
     if realtime:
         return {k: res[k] for k in ('realtime_floor_cpu_cores', 'realtime_floor_cpu_per_role',
                                     'realtime_floor_min_rate_ratio')}
+    if graph:
+        return {'lockstep_floor_graph_exchange_1khz': res['steps_per_s'] / 1000.0,
+                'lockstep_floor_graph_exchange_cpu_ms_per_step': res['cpu_ms_per_step']}
     return {'lockstep_floor_per_node_1khz': res['steps_per_s'] / 1000.0,
             'lockstep_floor_cpu_ms_per_step': res['hub_cpu_ms_per_step']
             + res['echo_cpu_ms_per_step']}
@@ -356,6 +367,8 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
     # per-node 1 kHz run; the median of the rounds is the figure, the rounds are kept
     runs: dict[str, list[float]] = {}
     of_floor: list[float] = []
+    of_gfloor: list[float] = []    # the same run against the floor of the whole graph exchange
+    gfloor = None
     of_unrec: list[float] = []     # recorded / unrecorded per-node 500 Hz, same round
     for r in range(repeat):
         for pm in ('composed', 'per-node'):
@@ -374,11 +387,23 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
                             fig[k] = v
                     floor = fl.get('lockstep_floor_per_node_1khz')
                     log(f'bench: lockstep_floor_per_node_1khz = {floor}')
+                    log(f'bench: [{r + 1}/{repeat}] lockstep floor of the whole graph '
+                        'exchange (eight empty rclpy processes) ...')
+                    gfl = ipc_floor(graph=True)
+                    for k, v in gfl.items():
+                        if isinstance(v, float):
+                            runs.setdefault(k, []).append(v)
+                        else:
+                            fig[k] = v
+                    gfloor = gfl.get('lockstep_floor_graph_exchange_1khz')
+                    log(f'bench: lockstep_floor_graph_exchange_1khz = {gfloor}')
                 log(f'bench: [{r + 1}/{repeat}] {key} ...')
                 v = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}')
                 runs.setdefault(key, []).append(v)
                 if floor:
                     of_floor.append(v / floor)
+                if floor is not None and gfloor:
+                    of_gfloor.append(v / gfloor)
                 log(f'bench: {key} = {v:.2f}')
                 if pm == 'per-node' and rate == 500.0:
                     # the main job's configuration, right after the same graph unrecorded
@@ -397,6 +422,9 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
     if of_floor:   # the per-node figure as a share of the floor measured just before it
         fig['lockstep_per_node_1khz_of_floor'] = float(np.median(of_floor))
         fig['lockstep_per_node_1khz_of_floor_rounds'] = of_floor
+    if of_gfloor:
+        fig['lockstep_per_node_1khz_of_graph_exchange_floor'] = float(np.median(of_gfloor))
+        fig['lockstep_per_node_1khz_of_graph_exchange_floor_rounds'] = of_gfloor
     log('bench: realtime skeleton (seven empty timer-driven rclpy processes) ...')
     fig.update(ipc_floor(realtime=True))
     log(f'bench: realtime_floor_cpu_cores = '

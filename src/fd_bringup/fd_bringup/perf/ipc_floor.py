@@ -12,7 +12,14 @@ the highest exchange rate a per-node lockstep graph of rclpy processes can run a
     python -m fd_bringup.perf.ipc_floor [--corners 4] [--steps 3000] [--json]
                                    [--best-effort] [--volatile]
 
-``fdsim bench`` runs it (``lockstep_floor_per_node_1khz``). ``--best-effort`` and
+``--graph`` carries the graph's whole exchange instead: eight processes in the places of
+the road, the plant, four drives, the controller and the lockstep master, exchanging what the
+per-node lockstep graph exchanges per step (the road profile published ahead of the clock,
+four damper motions, four friction forces; at the controller's samples the working spaces to
+the controller and the master, four valve currents and the ``/clock`` tick to every node's
+ROS clock), with the graph's types, QoS, executor, sessions and start rule, and no model
+work. ``fdsim bench`` runs both just before each per-node 1 kHz run
+(``lockstep_floor_per_node_1khz``, ``lockstep_floor_graph_exchange_1khz``). ``--best-effort`` and
 ``--volatile`` show what the lockstep streams' QoS (RELIABLE, TRANSIENT_LOCAL) costs; the graph
 keeps it, because a lockstep barrier must never lose a sample (at start-up, before every
 writer has matched its readers, only the durable history guarantees that).
@@ -42,6 +49,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from fd_common.corners import CORNERS
@@ -51,6 +59,7 @@ from fd_common.startup import READY_DIR_ENV, mark_ready
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
 
 from fd_bringup.graph import StartupWatch
 from fd_bringup.procs import cpu_seconds
@@ -257,6 +266,261 @@ def _hub(corners: tuple[str, ...], steps: int, kids: list[int]) -> dict[str, flo
             'echo_cpu_ms_per_step': 1e3 * kcpu / (done + 101)}
 
 
+# -- the graph's whole exchange -------------------------------------------------------------
+#
+# What the per-node lockstep graph sends per exchange step, between processes that do nothing
+# else: the road profile (published ahead of the clock), four damper motions and four friction
+# forces; at the controller's samples the working spaces (to the controller and the master),
+# four valve currents and the /clock tick (to every node's ROS clock: use_sim_time). Eight
+# processes in the graph's places, the graph's types, QoS, executor and start rule.
+
+GRAPH_ROLES = ('road', 'plant', *[f'drive:{c}' for c in CORNERS], 'controller')
+
+
+def _graph_config() -> tuple[float, int, int]:
+    """(exchange rate [Hz], steps per controller sample, road lookahead [steps]) from the
+    environment the parent sets."""
+    rate = float(os.environ.get('FD_FLOOR_RATE', '1000'))
+    return rate, int(os.environ.get('FD_FLOOR_DECIM', '10')), \
+        int(os.environ.get('FD_FLOOR_LOOKAHEAD', '20'))
+
+
+def _stamp(msg, k: int, dt_ns: int) -> None:
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * dt_ns, 1_000_000_000)
+    msg.step = k
+
+
+def _clock_step(msg, dt_ns: int) -> int:
+    return int(round((msg.clock.sec * 1_000_000_000 + msg.clock.nanosec) / dt_ns))
+
+
+def _graph_role(role: str) -> None:
+    """One process of the graph-exchange floor (see :func:`graph_floor`)."""
+    from fd_common.qos import QOS_CLOCK  # noqa: PLC0415
+    from rclpy.parameter import Parameter  # noqa: PLC0415 (only the floor's kids)
+
+    rclpy.init()
+    name, _, corner = role.partition(':')
+    node = rclpy.create_node(f'floor_{name}_{corner}' if corner else f'floor_{name}',
+                             parameter_overrides=[Parameter('use_sim_time', value=True)])
+    rate, decim, lookahead = _graph_config()
+    dt_ns = int(round(1e9 / rate))
+    q = _qos()
+    expect: list[tuple[Any, int]] = []      # (publisher, subscribers it must match)
+    sent = [0]                              # messages published (reported at exit)
+
+    def count(pub):
+        plain = pub.publish
+
+        def publish(msg) -> None:
+            sent[0] += 1
+            plain(msg)
+        pub.publish = publish
+        return pub
+
+    if name == 'road':
+        pub = count(node.create_publisher(RoadProfile, 'road/profile', q))
+        expect.append((pub, 1))
+        done = [-1]
+
+        def on_clock(m) -> None:
+            last = _clock_step(m, dt_ns) + lookahead
+            for k in range(done[0] + 1, last + 1):
+                r = RoadProfile()
+                _stamp(r, k, dt_ns)
+                r.header.frame_id = 'road'
+                pub.publish(r)
+            done[0] = max(done[0], last)
+        node.create_subscription(Clock, '/clock', on_clock, QOS_CLOCK)
+
+    elif name == 'plant':
+        motion = [count(node.create_publisher(DamperMotion, f'/{c}/damper_motion', q))
+                  for c in CORNERS]
+        ws_pub = count(node.create_publisher(WorkingSpace, 'plant/working_space', q))
+        expect += [(m, 1) for m in motion] + [(ws_pub, 2)]
+        st = {'k': 0, 'started': False, 'got': {}}
+
+        def publish(k: int) -> None:
+            for i, pub in enumerate(motion):
+                m = DamperMotion()
+                _stamp(m, k, dt_ns)
+                m.header.frame_id = CORNERS[i]
+                pub.publish(m)
+            if k % decim == 0:
+                w = WorkingSpace()
+                _stamp(w, k, dt_ns)
+                w.header.frame_id = 'base_link'
+                ws_pub.publish(w)
+
+        def try_step() -> None:
+            slot = st['got'].get(st['k'])
+            if not st['started'] or slot is None or len(slot) < 5:
+                return
+            del st['got'][st['k']]
+            st['k'] += 1
+            publish(st['k'])
+
+        def put(key: str, m) -> None:
+            st['got'].setdefault(int(m.step), set()).add(key)
+            try_step()
+        clock_sub = []
+
+        def on_clock(m) -> None:
+            if not st['started']:
+                st['started'] = True
+                publish(0)
+                try_step()
+            if clock_sub:                 # as the plant: only the first tick matters
+                node.destroy_subscription(clock_sub.pop())
+        clock_sub.append(node.create_subscription(Clock, '/clock', on_clock, QOS_CLOCK))
+        node.create_subscription(RoadProfile, 'road/profile', lambda m: put('road', m), q)
+        for c in CORNERS:
+            node.create_subscription(FrictionForce, f'/{c}/friction_force',
+                                     lambda m, c=c: put(c, m), q)
+
+    elif name == 'drive':
+        pub = count(node.create_publisher(FrictionForce, f'/{corner}/friction_force', q))
+        expect.append((pub, 1))
+        st = {'k': 0, 'motion': {}, 'current': set()}
+
+        def try_step() -> None:
+            k = st['k']
+            if k not in st['motion'] or (k % decim == 0 and k not in st['current']):
+                return
+            st['motion'].pop(k)
+            st['current'].discard(k)
+            f = FrictionForce()
+            _stamp(f, k, dt_ns)
+            f.header.frame_id = corner
+            pub.publish(f)
+            st['k'] = k + 1
+
+        def on_motion(m) -> None:
+            st['motion'][int(m.step)] = m.x_dot
+            try_step()
+
+        def on_current(m) -> None:
+            st['current'].add(int(m.step))
+            try_step()
+        node.create_subscription(DamperMotion, f'/{corner}/damper_motion', on_motion, q)
+        node.create_subscription(ValveCommand, f'/{corner}/valve_current', on_current, q)
+
+    elif name == 'controller':
+        cmd = [count(node.create_publisher(ValveCommand, f'/{c}/valve_current', q))
+               for c in CORNERS]
+        expect += [(c, 1) for c in cmd]
+
+        def on_ws(m) -> None:
+            for i, pub in enumerate(cmd):
+                v = ValveCommand()
+                _stamp(v, int(m.step), dt_ns)
+                v.header.frame_id = CORNERS[i]
+                pub.publish(v)
+        node.create_subscription(WorkingSpace, 'plant/working_space', on_ws, q)
+    else:
+        raise SystemExit(f'unknown role {role!r}')
+
+    ex = make_executor('events')
+    ex.add_node(node)
+    t_end = time.monotonic() + 120
+    while time.monotonic() < t_end and not all(p.get_subscription_count() >= n
+                                                  for p, n in expect):
+        ex.spin_once(timeout_sec=0.05)
+    ex.remove_node(node)
+    mark_ready(role)
+    _serve(node, on_exit=lambda: print(json.dumps({'role': role, 'sent': sent[0]}),
+                                       flush=True))
+
+
+def graph_floor(steps: int = 3000, rate: float = 1000.0, controller_rate: float = 100.0,
+                lookahead: int = 20) -> dict[str, Any]:
+    """The graph-exchange floor: this process is the lockstep master (``/clock`` at the
+    controller rate, each tick once the plant's working space of that step is in), seven
+    children are road, plant, four drives and controller (:func:`_graph_role`). Returns the
+    exchange steps per second after a 100-step warm-up and the CPU of all eight per step."""
+    from fd_common.qos import QOS_CLOCK  # noqa: PLC0415
+
+    decim = int(round(rate / controller_rate))
+    ready = Path(tempfile.mkdtemp(prefix='fd_floor_ready_'))
+    env = {**os.environ, READY_DIR_ENV: str(ready), 'FD_FLOOR_RATE': repr(rate),
+           'FD_FLOOR_DECIM': str(decim), 'FD_FLOOR_LOOKAHEAD': str(lookahead)}
+    kids = {r: subprocess.Popen([sys.executable, '-m', 'fd_bringup.perf.ipc_floor',
+                                 '--graph-role', r], env=env, stdout=subprocess.PIPE,
+                                text=True, start_new_session=True)   # as the bring-up does
+            for r in GRAPH_ROLES}
+    rclpy.init()
+    node = rclpy.create_node('floor_master')
+    try:
+        dt_ns = int(round(1e9 / rate))
+        clock = node.create_publisher(Clock, '/clock', QOS_CLOCK)
+        n_steps = steps + 100
+        st = {'tick': -1, 'plant': -1, 't_first': None, 't_last': None}
+        finished = Future()
+
+        def tick(k: int) -> None:
+            st['tick'] = k
+            st['ticks'] = st.get('ticks', 0) + 1
+            m = Clock()
+            m.clock.sec, m.clock.nanosec = divmod(k * dt_ns, 1_000_000_000)
+            clock.publish(m)
+
+        def on_ws(m) -> None:
+            k = int(m.step)
+            st['plant'] = max(st['plant'], k)
+            now = time.monotonic()
+            if k >= 100 and st['t_first'] is None:      # warm-up excluded
+                st['t_first'], st['k_first'] = now, k
+            st['t_last'], st['k_last'] = now, k
+            nxt = min(st['tick'] + decim, n_steps)
+            if st['plant'] >= nxt > st['tick']:
+                tick(nxt)
+            if k >= n_steps and not finished.done():
+                finished.set_result(True)
+        node.create_subscription(WorkingSpace, 'plant/working_space', on_ws, _qos())
+        ex = make_executor('events')
+        ex.add_node(node)
+        watch = StartupWatch(kids, ready, 60.0)
+        while not watch.up(time.monotonic()):
+            ex.spin_once(timeout_sec=0.05)
+        t_end = time.monotonic() + 60       # the road, the plant and every drive's clock
+        while time.monotonic() < t_end and clock.get_subscription_count() < 8:
+            ex.spin_once(timeout_sec=0.05)
+        time.sleep(0.5)
+        ex.spin_once(timeout_sec=0.05)
+        c0 = time.process_time()
+        k0 = {r: cpu_seconds(k.pid) for r, k in kids.items()}
+        tick(0)
+        t_end = time.monotonic() + 300
+        while not finished.done() and time.monotonic() < t_end:
+            ex.spin_until_future_complete(finished, timeout_sec=0.5)
+        cpu = {'master': time.process_time() - c0}
+        cpu.update({r: cpu_seconds(k.pid) - k0[r] for r, k in kids.items()})
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for k in kids.values():
+            k.terminate()
+        sent = {'master': st.get('ticks', 0)}
+        for r, k in kids.items():
+            try:
+                out, _ = k.communicate(timeout=15)
+                sent[r] = json.loads(out.strip().splitlines()[-1])['sent']
+            except (subprocess.TimeoutExpired, ValueError, IndexError, KeyError):
+                k.kill()
+        shutil.rmtree(ready, ignore_errors=True)
+    if st['t_first'] is None or st['t_last'] <= st['t_first']:
+        raise RuntimeError('the graph-exchange floor made no progress')
+    done = st['k_last'] - st['k_first']
+    wall = st['t_last'] - st['t_first']
+    ran = st['plant'] + 1
+    return {'processes': 1 + len(kids), 'steps': done, 'steps_per_s': done / wall,
+            'step_ms': 1e3 * wall / done,
+            'cpu_ms_per_step': 1e3 * sum(cpu.values()) / ran,
+            'cpu_ms_per_step_per_role': {r: 1e3 * c / ran for r, c in cpu.items()},
+            # what each place published per exchange step (the graph's pattern)
+            'sent_per_step': {r: n / ran for r, n in sent.items()}}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--corners', type=int, default=4, choices=range(1, 5))
@@ -270,11 +534,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--no-qos-watchdog', action='store_true',
                     help='realtime: the watched streams without QoS deadline and liveliness '
                          '(the graph with qos_watchdog:=false)')
+    ap.add_argument('--graph', action='store_true',
+                    help="the graph's whole exchange (road, plant, four drives, controller, "
+                         'master) instead of the motion/force hops alone')
     ap.add_argument('--echo', help=argparse.SUPPRESS)
     ap.add_argument('--role', help=argparse.SUPPRESS)
+    ap.add_argument('--graph-role', help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.echo:
         _echo(a.echo)
+        return 0
+    if a.graph_role:
+        _graph_role(a.graph_role)
+        return 0
+    if a.graph:
+        res = graph_floor(a.steps)
+        if a.json:
+            print(json.dumps(res))
+        else:
+            per = ', '.join(f'{r} {v:.3f}' for r, v in res['cpu_ms_per_step_per_role'].items())
+            print(f'graph exchange, {res["processes"]} processes: {res["steps_per_s"]:.0f} '
+                  f'exchange steps/s ({res["step_ms"]:.3f} ms per step, {res["steps"]} steps;'
+                  f' CPU {res["cpu_ms_per_step"]:.3f} ms per step: {per}); a per-node '
+                  f'lockstep graph at 1 kHz can reach at most {res["steps_per_s"] / 1000:.2f}x'
+                  ' real time here')
         return 0
     if a.role:
         _rt_role(a.role)

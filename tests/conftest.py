@@ -4,7 +4,9 @@
   localhost-only Fast DDS profile and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST;
 * ``launch`` starts node executables as real processes, exactly as ``ros2 run`` would, and
   stops every one of them when the test ends, pass or fail;
-* ``probe`` observes topics from a private rclpy Context in the test process.
+* ``probe`` observes topics from a private rclpy Context in the test process;
+* ``ctx`` is an initialised private rclpy Context on the test's domain, for nodes built
+  in-process whose callbacks a test calls directly.
 """
 
 from __future__ import annotations
@@ -50,3 +52,12 @@ def probe(domain):
     p = Probe(domain)
     yield p
     p.close()
+
+
+@pytest.fixture
+def ctx(domain):
+    import rclpy
+    c = rclpy.Context()
+    rclpy.init(context=c, domain_id=domain)
+    yield c
+    rclpy.try_shutdown(context=c)

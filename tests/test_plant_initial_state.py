@@ -41,15 +41,6 @@ def _first_state(node):
     return node.pub_state.msgs[0]
 
 
-@pytest.fixture
-def ctx(domain):
-    import rclpy
-    c = rclpy.Context()
-    rclpy.init(context=c, domain_id=domain)
-    yield c
-    rclpy.try_shutdown(context=c)
-
-
 def test_first_published_state_is_the_displaced_body_with_the_wheel_at_equilibrium(ctx):
     node = _node(ctx, model='quarter_car', initial_body_displacement=0.2)
     try:

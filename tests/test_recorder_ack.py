@@ -30,15 +30,6 @@ class _Acks:
 
 
 @pytest.fixture
-def ctx(domain):
-    import rclpy
-    c = rclpy.Context()
-    rclpy.init(context=c, domain_id=domain)
-    yield c
-    rclpy.try_shutdown(context=c)
-
-
-@pytest.fixture
 def rec(ctx, tmp_path):
     from fd_bringup.bag.recorder import RecorderNode
     node = RecorderNode(context=ctx, parameter_overrides=[

@@ -369,6 +369,15 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
     of_floor: list[float] = []
     of_gfloor: list[float] = []    # the same run against the floor of the whole graph exchange
     gfloor = None
+
+    def keep(fl: dict[str, Any]) -> dict[str, Any]:
+        """A floor's figures into the rounds (numbers) or the record (an error)."""
+        for k, v in fl.items():
+            if isinstance(v, float):
+                runs.setdefault(k, []).append(v)
+            else:
+                fig[k] = v
+        return fl
     of_unrec: list[float] = []     # recorded / unrecorded per-node 500 Hz, same round
     for r in range(repeat):
         for pm in ('composed', 'per-node'):
@@ -379,23 +388,12 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
                 if pm == 'per-node' and rate == 1000.0:
                     log(f'bench: [{r + 1}/{repeat}] lockstep floor (empty rclpy '
                         'processes, the per-node exchange) ...')
-                    fl = ipc_floor()
-                    for k, v in fl.items():
-                        if isinstance(v, float):
-                            runs.setdefault(k, []).append(v)
-                        else:
-                            fig[k] = v
-                    floor = fl.get('lockstep_floor_per_node_1khz')
+                    floor = keep(ipc_floor()).get('lockstep_floor_per_node_1khz')
                     log(f'bench: lockstep_floor_per_node_1khz = {floor}')
                     log(f'bench: [{r + 1}/{repeat}] lockstep floor of the whole graph '
                         'exchange (eight empty rclpy processes) ...')
-                    gfl = ipc_floor(graph=True)
-                    for k, v in gfl.items():
-                        if isinstance(v, float):
-                            runs.setdefault(k, []).append(v)
-                        else:
-                            fig[k] = v
-                    gfloor = gfl.get('lockstep_floor_graph_exchange_1khz')
+                    gfloor = keep(ipc_floor(graph=True)).get(
+                        'lockstep_floor_graph_exchange_1khz')
                     log(f'bench: lockstep_floor_graph_exchange_1khz = {gfloor}')
                 log(f'bench: [{r + 1}/{repeat}] {key} ...')
                 v = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}')

@@ -146,12 +146,15 @@ def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
     assert all(j.overrides['drive']['leakage'] is False for j in seen)
 
 
+@pytest.mark.parametrize('study', ['pilot-rig', 'pilot-rig-lockup', 'pilot-rig-transient'])
 @pytest.mark.parametrize('overrides, source', [
     (None, 'plant'), ({'controller': {'velocity_source': 'differentiator'}}, 'differentiator')])
-def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, monkeypatch, overrides, source):
+def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, monkeypatch, study, overrides,
+                                                      source):
     """§5.4: the rig measured the relative velocity with a velocity transducer, so the
-    controlled pilot-rig runs take the plant rate (controller.velocity_source plant) with the
-    project's demand map; a study-wide --set controller.velocity_source replaces it."""
+    controlled runs of every pilot-rig study take the plant rate (controller.velocity_source
+    plant) with the project's demand map; a study-wide --set controller.velocity_source
+    replaces it."""
     from fd_bringup.studies import pilot_rig
     assert pilot_rig.PILOT_VELOCITY_SOURCE == 'plant'
     seen = []
@@ -161,11 +164,13 @@ def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, monkeypatch, over
         seen.extend(jobs)
         return real(jobs, *a, **kw)
     monkeypatch.setattr(common, 'run_jobs', spy)
-    res = studies.run_study('pilot-rig', out=str(tmp_path / 'p'), jobs=1, quick=True,
+    res = studies.run_study(study, out=str(tmp_path / 'p'), jobs=1, quick=True,
                             progress=False, text=io.StringIO(), overrides=overrides)
-    assert set(res) == {'freq_hz', 'passive', 'balance_logic', 'b_sweep'}
+    if study == 'pilot-rig':
+        assert set(res) == {'freq_hz', 'passive', 'balance_logic', 'b_sweep'}
     controlled = [j for j in seen if j.variant != 'passive']
-    assert controlled and len(controlled) < len(seen)
+    assert controlled    # and beside them the passive runs (the lock-up sweep has none)
+    assert len(controlled) < len(seen) or study == 'pilot-rig-lockup'
     for j in controlled:
         c = j.overrides['controller']
         assert c['velocity_source'] == source

@@ -226,9 +226,9 @@ def _dyn_mu(ctx: Ctx) -> float:
 
 def _lockup_job(f: float, b: float, mu_static: float, settle: float, periods: int,
                 win: float, drive: Mapping[str, Any] | None = None,
-                k_tang: float | None = None) -> Job:
+                k_tang: float | None = None, velocity_source: str | None = None) -> Job:
     dur, t0 = sine_timing(f, settle, periods, win)
-    ov = _pilot_overrides(PILOT_AMPLITUDE, f, b)
+    ov = _pilot_overrides(PILOT_AMPLITUDE, f, b, velocity_source)
     ov['drive'] = {**ov['drive'], 'friction_model': 'seven_parameter', 'mu_static': mu_static,
                    **(drive or {})}
     k = float(ov['drive'].get('tangential_stiffness', k_tang if k_tang is not None
@@ -258,8 +258,9 @@ def study_pilot_lockup(ctx: Ctx) -> dict[str, Any]:
     extra = {'stiction_fast': {'dwell_time_constant': PILOT_FAST_DWELL}}
     keys = [(c, f, b) for c in cases for f in freqs for b in bs]
     k_tang = (ctx.overrides or {}).get('drive', {}).get('tangential_stiffness')
-    res = run_batch(ctx, [_lockup_job(f, b, cases[c], settle, periods, win, extra.get(c), k_tang)
-                          for c, f, b in keys], 'pilot lock-up')
+    vs = _velocity_source(ctx)     # the rig's velocity transducer (§5.4), as pilot-rig
+    res = run_batch(ctx, [_lockup_job(f, b, cases[c], settle, periods, win, extra.get(c), k_tang,
+                                      vs) for c, f, b in keys], 'pilot lock-up')
     by = dict(zip(keys, res))
     out: dict[str, Any] = {'mu': mu, 'mu_static': cases, 'b': list(bs), 'freq_hz': list(freqs),
                            'v_threshold': LOCK_V, 't_min': LOCK_T,
@@ -371,8 +372,9 @@ def study_pilot_transient(ctx: Ctx) -> dict[str, Any]:
     road = {'mode': 'csv', 'csv_path': os.path.abspath(path), 'csv_kind': 'time',
             'pattern': 'single', 'single_corner': 'rr', 'enforce_limits': False}
     jobs = []
+    vs = _velocity_source(ctx)     # the rig's velocity transducer (§5.4), as pilot-rig
     for b in (None, TRANSIENT_B):
-        ov = _pilot_overrides(0.0, 1.0, b)
+        ov = _pilot_overrides(0.0, 1.0, b, vs)
         ov['road'] = dict(road)
         jobs.append(Job('quarter_car_random_50', 'passive' if b is None else None, ov,
                         duration=TRANSIENT_START + TRANSIENT_PULSE + dur,

@@ -53,6 +53,8 @@ from typing import Any
 
 import rclpy
 from fd_common.corners import CORNERS
+from fd_common.lockstep import StepInbox, decimation
+from fd_common.lockstep import dt_ns as step_ns
 from fd_common.main import make_executor, spin
 from fd_common.qos import QOS_STREAM, stream_qos, watched_qos
 from fd_common.startup import READY_DIR_ENV, mark_ready
@@ -304,7 +306,7 @@ def _graph_role(role: str) -> None:
     node = rclpy.create_node(f'floor_{name}_{corner}' if corner else f'floor_{name}',
                              parameter_overrides=[Parameter('use_sim_time', value=True)])
     rate, decim, lookahead = _graph_config()
-    dt_ns = int(round(1e9 / rate))
+    dt_ns = step_ns(rate)
     q = _qos()
     expect: list[tuple[Any, int]] = []      # (publisher, subscribers it must match)
     sent = [0]                              # messages published (reported at exit)
@@ -338,7 +340,8 @@ def _graph_role(role: str) -> None:
                   for c in CORNERS]
         ws_pub = count(node.create_publisher(WorkingSpace, 'plant/working_space', q))
         expect += [(m, 1) for m in motion] + [(ws_pub, 2)]
-        st = {'k': 0, 'started': False, 'got': {}}
+        st = {'k': 0, 'started': False}
+        inbox = StepInbox(('road', *CORNERS))     # the plant's own barrier
 
         def publish(k: int) -> None:
             for i, pub in enumerate(motion):
@@ -353,15 +356,12 @@ def _graph_role(role: str) -> None:
                 ws_pub.publish(w)
 
         def try_step() -> None:
-            slot = st['got'].get(st['k'])
-            if not st['started'] or slot is None or len(slot) < 5:
-                return
-            del st['got'][st['k']]
-            st['k'] += 1
-            publish(st['k'])
+            if st['started'] and inbox.take(st['k']) is not None:
+                st['k'] += 1
+                publish(st['k'])
 
         def put(key: str, m) -> None:
-            st['got'].setdefault(int(m.step), set()).add(key)
+            inbox.put(key, int(m.step), None)
             try_step()
         clock_sub = []
 
@@ -381,14 +381,13 @@ def _graph_role(role: str) -> None:
     elif name == 'drive':
         pub = count(node.create_publisher(FrictionForce, f'/{corner}/friction_force', q))
         expect.append((pub, 1))
-        st = {'k': 0, 'motion': {}, 'current': set()}
+        st = {'k': 0}
+        inbox = StepInbox(('motion', 'current'))   # the drive's own barrier
 
         def try_step() -> None:
             k = st['k']
-            if k not in st['motion'] or (k % decim == 0 and k not in st['current']):
+            if inbox.take(k, None if k % decim == 0 else ('motion',)) is None:
                 return
-            st['motion'].pop(k)
-            st['current'].discard(k)
             f = FrictionForce()
             _stamp(f, k, dt_ns)
             f.header.frame_id = corner
@@ -396,11 +395,11 @@ def _graph_role(role: str) -> None:
             st['k'] = k + 1
 
         def on_motion(m) -> None:
-            st['motion'][int(m.step)] = m.x_dot
+            inbox.put('motion', int(m.step), m.x_dot)
             try_step()
 
         def on_current(m) -> None:
-            st['current'].add(int(m.step))
+            inbox.put('current', int(m.step), m.current)
             try_step()
         node.create_subscription(DamperMotion, f'/{corner}/damper_motion', on_motion, q)
         node.create_subscription(ValveCommand, f'/{corner}/valve_current', on_current, q)
@@ -440,7 +439,7 @@ def graph_floor(steps: int = 3000, rate: float = 1000.0, controller_rate: float 
     exchange steps per second after a 100-step warm-up and the CPU of all eight per step."""
     from fd_common.qos import QOS_CLOCK  # noqa: PLC0415
 
-    decim = int(round(rate / controller_rate))
+    decim = decimation(rate, controller_rate, 'controller_rate')
     ready = Path(tempfile.mkdtemp(prefix='fd_floor_ready_'))
     env = {**os.environ, READY_DIR_ENV: str(ready), 'FD_FLOOR_RATE': repr(rate),
            'FD_FLOOR_DECIM': str(decim), 'FD_FLOOR_LOOKAHEAD': str(lookahead)}
@@ -451,7 +450,7 @@ def graph_floor(steps: int = 3000, rate: float = 1000.0, controller_rate: float 
     rclpy.init()
     node = rclpy.create_node('floor_master')
     try:
-        dt_ns = int(round(1e9 / rate))
+        dt_ns = step_ns(rate)
         clock = node.create_publisher(Clock, '/clock', QOS_CLOCK)
         n_steps = steps + 100
         st = {'tick': -1, 'plant': -1, 't_first': None, 't_last': None}

@@ -168,7 +168,7 @@ class RecorderNode(FdNode):
         self.seen = -1            # last plant/state step written
         self.seen_ns = -1         # its stamp [ns]
         self.tick_ns = -1         # last /clock tick (lockstep), sim time [ns]
-        self.ack_ns = -1          # the last tick an acknowledgement covered [ns]
+        self.ack_ns = -1          # stamp of the state last acknowledged [ns]
         if self.lockstep:
             self.fd_subscription(ClockMsg, '/clock', self._on_tick, QOS_CLOCK)
         self.state_handle = -1
@@ -285,7 +285,8 @@ class RecorderNode(FdNode):
             step = header_step(data)
             if step > self.seen:
                 self.seen, self.seen_ns = step, ts
-                # the first state at or past the master's tick: the master may wait for it
+                # the first state at or past the master's tick (no acknowledgement covers
+                # the tick yet): the master may wait for it
                 if ts >= self.tick_ns > self.ack_ns:
                     self._send_ack()
         if w.due(self.last_rx):
@@ -294,9 +295,7 @@ class RecorderNode(FdNode):
     def _send_ack(self) -> None:
         """Acknowledge the newest state written (``recorder/ack``), if not yet."""
         if self.seen > self.ack:
-            self.ack = self.seen
-            if self.seen_ns >= self.tick_ns:    # it covers the tick
-                self.ack_ns = self.tick_ns
+            self.ack, self.ack_ns = self.seen, self.seen_ns
             self.ack_pub.publish(UInt64(data=self.seen))
 
     def _on_tick(self, msg: ClockMsg) -> None:

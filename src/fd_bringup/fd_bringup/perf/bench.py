@@ -368,7 +368,6 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
     runs: dict[str, list[float]] = {}
     of_floor: list[float] = []
     of_gfloor: list[float] = []    # the same run against the floor of the whole graph exchange
-    gfloor = None
 
     def keep(fl: dict[str, Any]) -> dict[str, Any]:
         """A floor's figures into the rounds (numbers) or the record (an error)."""
@@ -384,7 +383,7 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
             for rate in (500.0, 1000.0):
                 key = (f'lockstep_rtf_{pm.replace("-", "_")}_'
                        f'{"1khz" if rate == 1000 else "500hz"}')
-                floor = None
+                floor = gfloor = None
                 if pm == 'per-node' and rate == 1000.0:
                     log(f'bench: [{r + 1}/{repeat}] lockstep floor (empty rclpy '
                         'processes, the per-node exchange) ...')
@@ -400,7 +399,7 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
                 runs.setdefault(key, []).append(v)
                 if floor:
                     of_floor.append(v / floor)
-                if floor is not None and gfloor:
+                if gfloor:
                     of_gfloor.append(v / gfloor)
                 log(f'bench: {key} = {v:.2f}')
                 if pm == 'per-node' and rate == 500.0:

@@ -84,20 +84,26 @@ def test_two_lockstep_runs_identical_and_composed_equals_per_node(domain, tmp_pa
         assert _same(a[t], c[t], n_min), f'{t}: composed differs from per-node'
 
 
-def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
-    """Same scenario through the ROS graph and through the cores directly (batch engine):
-    RMS accelerations within 1 % (they are in fact bit-identical)."""
+def _graph_states(scn, domain: int, tmp_path: Path) -> dict[int, VehicleState]:
+    """``scn`` through the composed lockstep graph with its own bag: the recorded
+    plant/state of every step (the master waits for the recorder), however loaded."""
     from fd_bringup.bag import bagio
-    from fd_bringup.batch.engine import simulate
     from rclpy.serialization import deserialize_message
-    scn = load_scenario('full_car_random_50', duration=3.0)
-    # the run's own bag: every step (the master waits for the recorder), however loaded
     run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
               domain=domain, record={'output': str(tmp_path / 'g' / 'bag')})
     states = {}
     for rec in bagio.iterate(tmp_path / 'g' / 'bag', ['/plant/state']):
         m = deserialize_message(rec.data, VehicleState)
         states[int(m.step)] = m
+    return states
+
+
+def test_lockstep_graph_matches_batch_engine(domain, tmp_path):
+    """Same scenario through the ROS graph and through the cores directly (batch engine):
+    RMS accelerations within 1 % (they are in fact bit-identical)."""
+    from fd_bringup.batch.engine import simulate
+    scn = load_scenario('full_car_random_50', duration=3.0)
+    states = _graph_states(scn, domain, tmp_path)
     run = simulate(scn)
     batch_acc = np.asarray(run['cg_acc'])
     steps = [k for k in sorted(states) if k < len(batch_acc)]
@@ -114,18 +120,11 @@ def test_lockstep_graph_starts_from_the_initial_state_like_the_batch_engine(doma
     """Plant ``initial_body_displacement`` (the §4.5 free response: body 0.2 m above its
     equilibrium, wheel at equilibrium, level road, relay SMC at the pad): the graph's first
     plant/state is that state, and graph and batch engine agree bit for bit."""
-    from fd_bringup.bag import bagio
     from fd_bringup.batch import engine as batch
     from fd_bringup.studies import sliding_mode as sm
-    from rclpy.serialization import deserialize_message
     variant, ov = sm._smc_ov('quarter_car', 'relay_smc', sm.FREE_ROAD_2DOF, body_x0=0.2)
     scn = batch.load('quarter_car_random_50', variant, ov, duration=1.0)
-    run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',
-              domain=domain, record={'output': str(tmp_path / 'g' / 'bag')})
-    states = {}
-    for rec in bagio.iterate(tmp_path / 'g' / 'bag', ['/plant/state']):
-        m = deserialize_message(rec.data, VehicleState)
-        states[int(m.step)] = m
+    states = _graph_states(scn, domain, tmp_path)
     assert list(states[0].q) == [0.2, 0.0] and list(states[0].q_dot) == [0.0, 0.0]
     run = batch.simulate(scn)
     steps = [k for k in sorted(states) if k < len(run['t'])]

@@ -118,7 +118,20 @@ def test_unknown_study_is_an_error():
         studies.run_study('nope', quick=True)
 
 
-def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
+@pytest.fixture
+def seen(monkeypatch):
+    """The jobs the studies of a test run, in order (``common.run_jobs`` spied on)."""
+    jobs = []
+    real = common.run_jobs
+
+    def spy(batch, *a, **kw):
+        jobs.extend(batch)
+        return real(batch, *a, **kw)
+    monkeypatch.setattr(common, 'run_jobs', spy)
+    return jobs
+
+
+def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, seen):
     """--set adds an override to every run (a job's own value of the same parameter wins);
     the JSON keys stay those of the study."""
     assert studies.parse_set(['drive.friction_memory=velocity_sign',
@@ -127,13 +140,6 @@ def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
         'plant': {'full_car.c_corner': [1, 2, 3, 4]}}
     with pytest.raises(Exception, match='SECTION.PARAM=VALUE'):
         studies.parse_set(['friction_memory=velocity_sign'])
-    seen = []
-    real = common.run_jobs
-
-    def spy(jobs, *a, **kw):
-        seen.extend(jobs)
-        return real(jobs, *a, **kw)
-    monkeypatch.setattr(common, 'run_jobs', spy)
     text = io.StringIO()
     res = studies.run_study('pilot-rig', out=str(tmp_path / 'p'), jobs=1, quick=True,
                             progress=False, text=text,
@@ -149,21 +155,13 @@ def test_set_overrides_reach_every_job_and_keep_the_keys(tmp_path, monkeypatch):
 @pytest.mark.parametrize('study', ['pilot-rig', 'pilot-rig-lockup', 'pilot-rig-transient'])
 @pytest.mark.parametrize('overrides, source', [
     (None, 'plant'), ({'controller': {'velocity_source': 'differentiator'}}, 'differentiator')])
-def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, monkeypatch, study, overrides,
-                                                      source):
+def test_pilot_rig_runs_take_the_transducer_velocity(tmp_path, seen, study, overrides, source):
     """§5.4: the rig measured the relative velocity with a velocity transducer, so the
     controlled runs of every pilot-rig study take the plant rate (controller.velocity_source
     plant) with the project's demand map; a study-wide --set controller.velocity_source
     replaces it."""
     from fd_bringup.studies import pilot_rig
     assert pilot_rig.PILOT_VELOCITY_SOURCE == 'plant'
-    seen = []
-    real = common.run_jobs
-
-    def spy(jobs, *a, **kw):
-        seen.extend(jobs)
-        return real(jobs, *a, **kw)
-    monkeypatch.setattr(common, 'run_jobs', spy)
     res = studies.run_study(study, out=str(tmp_path / 'p'), jobs=1, quick=True,
                             progress=False, text=io.StringIO(), overrides=overrides)
     if study == 'pilot-rig':

@@ -48,16 +48,23 @@ def test_sample_each_is_sample_bit_for_bit(case):
         assert np.all(z[T < m.rear_delay, 2:] == 0.0)
 
 
-def test_kernel_is_the_two_track_sum_of_sines():
-    rng = np.random.default_rng(5)
-    n = 37
-    w = rng.uniform(1.0, 150.0, n)
+def _lines(w, seed):
+    """Amplitudes, the coefficient matrix (model layout) and the (left, right) phases of
+    lines ``w`` [rad/s]."""
+    rng = np.random.default_rng(seed)
+    n = w.size
     a = rng.uniform(0.0, 0.01, n)
     ph_l, ph_r = rng.uniform(-math.pi, math.pi, (2, n))
     m = np.empty((2 * n, 4))
     for col, ph in ((0, ph_l), (1, ph_r)):
         m[:n, col], m[n:, col] = a * np.cos(ph), a * np.sin(ph)
         m[:n, col + 2], m[n:, col + 2] = -a * w * np.sin(ph), a * w * np.cos(ph)
+    return a, m, (ph_l, ph_r)
+
+
+def test_kernel_is_the_two_track_sum_of_sines():
+    w = np.random.default_rng(5).uniform(1.0, 150.0, 37)
+    a, m, (ph_l, ph_r) = _lines(w, seed=5)
     z, zd = np.empty(4), np.empty(4)
     delay = 0.3
     for t in (0.0, 0.1, 0.31, 2.7):
@@ -75,17 +82,6 @@ def test_kernel_is_the_two_track_sum_of_sines():
 U = 2.0 ** -53   # unit roundoff of float64
 
 
-def _lines(w, seed):
-    """Amplitudes, phases and the coefficient matrix of lines ``w`` [rad/s] (model layout)."""
-    rng = np.random.default_rng(seed)
-    n = w.size
-    a = rng.uniform(0.0, 0.01, n)
-    ph_l, ph_r = rng.uniform(-math.pi, math.pi, (2, n))
-    m = np.empty((2 * n, 4))
-    for col, ph in ((0, ph_l), (1, ph_r)):
-        m[:n, col], m[n:, col] = a * np.cos(ph), a * np.sin(ph)
-        m[:n, col + 2], m[n:, col + 2] = -a * w * np.sin(ph), a * w * np.cos(ph)
-    return a, m
 
 
 def _bound(a, w, tau):
@@ -118,7 +114,7 @@ def test_rotation_kernel_is_the_direct_sum_within_the_bound(case):
     w = TWO_PI * (df * np.arange(k0, k0 + n, dtype=float))
     w1 = harmonic_spacing(w)
     assert w1 == pytest.approx(TWO_PI * df, rel=1e-14)
-    a, m = _lines(w, seed=n + k0)
+    a, m, _ = _lines(w, seed=n + k0)
     rng = np.random.default_rng(n)
     ts = np.concatenate(([0.0, 1e-9, 0.3, 299.999], rng.uniform(0.0, 300.0, 400)))
     delay = 0.3
@@ -143,7 +139,7 @@ def test_rotation_is_as_close_to_the_exact_sum_as_the_direct_kernel():
     # the exact sum of sines at the stored frequencies and times (long double): the recurrence
     # errs by the same rounding of the angles as the direct sum, plus a little per line
     w = TWO_PI * (0.25 * np.arange(1, 101, dtype=float))     # chapter 7: 100 lines, 25 Hz
-    a, m = _lines(w, seed=7)
+    a, m, _ = _lines(w, seed=7)
     ts = np.random.default_rng(7).uniform(0.0, 300.0, 300)
     zr, zdr = np.empty((ts.size, 4)), np.empty((ts.size, 4))
     zh, zdh = np.empty((ts.size, 4)), np.empty((ts.size, 4))
@@ -202,7 +198,7 @@ NON_HARMONIC = {
 def test_non_harmonic_lines_take_the_direct_kernel(case):
     w = NON_HARMONIC[case]()
     assert harmonic_spacing(w) is None
-    a, m = _lines(w, seed=3)
+    a, m, _ = _lines(w, seed=3)
     rng = np.random.default_rng(4)
     ph_l, ph_r = rng.uniform(-math.pi, math.pi, (2, w.size))
     h = _Harmonic(w, a, ph_l, ph_r, delay=0.3, rear_zero=True)

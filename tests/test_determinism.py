@@ -34,10 +34,10 @@ def canonical(msg):
 
 def _payloads(domain: int, tmp: Path, process_model: str, name: str,
               scenario: str = 'full_car_random_50', duration: float = 2.0):
-    """Every step's payload of the compared topics, from the run's own bag: the master
-    waits for the recorder at every step, so the bag holds every sample however loaded the
-    machine is (an observer in another process may miss samples when a composed graph
-    outruns it)."""
+    """Every step's payload of the compared topics, from the run's own bag: the nodes
+    capture what they publish (fd_common.capture), so the bag holds every sample however
+    loaded the machine is (an observer in another process may miss samples when a composed
+    graph outruns it)."""
     from fd_bringup.bag import bagio
     from rclpy.serialization import deserialize_message
 
@@ -86,7 +86,7 @@ def test_two_lockstep_runs_identical_and_composed_equals_per_node(domain, tmp_pa
 
 def _graph_states(scn, domain: int, tmp_path: Path) -> dict[int, VehicleState]:
     """``scn`` through the composed lockstep graph with its own bag: the recorded
-    plant/state of every step (the master waits for the recorder), however loaded."""
+    plant/state of every step (captured by the plant), however loaded."""
     from fd_bringup.bag import bagio
     from rclpy.serialization import deserialize_message
     run_graph(scn, mode='lockstep', process_model='composed', out_dir=tmp_path / 'g',

@@ -72,8 +72,10 @@ def test_lockstep_starts_once_dds_has_matched_every_endpoint(domain, tmp_path: P
     # the reports are latched: a late observer gets each node's latest one
     box = bp.probe.subscribe(DiagnosticStatus, MATCHING_TOPIC, QOS_MATCHING_SUB)
     try:
+        # a recorder that subscribes (a captured run has no recorder subscriptions)
         run_graph(scn, mode='lockstep', process_model='per-node', out_dir=tmp_path / 'r',
-                  domain=domain, record={'output': str(tmp_path / 'bag')})
+                  domain=domain, record={'output': str(tmp_path / 'bag'),
+                                         'capture': 'subscribe'})
         time.sleep(0.5)
     finally:
         bp.close()

@@ -52,6 +52,9 @@ class RunResult:
     lockstep_wall: float | None = None   # master's wall time from t_0 to the last step
     #: nodes that did not stop cleanly (each with its exit code and last error line)
     failures: list[str] = field(default_factory=list)
+    #: wall time from the end of the run to the last process gone (the nodes stopping, the
+    #: recorder writing and closing the bag)
+    stop_wall: float | None = None
 
     @property
     def rtf(self) -> float:
@@ -116,8 +119,10 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
         if mode == 'lockstep':
             params['use_sim_time'] = True
         nodes[fqn] = entry(kind, params)
+    capture = None
     if record is not None:
         rp = dict(record)
+        capture = capture_folder(rp, mode)
         rp.setdefault('time_mode', mode)
         nodes[RECORDER_FQN] = entry('recorder', rp)
     if mode == 'lockstep':
@@ -132,14 +137,44 @@ def describe(scn: Scenario, *, mode: str, record: dict[str, Any] | None,
             'duration': float(scn.duration), 'exchange_rate': scn.exchange_rate,
             'clock_rate': clock_rate,
             'ready_topics': merge_ready(ready_topics(
-                record is not None, str(scn.nodes['/controller']['law']),
+                record is not None and capture is None, str(scn.nodes['/controller']['law']),
                 str(scn.nodes['/controller'].get('signal_chain', 'project')),
                 str(scn.nodes['/controller'].get('velocity_source', 'auto'))),
                 ready_extra),
             'ready_nodes': ','.join(nodes),
             'ready_timeout': float(ready_timeout),
-            'wait_recorder': record is not None, 'time_mode': 'lockstep'})
+            'wait_recorder': record is not None and capture is None,
+            'time_mode': 'lockstep'})
+    if capture is not None:
+        topics = str(record.get('topics', '') if record else '')
+        for spec in nodes.values():
+            spec['params']['capture_dir'] = capture
+            spec['params']['capture_topics'] = topics
+        nodes[RECORDER_FQN]['params']['capture_nodes'] = ','.join(
+            f for f in nodes if f != RECORDER_FQN)
     return {'scenario': scn.as_dict(), 'mode': mode, 'nodes': nodes}
+
+
+def capture_folder(record: dict[str, Any], mode: str) -> str | None:
+    """Where the nodes of a recorded run keep what they publish (``<bag>.capture``), or None
+    when the recorder takes the topics through subscriptions. ``record['capture']`` (taken
+    out of ``record``, it is no recorder parameter): ``auto`` (the default) captures a
+    lockstep run with a named bag, ``subscribe`` never captures, ``capture`` requires
+    it."""
+    how = str(record.pop('capture', 'auto'))
+    if how not in CAPTURE_CHOICES:
+        raise GraphError(f'capture: {how!r} is not one of {", ".join(CAPTURE_CHOICES)}')
+    if how == 'subscribe':
+        return None
+    ok = mode == 'lockstep' and bool(record.get('output'))
+    if how == 'capture' and not ok:
+        raise GraphError('capture: a captured recording needs lockstep mode and a bag folder '
+                         '(realtime bags take receive times through subscriptions)')
+    return str(Path(record['output']).expanduser().resolve()) + '.capture' if ok else None
+
+
+#: how a recorded run reaches its bag (``fdsim run --recording``)
+CAPTURE_CHOICES = ('auto', 'capture', 'subscribe')
 
 
 def _plain(v: Any) -> Any:
@@ -190,6 +225,9 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     ready_dir.mkdir()
     env[READY_DIR_ENV] = str(ready_dir)
     graph = describe(scn, mode=mode, record=record, ready_extra=ready_extra)
+    cap = graph['nodes'].get(RECORDER_FQN, {}).get('params', {}).get('capture_dir')
+    if cap:     # a folder left by an earlier run into the same bag path must not be merged
+        shutil.rmtree(cap, ignore_errors=True)
     (out_dir / 'graph.json').write_text(json.dumps(graph, indent=1, default=_plain))
     pdir = out_dir / 'params'
     pdir.mkdir(exist_ok=True)
@@ -259,6 +297,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
             t_start = t0
         wall = time.monotonic() - t_start
     finally:
+        t_stopping = time.monotonic()
         # stop the recorder last so it records what the others publish while stopping
         names = [n for n in running if n != RECORDER_FQN] + ([RECORDER_FQN] if RECORDER_FQN in
                                                            running else [])
@@ -279,6 +318,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
         for n, rc in codes.items():
             if rc not in (0, None, -2, -15, 130, 143) and n != finisher_name(process_model):
                 failures.append(f'{n} exit code {rc}: {running[n].last_error()}')
+        stop_wall = time.monotonic() - t_stopping
         if own_domain:
             procs.release_domain(domain)
         for f in failures:
@@ -292,7 +332,7 @@ def run_graph(scn: Scenario, *, mode: str = 'lockstep', process_model: str = 'pe
     return RunResult(out_dir=out_dir, bag=bag, wall_time=wall, sim_time=scn.duration,
                      mode=mode, process_model=process_model,
                      logs={n: t[-2000:] for n, t in logs.items()}, lockstep_wall=lock_wall,
-                     failures=failures)
+                     failures=failures, stop_wall=stop_wall)
 
 
 class StartupWatch:

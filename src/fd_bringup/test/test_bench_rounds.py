@@ -37,13 +37,16 @@ def stubbed(monkeypatch):
         r['floor'] += 1
         return {'lockstep_floor_per_node_1khz': v, 'lockstep_floor_cpu_ms_per_step': 1.0}
 
-    def lockstep_rtf(pm, rate, duration, out, *, record=False):
-        calls.append(f'{pm} {rate:g}{" rec" if record else ""}')
+    def lockstep_rtf(pm, rate, duration, out, *, record=False, recording='auto', stats=None):
+        calls.append(f'{pm} {rate:g}{" rec" if record else ""}'
+                     f'{" " + recording if recording != "auto" else ""}')
         if pm == 'per-node' and rate == 1000.0:
             v = PER_NODE_1K[r['pn1k']]
             r['pn1k'] += 1
             return v
-        return 0.5 if record else 1.0
+        if stats is not None:
+            stats['stop_s'] = 2.0
+        return (0.4 if recording == 'subscribe' else 0.5) if record else 1.0
 
     monkeypatch.setattr(bench, 'ipc_floor', ipc_floor)
     monkeypatch.setattr(bench, 'lockstep_rtf', lockstep_rtf)
@@ -75,6 +78,12 @@ def test_both_floors_run_just_before_each_per_node_1khz_run_and_the_shares_are_s
     assert fig['lockstep_floor_graph_exchange_1khz_rounds'] == GFLOOR
     assert fig['lockstep_floor_per_node_1khz_rounds'] == FLOOR
     assert fig['lockstep_per_node_500hz_recorded_of_unrecorded'] == pytest.approx(0.5)
+    # each round: unrecorded, then recorded (captured), then through a subscribing recorder
+    for i, c in enumerate(lock):
+        if c == 'per-node 500':
+            assert lock[i + 1:i + 3] == ['per-node 500 rec', 'per-node 500 rec subscribe']
+    assert fig['lockstep_per_node_500hz_recorded_subscribed_of_unrecorded'] == pytest.approx(0.4)
+    assert fig['lockstep_rtf_per_node_500hz_recorded_stop_s_rounds'] == [2.0] * 3
 
 
 def test_a_floor_that_failed_is_reported_and_leaves_no_share(stubbed, tmp_path, monkeypatch):

@@ -113,7 +113,17 @@ def check_discoverable() -> None:
 
 def close_nodes(nodes: Sequence[Node]) -> None:
     """``close()`` (flush, finalise) then destroy every node, last created first; a failing
-    close is reported in one line and does not stop the others."""
+    close is reported in one line and does not stop the others. Every node's capture file
+    (:mod:`fd_common.capture`) is closed first, so that a recorder in the same process finds
+    them complete."""
+    for n in nodes:
+        closer = getattr(n, 'close_capture', None)
+        if closer is not None:
+            try:
+                closer()
+            except Exception as e:  # pragma: no cover
+                print(f'error while closing the capture of {n.get_name()}: {e}',
+                      file=sys.stderr)
     for n in reversed(list(nodes)):
         closer = getattr(n, 'close', None)
         if closer is not None:

@@ -28,9 +28,18 @@ from rclpy.event_handler import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_policy_name_from_kind
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy, qos_policy_name_from_kind
+from rclpy.serialization import serialize_message
 
 from fd_common import intra
+from fd_common.capture import (
+    CaptureFile,
+    CaptureSet,
+    CaptureTopic,
+    RowLayout,
+    capture_path,
+    row_extractor,
+)
 from fd_common.descriptors import descriptor, param_value
 from fd_common.lockstep import encode_matching
 from fd_common.params import node_schema
@@ -97,6 +106,9 @@ class FdNode(Node):
         self.lockstep = self.mode == 'lockstep'
         self.rate: float = self.values['rate']
         self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
+        self._capture: CaptureFile | None = None
+        if self.values['capture_dir']:
+            self._open_capture(self.values['capture_dir'], self.values['capture_topics'])
         self._diag_pub = self.fd_publisher(DiagnosticArray, '/diagnostics', 10)
         if self.lockstep and self.values['intra_process']:
             self._enable_intra_process()
@@ -138,6 +150,25 @@ class FdNode(Node):
             message='DDS matching of the endpoints (peers matched)',
             values=[KeyValue(key=k, value=v) for k, v in pairs]))
 
+    # capture: the node keeps what it publishes for the bag (fd_common.capture) ----------
+    def _open_capture(self, folder: str, topics: str) -> None:
+        if not self.lockstep:
+            raise ParameterError('capture_dir: lockstep only (a realtime bag stores receive '
+                                 'times: record it with the recorder\'s subscriptions)')
+        path = capture_path(folder, self.get_fully_qualified_name())
+        try:
+            self._capture = CaptureFile(path)
+        except OSError as e:
+            raise ParameterError(f'capture_dir: cannot create {path} ({e.strerror})') from None
+        self._capture_set = CaptureSet(topics)
+
+    def close_capture(self) -> None:
+        """Close this node's capture file (idempotent; the end record tells the recorder
+        that nothing more comes)."""
+        cap, self._capture = getattr(self, '_capture', None), None
+        if cap is not None:
+            cap.close()
+
     # intra-process delivery (composed lockstep graphs; fd_common.intra) -------------------
     def _enable_intra_process(self) -> None:
         self._intra = intra.registry(self.context)
@@ -152,7 +183,17 @@ class FdNode(Node):
         """``create_publisher``, delivering in-process when the node is composed."""
         pub = self.create_publisher(msg_type, topic, qos_profile, **kwargs)
         reg = getattr(self, '_intra', None)
-        return pub if reg is None else intra.IntraPublisher(pub, reg)
+        out = pub if reg is None else intra.IntraPublisher(pub, reg)
+        cap = getattr(self, '_capture', None)
+        if cap is not None and pub.topic_name in self._capture_set:
+            q = pub.qos_profile
+            mod = msg_type.__module__.split('.')
+            out = CapturePublisher(out, pub, cap, CaptureTopic(
+                pub.topic_name, f'{mod[0]}/{mod[1]}/{msg_type.__name__}',
+                reliable=q.reliability == ReliabilityPolicy.RELIABLE,
+                transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                depth=int(q.depth)), self.get_clock(), msg_type)
+        return out
 
     def fd_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
                         qos_profile: Any, **kwargs: Any):
@@ -177,9 +218,20 @@ class FdNode(Node):
         someone is subscribed. A lockstep participant that needs such a topic is in the
         bring-up's readiness list, so DDS has matched it before t_0; one that subscribes at
         runtime waits until the topic flows (the controller's deferred law switch)."""
+        if isinstance(pub, CapturePublisher):
+            return True      # the bag wants every message
         if isinstance(pub, intra.IntraPublisher):
             return pub.wanted()
         return pub.get_subscription_count() > 0
+
+    @staticmethod
+    def row_capture(pub: Any) -> CapturePublisher | None:
+        """``pub`` when this step's message of an analysis topic can be kept as a row
+        (:meth:`CapturePublisher.capture_row`: captured and nobody takes the message), else
+        None (build and publish the message)."""
+        if isinstance(pub, CapturePublisher) and pub.rows_only():
+            return pub
+        return None
 
     def fd_destroy_subscription(self, subscription: Any) -> bool:
         """``destroy_subscription`` of one made by :meth:`fd_subscription`."""
@@ -193,6 +245,7 @@ class FdNode(Node):
         return self.destroy_publisher(getattr(publisher, 'publisher', publisher))
 
     def destroy_node(self) -> None:
+        self.close_capture()
         reg = getattr(self, '_intra', None)
         if reg is not None:
             reg.remove_node(self)
@@ -429,3 +482,72 @@ class FdNode(Node):
             arr.status.append(st)
         if arr.status:
             self._diag_pub.publish(arr)
+
+
+class CapturePublisher:
+    """A publisher of a captured topic (:meth:`FdNode.fd_publisher` with ``capture_dir``):
+    ``publish`` publishes the message (nobody matched on DDS: nothing is sent, as for the
+    analysis topics of an unrecorded graph, :meth:`FdNode.wanted`; the lockstep readiness
+    check matches every subscriber the run needs before t_0), then keeps it in the node's
+    capture file with its header stamp (the node's clock for a type without a header): a
+    message of fixed-size numbers as a row (:func:`fd_common.capture.row_extractor`), any
+    other as its CDR bytes. The analysis topics write their rows directly
+    (:meth:`capture_row`) while nobody subscribes to them."""
+
+    __slots__ = ('inner', 'publisher', 'capture', 'topic_id', 'clock', 'raw', 'topic',
+                 '_row_ids', 'extract', '_frames')
+
+    def __init__(self, inner: Any, publisher: Any, capture: CaptureFile, topic: CaptureTopic,
+                 clock: Any, msg_type: Any = None) -> None:
+        self.inner = inner            # the rclpy publisher, or its intra-process wrapper
+        self.publisher = publisher    # the rclpy publisher
+        self.capture = capture
+        self.topic = topic
+        self.topic_id = capture.add_topic(topic)
+        self.clock = clock
+        self.raw = inner is publisher
+        self._row_ids: dict[RowLayout, int] = {}
+        # a type of fixed-size numbers is kept as rows (row_extractor), every other as CDR
+        self.extract = row_extractor(msg_type) if msg_type is not None else None
+        self._frames: dict[str, RowLayout] = {}
+
+    def rows_only(self) -> bool:
+        """True while nobody takes this topic's messages (neither DDS nor, composed, a
+        node in the process): :meth:`capture_row` then keeps the step's numbers instead of a
+        message."""
+        if not self.raw:
+            return not self.inner.wanted()
+        return self.publisher.get_subscription_count() == 0
+
+    def capture_row(self, stamp_ns: int, layout: RowLayout, values: bytes) -> None:
+        """Keep one message as a row (``values``: the float64 bytes of ``layout``'s
+        fields); the recorder builds the message from it when the run ends."""
+        tid = self._row_ids.get(layout)
+        if tid is None:
+            tid = self._row_ids[layout] = self.capture.add_topic(
+                dataclasses.replace(self.topic, row=layout))
+        self.capture.write(tid, stamp_ns, values, b'R')
+
+    def publish(self, msg: Any) -> None:
+        if not self.raw:
+            self.inner.publish(msg)
+        elif self.publisher.get_subscription_count() > 0:
+            self.publisher.publish(msg)
+        h = getattr(msg, 'header', None)
+        if h is None:
+            self.capture.write(self.topic_id, self.clock.now().nanoseconds,
+                               serialize_message(msg))
+            return
+        ts = h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
+        if self.extract is None:
+            self.capture.write(self.topic_id, ts, serialize_message(msg))
+            return
+        frame = h.frame_id
+        layout = self._frames.get(frame)
+        if layout is None:
+            layout = self._frames[frame] = RowLayout(self.extract[0],
+                                                     (('header.frame_id', frame),))
+        self.capture_row(ts, layout, self.extract[1](msg))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)

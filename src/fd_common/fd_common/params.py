@@ -36,6 +36,14 @@ def common_specs(default_rate: float) -> list[ParamSpec]:
         ParamSpec('intra_process', 'bool', False, 'lockstep only: hand messages to subscribers '
                   'in the same process without DDS while no subscriber outside the process is '
                   'matched (fd_common.intra; the composed bring-up sets it)', read_only=True),
+        ParamSpec('capture_dir', 'str', '', 'lockstep only: keep what this node publishes on '
+                  'the recorded topics in its own capture file in this folder, for the '
+                  'recorder to write into the bag when the run ends (the bring-up sets it when '
+                  'it records a lockstep run; fd_common.capture); empty: off', read_only=True),
+        ParamSpec('capture_topics', 'str', '', 'the recorded topics when capture_dir is set: '
+                  'the recorder\'s topics list (comma list, relative names in the root '
+                  'namespace, * ? [ patterns); empty: the default recorded topics',
+                  read_only=True),
         ParamSpec('diagnostics_period', 'float', 1.0, 'period of /diagnostics reports (0: off)',
                   unit='s', lo=0.0, hi=3600.0),
     ]

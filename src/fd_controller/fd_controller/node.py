@@ -34,6 +34,7 @@ import math
 from typing import Any
 
 import numpy as np
+from fd_common.capture import RowLayout
 from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox, decimation
 from fd_common.main import run_node
@@ -87,6 +88,7 @@ class ControllerNode(FdNode):
                         for c in CORNERS]
         self.pub_status = self.fd_publisher(ControllerStatus, 'controller/status',
                                                 self.qos)
+        self._status_rows: dict[str, RowLayout] = {}
         self._state_sub = None
         self._pressure_subs: list[Any] = []
         self.latest_state: VehicleState | None = None
@@ -290,6 +292,19 @@ class ControllerNode(FdNode):
             self.pub_cmd[i].publish(m)
         if not self.wanted(self.pub_status):   # analysis only: nobody listens
             return
+        rows = self.row_capture(self.pub_status)
+        if rows is not None:    # recorded, nobody subscribed: the numbers only
+            law = str(out.law)
+            layout = self._status_rows.get(law)
+            if layout is None:
+                layout = self._status_rows[law] = RowLayout(_STATUS_FIELDS, (
+                    ('header.frame_id', ''), ('law', law)))
+            surface = np.asarray(out.surface, dtype=float)
+            rows.capture_row(stamp.sec * 1_000_000_000 + stamp.nanosec, layout, np.concatenate((
+                (step,), out.active, np.where(np.isfinite(surface), surface, 0.0),
+                out.fn_demand, out.current, out.x, out.x_dot, (stale,)),
+                dtype=float).tobytes())
+            return
         s = ControllerStatus()
         s.header.stamp = stamp
         s.step = step
@@ -302,6 +317,13 @@ class ControllerNode(FdNode):
         s.x_dot = [float(v) for v in out.x_dot]
         s.inputs_stale = bool(stale)
         self.pub_status.publish(s)
+
+
+#: a captured controller/status as a row (fd_common.capture.RowLayout), in the order
+#: :meth:`ControllerNode._publish` writes it
+_STATUS_FIELDS = (('step', 'u8', 1), ('active', 'bool[]', 4), ('surface', 'f8[]', 4),
+                  ('normal_force_demand', 'f8[]', 4), ('current', 'f8[]', 4),
+                  ('x', 'f8[]', 4), ('x_dot', 'f8[]', 4), ('inputs_stale', 'bool', 1))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -29,8 +29,10 @@ controller's inverse map (``drive.*`` there), so they can only be set at start-u
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any
 
+from fd_common.capture import RowLayout
 from fd_common.lockstep import StepInbox, decimation
 from fd_common.main import run_node
 from fd_common.node import FdNode
@@ -47,8 +49,13 @@ from fd_drive.params import (
 )
 from fd_msgs.msg import DamperMotion, DriveState, FrictionForce, ValveCommand
 
-#: drive parameters the controller's inverse static map mirrors: changing one of them under a
-#: running controller would make the commanded normal force wrong (start-up only)
+#: a captured drive_state as a row (fd_common.capture.RowLayout), in the order of _STATE_ROW
+_STATE_FIELDS = (('step', 'u8', 1), ('supply_pressure', 'f8', 1),
+                 ('actuator_pressure', 'f8', 1), ('spool_position', 'f8', 1),
+                 ('current', 'f8', 1), ('flow_supply', 'f8', 1), ('flow_tank', 'f8', 1),
+                 ('flow_relief', 'f8', 1), ('hydraulic_power', 'f8', 1),
+                 ('safe_state', 'bool', 1))
+_STATE_ROW = struct.Struct(f'<{len(_STATE_FIELDS)}d')
 
 
 class DriveNode(FdNode):
@@ -72,6 +79,7 @@ class DriveNode(FdNode):
         self.frame_id = self.get_namespace().strip('/') or 'corner'
         self.pub_force = self.watched_publisher(FrictionForce, 'friction_force')
         self.pub_state = self.fd_publisher(DriveState, 'drive_state', self.qos)
+        self._state_row = RowLayout(_STATE_FIELDS, (('header.frame_id', self.frame_id),))
         self.cmd_watch = InputWatch('valve_current', self.values['stale_timeout'],
                                     self.values['recover_count'])
         self.watched_subscription(ValveCommand, 'valve_current', self._on_command,
@@ -171,23 +179,28 @@ class DriveNode(FdNode):
         for w in self.drive.take_new_warnings():    # once: a physical supply's relief closing
             self.get_logger().warning(w)
         if k % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
-            st = self.drive.state()
-            s = DriveState()
-            s.header.stamp = stamp
-            s.header.frame_id = f.header.frame_id
-            s.step = k
-            s.supply_pressure = float(st.ps)
-            s.actuator_pressure = float(st.pa)
-            s.spool_position = float(st.z)
-            s.current = float(applied)
-            s.flow_supply = float(st.q1_mean)
-            s.flow_tank = float(st.q3_mean)
-            s.flow_relief = float(st.qrv_mean)
-            # a corner without a friction damper (the passive car) draws no hydraulic power
-            s.hydraulic_power = float(st.hydraulic_power) if self.values['friction_enabled'] \
-                else 0.0
-            s.safe_state = bool(self.safe)
-            self.pub_state.publish(s)
+            ps, pa, z, q1, q3, qrv, hp = self.drive.report()
+            if not self.values['friction_enabled']:
+                hp = 0.0   # a corner without a friction damper (the passive car) draws none
+            rows = self.row_capture(self.pub_state)
+            if rows is not None:    # recorded, nobody subscribed: the numbers only
+                rows.capture_row(k * self.exchange_dt_ns, self._state_row, _STATE_ROW.pack(
+                    k, ps, pa, z, applied, q1, q3, qrv, hp, self.safe))
+            else:
+                s = DriveState()
+                s.header.stamp = stamp
+                s.header.frame_id = f.header.frame_id
+                s.step = k
+                s.supply_pressure = float(ps)
+                s.actuator_pressure = float(pa)
+                s.spool_position = float(z)
+                s.current = float(applied)
+                s.flow_supply = float(q1)
+                s.flow_tank = float(q3)
+                s.flow_relief = float(qrv)
+                s.hydraulic_power = float(hp)
+                s.safe_state = bool(self.safe)
+                self.pub_state.publish(s)
         self.step_k = k + 1
 
 

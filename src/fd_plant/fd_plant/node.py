@@ -37,6 +37,7 @@ import math
 from typing import Any
 
 import numpy as np
+from fd_common.capture import RowLayout
 from fd_common.corners import CORNERS
 from fd_common.lockstep import StepInbox
 from fd_common.main import run_node
@@ -83,6 +84,7 @@ class PlantNode(FdNode):
                            for c in CORNERS]
         self.pub_ws = self.watched_publisher(WorkingSpace, 'plant/working_space')
         self.pub_state = self.fd_publisher(VehicleState, 'plant/state', self.qos)
+        self._state_rows: dict[tuple[int, str], RowLayout] = {}
         self.fd_subscription(RoadProfile, 'road/profile', self._on_road, self.qos)
         self.watch = [InputWatch(f'{c}/friction_force', self.values['stale_timeout'],
                                  self.values['recover_count']) for c in CORNERS]
@@ -220,9 +222,35 @@ class PlantNode(FdNode):
             w.valid = [bool(v) for v in valid]
             self.pub_ws.publish(w)
         if step % self.values['state_decimation'] == 0 and self.wanted(self.pub_state):
-            self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
+            rows = self.row_capture(self.pub_state)
+            if rows is not None:    # recorded, nobody subscribed: the numbers only
+                key = (len(out.q), self.plant.model_name)
+                layout = self._state_rows.get(key)
+                if layout is None:
+                    layout = self._state_rows[key] = _state_layout(*key)
+                rows.capture_row(stamp.sec * 1_000_000_000 + stamp.nanosec, layout,
+                                 self._state_row(step, out, fd_applied).tobytes())
+            else:
+                self.pub_state.publish(self._state_msg(step, stamp, out, fd_applied))
+
+    def _state_values(self, out, fd_applied) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        uv = self._cu @ out.q_dot + self._du @ self.road_dot
+        fd = self.fd if fd_applied is None else fd_applied
+        stale = np.array([bool(w.stale) and not self.lockstep for w in self.watch])
+        return uv, fd, stale
+
+    def _state_row(self, step: int, out, fd_applied) -> np.ndarray:
+        """The fields of :func:`_state_layout` in its order."""
+        uv, fd, stale = self._state_values(out, fd_applied)
+        return np.concatenate((
+            (step,), out.q, out.q_dot, out.q_ddot, out.working_space,
+            out.working_space_rate, out.corner_acc, out.unsprung_disp,
+            uv + out.working_space_rate, uv, out.tyre_force, fd, self.road,
+            (out.cg_disp, out.cg_acc, out.pitch, out.roll, out.pitch_acc, out.roll_acc),
+            stale), dtype=float)
 
     def _state_msg(self, step: int, stamp, out, fd_applied) -> VehicleState:
+        uv, fd, stale = self._state_values(out, fd_applied)
         s = VehicleState()
         s.header.stamp = stamp
         s.header.frame_id = 'base_link'
@@ -236,10 +264,8 @@ class PlantNode(FdNode):
         s.corner_acc = [float(v) for v in out.corner_acc]
         s.unsprung_disp = [float(v) for v in out.unsprung_disp]
         s.tyre_force = [float(v) for v in out.tyre_force]
-        uv = self._cu @ out.q_dot + self._du @ self.road_dot
         s.unsprung_vel = [float(v) for v in uv]
         s.corner_vel = [float(v) for v in uv + out.working_space_rate]
-        fd = self.fd if fd_applied is None else fd_applied
         s.friction_force = [float(v) for v in fd]
         s.road = [float(v) for v in self.road]
         s.cg_disp = float(out.cg_disp)
@@ -248,8 +274,21 @@ class PlantNode(FdNode):
         s.roll = float(out.roll)
         s.pitch_acc = float(out.pitch_acc)
         s.roll_acc = float(out.roll_acc)
-        s.friction_stale = [bool(w.stale) and not self.lockstep for w in self.watch]
+        s.friction_stale = [bool(v) for v in stale]
         return s
+
+
+def _state_layout(n_q: int, model: str) -> RowLayout:
+    """A captured plant/state as a row (fd_common.capture), in the order of
+    :meth:`PlantNode._state_row`."""
+    four = ('working_space', 'working_space_rate', 'corner_acc', 'unsprung_disp', 'corner_vel',
+            'unsprung_vel', 'tyre_force', 'friction_force', 'road')
+    one = ('cg_disp', 'cg_acc', 'pitch', 'roll', 'pitch_acc', 'roll_acc')
+    return RowLayout(
+        (('step', 'u8', 1), ('q', 'f8[]', n_q), ('q_dot', 'f8[]', n_q), ('q_ddot', 'f8[]', n_q))
+        + tuple((f, 'f8[]', 4) for f in four) + tuple((f, 'f8', 1) for f in one)
+        + (('friction_stale', 'bool[]', 4),),
+        (('header.frame_id', 'base_link'), ('model', model)))
 
 
 def main(args: list[str] | None = None) -> int:

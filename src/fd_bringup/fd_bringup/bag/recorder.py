@@ -17,6 +17,15 @@ written a newer state), on the first state at or past the tick, and on its timer
 master never waits longer than for the state itself, and the graph carries one
 acknowledgement per tick instead of one per exchange step.
 
+Captured lockstep runs (``capture_dir`` set, as the bring-up does when it records a lockstep
+run): the fd nodes keep what they publish on the recorded topics in capture files
+(:mod:`fd_common.capture`), so the recorder subscribes to none of them and the graph carries
+no recording traffic (no acknowledgements either: the master does not wait for the
+recorder). When it stops, the recorder waits for the capture files of ``capture_nodes`` to
+be closed (at most ``drain_max``), writes their messages into the bag in stamp order
+(:mod:`fd_bringup.bag.capture`) and removes the folder. The bag holds the same messages as
+one recorded through subscriptions; the stored QoS of a topic is its publisher's.
+
 Stopping: as its own process (``main``) SIGINT/SIGTERM stop the spin, the recorder keeps
 taking what DDS already delivered for ``drain_time`` (at most ``drain_max``), then closes the
 open segment: nothing received is lost. In the composed process ``close()`` runs after the
@@ -28,6 +37,7 @@ from __future__ import annotations
 import fnmatch
 import json
 import os
+import shutil
 import socket
 import sys
 import time
@@ -35,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from fd_common.capture import CaptureSet, capture_files
 from fd_common.main import check_discoverable, init_rclpy, make_executor, stop_signals
 from fd_common.msgtypes import message_class
 from fd_common.node import FdNode
@@ -50,6 +61,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String, UInt64
 
 from fd_bringup.bag import bagqos
+from fd_bringup.bag.capture import merge_captures, run_files, wait_closed
 from fd_bringup.bag.layout import (
     CUSTOM_KEY,
     METADATA_TOPIC,
@@ -169,7 +181,7 @@ class RecorderNode(FdNode):
         self.seen_ns = -1         # its stamp [ns]
         self.tick_ns = -1         # last /clock tick (lockstep), sim time [ns]
         self.ack_ns = -1          # stamp of the state last acknowledged [ns]
-        if self.lockstep:
+        if self.lockstep and not v['capture_dir']:    # a captured run has nothing to ack
             self.fd_subscription(ClockMsg, '/clock', self._on_tick, QOS_CLOCK)
         self.state_handle = -1
         self.handles: dict[str, int] = {}
@@ -179,11 +191,20 @@ class RecorderNode(FdNode):
         self.last_rx = time.monotonic()
         self.rx = 0
         self.t_start = time.monotonic()
+        self.started_wall = time.time()
         self.cpu_start = time.process_time()
         self.write_errors = 0
         self.patterns: list[str] = []
         self.pending: list[str] = []
+        self.capture_dir = Path(v['capture_dir']).expanduser().resolve() \
+            if v['capture_dir'] else None
+        captured = CaptureSet(v['capture_topics']) if self.capture_dir else None
+        self.captured = 0
         for item in topic_list(v['topics']):
+            if captured is not None and (self.resolve_topic_name(item) in captured
+                                         or item in captured.patterns
+                                         or '/' + item.lstrip('/') in captured.patterns):
+                continue      # the nodes keep it themselves
             if is_pattern(item):
                 self.patterns.append(item)
                 continue
@@ -202,6 +223,7 @@ class RecorderNode(FdNode):
             f'recording {len(self.handles)} topic(s)'
             + (f' + patterns {self.patterns}' if self.patterns else '')
             + (f' + {len(self.pending)} pending' if self.pending else '')
+            + (f' + what the nodes capture in {self.capture_dir}' if self.capture_dir else '')
             + f' to {self.path} ({v["storage"]}, segments of {v["segment_duration"]:g} s, '
               f'{"header" if self.header_time else "receive"} time)')
 
@@ -340,11 +362,49 @@ class RecorderNode(FdNode):
                 'topics': {n: self.counts[h] for n, h in self.handles.items()},
                 'write_errors': self.write_errors, 'path': str(self.path)}
 
+    def _take_captures(self) -> None:
+        """Wait for the nodes' capture files, write them into the bag, remove them."""
+        self.close_capture()      # this node's own (its /diagnostics)
+        nodes = [n.strip() for n in self.values['capture_nodes'].split(',') if n.strip()]
+        # a file last written before this recorder started is an earlier run's
+        since = self.started_wall - 1.0
+        missing = wait_closed(self.capture_dir, nodes, self.values['drain_max'], since=since)
+        files = run_files(self.capture_dir, since)
+        stale = [f.name for f in capture_files(self.capture_dir) if f not in files]
+        if stale:
+            print(f'warning: recorder: {len(stale)} capture file(s) in {self.capture_dir} are '
+                  f'older than this run and are not recorded: {", ".join(stale)}',
+                  file=sys.stderr, flush=True)
+        try:
+            counts, contents = merge_captures(
+                self.writer, files, before_first=None if self.meta_written else
+                self._write_meta)
+        except Exception as e:  # the bag is still closed, the capture files are kept
+            self.write_errors += 1
+            print(f'error: recorder: capture files in {self.capture_dir} not written into '
+                  f'the bag ({e}); they are kept', file=sys.stderr, flush=True)
+            return
+        for h, n in counts.items():
+            while len(self.counts) <= h:
+                self.counts.append(0)
+            self.counts[h] += n
+        self.handles.update({t.name: self.writer.add_topic(t.name, t.type)
+                             for c in contents for t in c.topics.values()})
+        self.captured = sum(counts.values())
+        if missing:
+            print(f'warning: recorder: capture incomplete after {self.values["drain_max"]:g} '
+                  f's (missing or not closed: {", ".join(missing)}); the bag holds what they '
+                  'wrote', file=sys.stderr, flush=True)
+        elif not stale:
+            shutil.rmtree(self.capture_dir, ignore_errors=True)
+
     def close(self) -> None:
         """Finalise the bag: close the open segment, write the top-level metadata."""
         if self.closed:
             return
         self.closed = True
+        if self.capture_dir is not None:
+            self._take_captures()
         if not self.meta_written:
             self._write_meta(self.get_clock().now().nanoseconds if self.header_time
                              else time.time_ns())

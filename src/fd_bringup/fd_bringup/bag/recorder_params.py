@@ -6,18 +6,13 @@ See :mod:`fd_bringup.bag.recorder` for what the recorder does and
 
 from __future__ import annotations
 
-from fd_common.corners import CORNERS
+from fd_common.capture import RECORDED_TOPICS
 from fd_common.params import node_schema
 from fd_common.schema import ParamSpec
 
 #: Topics recorded when ``topics`` is empty (relative names resolve in the recorder's
 #: namespace, the root namespace in the graph).
-DEFAULT_TOPICS: tuple[str, ...] = (
-    'road/profile', 'plant/working_space', 'plant/state', 'controller/status',
-    *[f'/{c}/{t}' for t in ('damper_motion', 'valve_current', 'friction_force', 'drive_state')
-      for c in CORNERS],
-    '/diagnostics',
-)
+DEFAULT_TOPICS: tuple[str, ...] = RECORDED_TOPICS
 
 RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('output', 'str', '', 'bag directory to create (must not exist); empty: '
@@ -55,6 +50,10 @@ RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('drain_max', 'float', 10.0, 'longest drain after SIGINT/SIGTERM (the drain '
               'goes on while messages keep arriving: a recorder that fell behind on a loaded '
               'machine takes its backlog)', unit='s', lo=0.0, hi=60.0, read_only=True),
+    ParamSpec('capture_nodes', 'str', '', 'with capture_dir (a captured lockstep run: the '
+              'nodes keep what they publish, fd_common.capture): comma list of the nodes '
+              'whose capture files the recorder waits for when it stops (at most drain_max) '
+              'before it writes them into the bag', read_only=True),
     ParamSpec('discovery_period', 'float', 0.5, 'period of matching topic patterns against the '
               'graph (wall clock)', unit='s', lo=0.05, hi=60.0, read_only=True),
 ]

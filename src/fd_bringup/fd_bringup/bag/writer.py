@@ -95,6 +95,8 @@ class SegmentedWriter:
         self.topics: list[_Topic] = []
         self.segments: list[dict[str, Any]] = []   # rosbag2 info of every closed segment
         self.total = 0
+        self.last_ts = -(1 << 63)
+        self.in_order = True      # every message so far written in time order
         self.index = -1
         self.seg_count = 0
         self.seg_t0 = 0.0
@@ -167,7 +169,11 @@ class SegmentedWriter:
 
     def write(self, handle: int, timestamp: int, data: bytes | memoryview) -> None:
         """Write one serialised (CDR) message with bag timestamp ``timestamp`` [ns]."""
-        self._writer.write(self.topics[handle].conn, int(timestamp), data)
+        ts = int(timestamp)
+        self._writer.write(self.topics[handle].conn, ts, data)
+        if ts < self.last_ts:
+            self.in_order = False
+        self.last_ts = ts
         self.seg_count += 1
         self.total += 1
 
@@ -201,6 +207,8 @@ class SegmentedWriter:
         (messages in time order per segment, segments in order; the topics' types, stored
         definitions and offered QoS kept); returns its path. The top-level metadata.yaml
         is replaced atomically before the segments are removed."""
+        if len(self.segments) == 1 and self.in_order and self.compression == 'none':
+            return self._adopt_segment()
         tmp = self.root / '.merging'
         shutil.rmtree(tmp, ignore_errors=True)
         w = Writer(tmp, version=BAG_VERSION, storage_plugin=self._plugin)
@@ -244,6 +252,30 @@ class SegmentedWriter:
                     d.unlink(missing_ok=True)
         self.merged = self.root / name
         return self.merged
+
+    def _adopt_segment(self) -> Path:
+        """:meth:`merge_segments` of a bag of one segment written in time order: that
+        segment's file already is the merged file; it is renamed, not rewritten."""
+        seg = next(d for d in self.root.iterdir() if SEG_RE.match(d.name) and is_bag_dir(d))
+        info = yaml_load((seg / 'metadata.yaml').read_text())
+        name = f'{self.root.name}_0{self.suffix}'
+        os.replace(seg / f'{seg.name}{self.suffix}', self.root / name)
+        bi = info['rosbag2_bagfile_information']
+        bi['relative_file_paths'] = [name]
+        for f in bi.get('files', []):
+            f['path'] = name
+        atomic_write(self.root / 'metadata.yaml', yaml_dump(info))
+        for d in _segment_links(self.root):
+            if d.is_dir():
+                shutil.rmtree(d, ignore_errors=True)
+            else:
+                d.unlink(missing_ok=True)
+        self.merged = self.root / name
+        return self.merged
+
+
+def _segment_links(root: Path) -> list[Path]:
+    return [d for d in root.iterdir() if SEG_RE.match(d.name.split('.')[0])]
 
 
 def merge_infos(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:

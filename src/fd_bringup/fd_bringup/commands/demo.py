@@ -20,6 +20,7 @@ from fd_bringup.commands.run import (
     run_one,
     tty_progress,
 )
+from fd_bringup.graph import CAPTURE_CHOICES
 from fd_bringup.scenario import load_scenario
 
 
@@ -29,6 +30,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--duration', type=float, default=None, help='simulated time per run [s]')
     ap.add_argument('--process-model', choices=('per-node', 'composed'), default='per-node')
     ap.add_argument('--out', default=None, help='demo directory (default runs/demo-<time>)')
+    ap.add_argument('--recording', choices=CAPTURE_CHOICES, default='auto',
+                    help='how the bags get the messages (as fdsim run --recording; default: '
+                    'the nodes capture what they publish)')
     add_domain_options(ap)
     args = ap.parse_args(argv)
 
@@ -48,7 +52,8 @@ def main(argv: list[str]) -> int:
         print(f'fdsim demo: {scn.name} ({labels[variant]}): {scn.description}; '
               f'{scn.duration:g} s simulated, lockstep, {args.process_model}', file=sys.stderr)
         res = run_one(scn, mode='lockstep', process_model=args.process_model,
-                      out_dir=out / labels[variant], domain=domain, progress=show)
+                      out_dir=out / labels[variant], domain=domain, progress=show,
+                      recording=args.recording)
         if show is not None:
             sys.stderr.write('\n')
         print(f'fdsim demo:   {res.wall_time:.1f} s wall ({res.rtf:.2f}x real time), '

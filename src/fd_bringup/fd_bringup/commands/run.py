@@ -15,7 +15,7 @@ from fd_bringup import procs
 from fd_bringup.commands import parser
 from fd_bringup.emit import emit_graph
 from fd_bringup.faults.injector import run_with_faults
-from fd_bringup.graph import RunResult, describe, run_graph
+from fd_bringup.graph import CAPTURE_CHOICES, RunResult, describe, run_graph
 from fd_bringup.live import liveview
 from fd_bringup.scenario import Scenario, list_scenarios, load_scenario
 
@@ -31,17 +31,23 @@ def run_metadata(scn: Scenario, mode: str, process_model: str) -> dict[str, Any]
             'created_unix': time.time(), 'nodes': graph['nodes']}
 
 
-def recorder_params(out_dir: Path, meta: dict[str, Any], storage: str = 'mcap') -> dict[str, Any]:
+def recorder_params(out_dir: Path, meta: dict[str, Any], storage: str = 'mcap',
+                    recording: str = 'auto') -> dict[str, Any]:
+    """The recorder of a run into ``out_dir/bag``; ``recording``: how the bag gets the
+    messages (:data:`fd_bringup.graph.CAPTURE_CHOICES`: ``auto`` captures in the nodes in
+    lockstep and subscribes in realtime)."""
     return {'output': str(out_dir / 'bag'), 'storage': storage,
-            'metadata_json': json.dumps(meta, default=list)}
+            'metadata_json': json.dumps(meta, default=list), 'capture': recording}
 
 
 def run_one(scn: Scenario, *, mode: str, process_model: str, out_dir: Path, record: bool = True,
             storage: str = 'mcap', log=print, domain: int | None = None,
-            progress=None) -> RunResult:
-    """Run ``scn`` (recorded unless ``record`` is false) in ``domain`` (None: a private one)."""
+            progress=None, recording: str = 'auto') -> RunResult:
+    """Run ``scn`` (recorded unless ``record`` is false) in ``domain`` (None: a private one).
+    A scenario with faults is recorded through subscriptions
+    (:func:`~fd_bringup.faults.injector.run_with_faults`)."""
     meta = run_metadata(scn, mode, process_model)
-    rec = recorder_params(out_dir, meta, storage) if record else None
+    rec = recorder_params(out_dir, meta, storage, recording) if record else None
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'scenario.json').write_text(json.dumps(meta, indent=1, default=list))
     if scn.meta.get('faults'):
@@ -120,6 +126,12 @@ def main(argv: list[str]) -> int:
     ap.add_argument('--seed', type=int, default=None)
     ap.add_argument('--no-record', action='store_true', help='do not start the recorder')
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    ap.add_argument('--recording', choices=CAPTURE_CHOICES, default='auto',
+                    help='how the bag gets the messages: capture (each node keeps what it '
+                    'publishes and the recorder writes it into the bag when the run ends; '
+                    'lockstep only, no recording traffic on the graph), subscribe (the '
+                    'recorder subscribes to every recorded topic, as ros2 bag record), auto '
+                    '(default: capture in lockstep without faults, else subscribe)')
     add_domain_options(ap)
     ap.add_argument('--emit', metavar='DIR', default=None,
                     help='write the resolved parameter file of every node and a script of '
@@ -135,7 +147,7 @@ def main(argv: list[str]) -> int:
                         seed=args.seed, duration=args.duration, mode=args.mode)
     if args.emit:
         script = emit_graph(scn, Path(args.emit), mode=args.mode,
-                            record=None if args.no_record else {})
+                            record=None if args.no_record else {'capture': args.recording})
         print(f'fdsim run: wrote the parameter files and {script} (run it with bash)')
         return 0
     stamp = time.strftime('%Y%m%d-%H%M%S')
@@ -148,7 +160,7 @@ def main(argv: list[str]) -> int:
         with liveview.serving(fox, scn.nodes.get('/plant'), domain, out / 'logs') as run_domain:
             res = run_one(scn, mode=args.mode, process_model=args.process_model, out_dir=out,
                           record=not args.no_record, storage=args.storage, domain=run_domain,
-                          progress=show)
+                          progress=show, recording=args.recording)
     finally:
         if show is not None:
             sys.stderr.write('\n')

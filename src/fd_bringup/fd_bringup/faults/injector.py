@@ -353,6 +353,9 @@ def run_with_faults(scn: Scenario, faults: list[Fault] | Any = None, *, mode: st
                               where=f'{scn.name}: fdsim.faults')
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if record is not None and record.get('capture', 'auto') == 'auto':
+        # recorded through subscriptions: a killed node's capture would lose its last second
+        record = {**record, 'capture': 'subscribe'}
     own = domain is None
     if own:
         domain = procs.allocate_domain()

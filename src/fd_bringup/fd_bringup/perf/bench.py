@@ -30,9 +30,13 @@
   per step), ``lockstep_floor_graph_exchange_1khz``, and the graph's share of it,
   ``lockstep_per_node_1khz_of_graph_exchange_floor``: what is left between the two is the
   nodes' own work; the per-node
-  500 Hz graph with the recorder (the main job's configuration), right after the same graph
-  without it in each round (``lockstep_rtf_per_node_500hz_recorded``, and
-  ``lockstep_per_node_500hz_recorded_of_unrecorded`` the median ratio of the two); and the
+  500 Hz graph with the recorder (the main job's configuration: the nodes capture what they
+  publish), right after the same graph without it in each round
+  (``lockstep_rtf_per_node_500hz_recorded``, and
+  ``lockstep_per_node_500hz_recorded_of_unrecorded`` the median ratio of the two;
+  ``..._recorded_stop_s`` the wall time from the last step to the bag closed), then with a
+  recorder that subscribes to every topic (``..._recorded_subscribed`` and
+  ``lockstep_per_node_500hz_recorded_subscribed_of_unrecorded``); and the
   realtime skeleton (``ipc_floor --realtime``: seven timer-driven processes publishing the
   realtime graph's messages with its QoS and doing nothing else),
   ``realtime_floor_cpu_cores``, the least CPU of a per-node realtime graph of rclpy
@@ -70,15 +74,21 @@ from fd_msgs.msg import DriveState, ValveCommand, WorkingSpace
 
 
 def lockstep_rtf(process_model: str, rate: float, duration: float, out: Path, *,
-                 record: bool = False) -> float:
+                 record: bool = False, recording: str = 'auto',
+                 stats: dict[str, float] | None = None) -> float:
     """Sim time over the master's wall time from t_0 to the last step (start-up excluded);
-    ``record``: with the recorder, as the main job (``fdsim run``, the demo) runs it."""
+    ``record``: with the recorder, as the main job (``fdsim run``, the demo) runs it
+    (``recording``: how, :data:`fd_bringup.graph.CAPTURE_CHOICES`). ``stats`` gets
+    ``stop_s``, the wall time from the last step to the bag closed."""
     scn = load_scenario('full_car_random_50', duration=duration, exchange_rate=rate)
-    run_dir = out / f'lockstep-{process_model}-{int(rate)}{"-recorded" if record else ""}'
-    rec = (recorder_params(run_dir, run_metadata(scn, 'lockstep', process_model))
-           if record else None)
+    tag = ('-recorded' + ('' if recording == 'auto' else f'-{recording}')) if record else ''
+    run_dir = out / f'lockstep-{process_model}-{int(rate)}{tag}'
+    rec = (recorder_params(run_dir, run_metadata(scn, 'lockstep', process_model),
+                           recording=recording) if record else None)
     res = run_graph(scn, mode='lockstep', process_model=process_model, out_dir=run_dir,
                     record=rec)
+    if stats is not None and res.stop_wall is not None:
+        stats['stop_s'] = res.stop_wall
     return res.rtf
 
 
@@ -378,6 +388,7 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
                 fig[k] = v
         return fl
     of_unrec: list[float] = []     # recorded / unrecorded per-node 500 Hz, same round
+    of_sub: list[float] = []       # the same with the subscribing recorder
     for r in range(repeat):
         for pm in ('composed', 'per-node'):
             for rate in (500.0, 1000.0):
@@ -406,16 +417,33 @@ def run_bench(out: Path, *, quick: bool = False, repeat: int | None = None,
                     # the main job's configuration, right after the same graph unrecorded
                     rkey = key + '_recorded'
                     log(f'bench: [{r + 1}/{repeat}] {rkey} ...')
-                    vr = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}', record=True)
+                    st: dict[str, float] = {}
+                    vr = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}', record=True,
+                                      stats=st)
                     runs.setdefault(rkey, []).append(vr)
+                    if 'stop_s' in st:
+                        runs.setdefault(rkey + '_stop_s', []).append(st['stop_s'])
                     of_unrec.append(vr / v if v else float('nan'))
                     log(f'bench: {rkey} = {vr:.2f}')
+                    # the same recording through a recorder that subscribes (ros2 bag record's
+                    # way; the default before the nodes captured)
+                    skey = key + '_recorded_subscribed'
+                    log(f'bench: [{r + 1}/{repeat}] {skey} ...')
+                    vs = lockstep_rtf(pm, rate, dur, out / f'round{r + 1}', record=True,
+                                      recording='subscribe')
+                    runs.setdefault(skey, []).append(vs)
+                    of_sub.append(vs / v if v else float('nan'))
+                    log(f'bench: {skey} = {vs:.2f}')
     for k, vals in runs.items():
         fig[k] = float(np.median(vals))
         fig[f'{k}_rounds'] = vals
     if of_unrec:   # what the recorder costs the per-node graph, same round
         fig['lockstep_per_node_500hz_recorded_of_unrecorded'] = float(np.median(of_unrec))
         fig['lockstep_per_node_500hz_recorded_of_unrecorded_rounds'] = of_unrec
+    if of_sub:
+        fig['lockstep_per_node_500hz_recorded_subscribed_of_unrecorded'] = float(
+            np.median(of_sub))
+        fig['lockstep_per_node_500hz_recorded_subscribed_of_unrecorded_rounds'] = of_sub
     if of_floor:   # the per-node figure as a share of the floor measured just before it
         fig['lockstep_per_node_1khz_of_floor'] = float(np.median(of_floor))
         fig['lockstep_per_node_1khz_of_floor_rounds'] = of_floor

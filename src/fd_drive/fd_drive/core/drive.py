@@ -325,6 +325,12 @@ class Drive:
         qrv = 0.0 if p.ideal_supply else max(self.ps - p.cracking_pressure, 0.0) / p.relief_gain
         return q1, q3, qrv
 
+    def report(self) -> tuple[float, float, float, float, float, float, float]:
+        """``(ps, pa, z, q1_mean, q3_mean, qrv_mean, hydraulic_power)``: what the drive
+        reports every exchange step, without the instantaneous flows of :meth:`state`."""
+        return (self.ps, self.pa, self.z, self._q1m, self._q3m, self._qrvm,
+                self.p.pump_flow * self.ps)
+
     def state(self) -> DriveState:
         """Snapshot of the drive (:class:`DriveState`)."""
         q1, q3, qrv = self._flows()

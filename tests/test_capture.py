@@ -15,6 +15,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fd_bringup.bag.capture import (
+    RowEncoder,
+    canonical_cdr,
+    merge_captures,
+    row_builder,
+    run_files,
+    wait_closed,
+)
+from fd_bringup.bag.writer import SegmentedWriter
 from fd_common.capture import (
     MAGIC,
     RECORDED_TOPICS,
@@ -28,16 +37,6 @@ from fd_common.capture import (
     row_extractor,
     scan_capture,
 )
-
-from fd_bringup.bag.capture import (
-    RowEncoder,
-    canonical_cdr,
-    merge_captures,
-    row_builder,
-    run_files,
-    wait_closed,
-)
-from fd_bringup.bag.writer import SegmentedWriter
 
 rclpy_ser = pytest.importorskip('rclpy.serialization')
 fd_msgs = pytest.importorskip('fd_msgs.msg')
@@ -290,9 +289,8 @@ def test_a_captured_run_records_what_a_subscribing_recorder_records(domain, tmp_
 
 def test_capture_is_refused_in_realtime_and_a_node_closes_its_file(ctx, tmp_path: Path) -> None:
     from fd_common.schema import ParameterError
-    from rclpy.parameter import Parameter
-
     from fd_drive.node import DriveNode
+    from rclpy.parameter import Parameter
     over = [Parameter('capture_dir', value=str(tmp_path / 'cap'))]
     with pytest.raises(ParameterError, match='lockstep only'):
         DriveNode(context=ctx, namespace='/fl', parameter_overrides=over + [

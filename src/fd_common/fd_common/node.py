@@ -486,13 +486,12 @@ class FdNode(Node):
 
 class CapturePublisher:
     """A publisher of a captured topic (:meth:`FdNode.fd_publisher` with ``capture_dir``):
-    ``publish`` publishes the message (nobody matched on DDS: nothing is sent, as for the
-    analysis topics of an unrecorded graph, :meth:`FdNode.wanted`; the lockstep readiness
-    check matches every subscriber the run needs before t_0), then keeps it in the node's
-    capture file with its header stamp (the node's clock for a type without a header): a
-    message of fixed-size numbers as a row (:func:`fd_common.capture.row_extractor`), any
-    other as its CDR bytes. The analysis topics write their rows directly
-    (:meth:`capture_row`) while nobody subscribes to them."""
+    ``publish`` publishes the message as the plain publisher would, then keeps it in the
+    node's capture file with its header stamp (the node's clock for a type without a
+    header): a message of fixed-size numbers as a row (:func:`fd_common.capture.
+    row_extractor`), any other as its CDR bytes. The analysis topics, while nobody
+    subscribes to them, write their rows directly (:meth:`capture_row`) and publish
+    nothing, as an unrecorded graph builds none of them (:meth:`FdNode.wanted`)."""
 
     __slots__ = ('inner', 'publisher', 'capture', 'topic_id', 'clock', 'raw', 'topic',
                  '_row_ids', 'extract', '_frames')
@@ -505,7 +504,7 @@ class CapturePublisher:
         self.topic = topic
         self.topic_id = capture.add_topic(topic)
         self.clock = clock
-        self.raw = inner is publisher
+        self.raw = inner is publisher      # not intra-process
         self._row_ids: dict[RowLayout, int] = {}
         # a type of fixed-size numbers is kept as rows (row_extractor), every other as CDR
         self.extract = row_extractor(msg_type) if msg_type is not None else None
@@ -529,10 +528,7 @@ class CapturePublisher:
         self.capture.write(tid, stamp_ns, values, b'R')
 
     def publish(self, msg: Any) -> None:
-        if not self.raw:
-            self.inner.publish(msg)
-        elif self.publisher.get_subscription_count() > 0:
-            self.publisher.publish(msg)
+        self.inner.publish(msg)
         h = getattr(msg, 'header', None)
         if h is None:
             self.capture.write(self.topic_id, self.clock.now().nanoseconds,

@@ -9,9 +9,10 @@ every node) plus the git revision and the recorder's own parameters, as
 ``run_metadata.json``, in every segment's metadata.yaml ``custom_data`` and as the latched
 ``/fd/run_metadata`` message.
 
-Lockstep mode: subscriptions use the lockstep stream QoS (transient-local, depth
-``queue_depth``); the recorder publishes ``recorder/ack`` (std_msgs/UInt64, the highest
-``plant/state`` step written), which the lockstep master waits for. It acknowledges when the
+Lockstep mode, subscribing (``--recording subscribe``): subscriptions use the lockstep
+stream QoS (transient-local, depth ``queue_depth``); the recorder publishes
+``recorder/ack`` (std_msgs/UInt64, the highest ``plant/state`` step written), which the
+lockstep master waits for. It acknowledges when the
 master can be waiting for it, not after every state: on each ``/clock`` tick (if it has
 written a newer state), on the first state at or past the tick, and on its timer; so the
 master never waits longer than for the state itself, and the graph carries one
@@ -360,7 +361,8 @@ class RecorderNode(FdNode):
         return {'messages': self.writer.total, 'segments': len(self.writer.segments),
                 'wall_s': wall, 'cpu_s': cpu, 'cpu_fraction': cpu / wall if wall > 0 else 0.0,
                 'topics': {n: self.counts[h] for n, h in self.handles.items()},
-                'write_errors': self.write_errors, 'path': str(self.path)}
+                'write_errors': self.write_errors, 'path': str(self.path),
+                'captured': self.captured}
 
     def _take_captures(self) -> None:
         """Wait for the nodes' capture files, write them into the bag, remove them."""

@@ -164,7 +164,7 @@ def capture_path(capture_dir: str | os.PathLike, node_fqn: str, pid: int | None 
 
 class CaptureFile:
     """One node's capture file (see the module docstring). ``write`` is the hot path: one
-    ``struct.pack`` and two buffered writes."""
+    ``struct.pack`` and one buffered write."""
 
     def __init__(self, path: str | os.PathLike, *, flush_period: float = 1.0,
                  buffer_size: int = 1 << 20) -> None:
@@ -201,8 +201,7 @@ class CaptureFile:
         if self.closed:
             return
         f = self._f
-        f.write(_MSG.pack(kind, topic_id, stamp_ns, len(data)))
-        f.write(data)
+        f.write(_MSG.pack(kind, topic_id, stamp_ns, len(data)) + data)
         self.count += 1
         self._n_check += 1
         if self._n_check >= 256:      # the clock is read every 256 messages, not every one

@@ -107,7 +107,7 @@ class FdNode(Node):
         self.rate: float = self.values['rate']
         self.exchange_dt_ns = int(round(1e9 / self.values['exchange_rate']))
         self._capture: CaptureFile | None = None
-        if self.values['capture_dir']:
+        if self.values['capture_dir'] and self.CAPTURES_OWN:
             self._open_capture(self.values['capture_dir'], self.values['capture_topics'])
         self._diag_pub = self.fd_publisher(DiagnosticArray, '/diagnostics', 10)
         if self.lockstep and self.values['intra_process']:
@@ -151,6 +151,10 @@ class FdNode(Node):
             values=[KeyValue(key=k, value=v) for k, v in pairs]))
 
     # capture: the node keeps what it publishes for the bag (fd_common.capture) ----------
+    #: whether ``capture_dir`` makes this node keep what it publishes (the recorder reads the
+    #: folder instead)
+    CAPTURES_OWN = True
+
     def _open_capture(self, folder: str, topics: str) -> None:
         if not self.lockstep:
             raise ParameterError('capture_dir: lockstep only (a realtime bag stores receive '

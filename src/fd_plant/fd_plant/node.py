@@ -236,7 +236,7 @@ class PlantNode(FdNode):
     def _state_values(self, out, fd_applied) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         uv = self._cu @ out.q_dot + self._du @ self.road_dot
         fd = self.fd if fd_applied is None else fd_applied
-        stale = np.array([bool(w.stale) and not self.lockstep for w in self.watch])
+        stale = _NONE_STALE if self.lockstep else np.array([bool(w.stale) for w in self.watch])
         return uv, fd, stale
 
     def _state_row(self, step: int, out, fd_applied) -> np.ndarray:
@@ -276,6 +276,10 @@ class PlantNode(FdNode):
         s.roll_acc = float(out.roll_acc)
         s.friction_stale = [bool(v) for v in stale]
         return s
+
+
+#: lockstep has no stale inputs (the barrier waits for every one)
+_NONE_STALE = np.zeros(4, dtype=bool)
 
 
 def _state_layout(n_q: int, model: str) -> RowLayout:

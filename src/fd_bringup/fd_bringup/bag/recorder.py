@@ -147,15 +147,16 @@ def build_metadata(values: dict[str, Any], fqn: str) -> dict[str, Any]:
 class RecorderNode(FdNode):
     """See the module docstring."""
 
+    #: a captured run's recorder reads the capture folder; it keeps nothing of its own there
+    #: (and takes no /clock: it is idle until the run ends)
+    CAPTURES_OWN = False
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', recorder_specs(), default_rate=500.0, **kwargs)
         v = self.values
         self.closed = False
         self.finished = False
         self.exit_code = 0
-        if self.lockstep and not self.get_parameter('use_sim_time').value:
-            # stamps of header-less topics and of our own diagnostics in sim time
-            self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         mode = v['log_time']
         self.header_time = mode == 'header' or (mode == 'auto' and self.lockstep)
         out = v['output'] or time.strftime('fd_bag_%Y%m%d_%H%M%S')
@@ -215,6 +216,12 @@ class RecorderNode(FdNode):
                 self.pending.append(name)     # type from the graph once it appears
             else:
                 self._record(name, mt)
+        subscribing = bool(self.handles or self.patterns or self.pending)
+        if self.lockstep and (subscribing or not self.capture_dir) and \
+                not self.get_parameter('use_sim_time').value:
+            # stamps of header-less topics and of our own diagnostics in sim time (a captured
+            # run's recorder that subscribes to nothing takes no /clock)
+            self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.patterns or self.pending:
             self.fd_timer(v['discovery_period'], self._discover, clock=steady)
@@ -366,7 +373,6 @@ class RecorderNode(FdNode):
 
     def _take_captures(self) -> None:
         """Wait for the nodes' capture files, write them into the bag, remove them."""
-        self.close_capture()      # this node's own (its /diagnostics)
         nodes = [n.strip() for n in self.values['capture_nodes'].split(',') if n.strip()]
         # a file last written before this recorder started is an earlier run's
         since = self.started_wall - 1.0

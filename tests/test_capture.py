@@ -309,3 +309,20 @@ def test_capture_is_refused_in_realtime_and_a_node_closes_its_file(ctx, tmp_path
     # the friction force as a row of its numbers, drive_state as a row (nobody subscribed)
     assert topics == [('/fl/friction_force', True), ('/fl/drive_state', True)] * 3
     assert [ts for ts, *_ in recs] == [0, 0, 2_000_000, 2_000_000, 4_000_000, 4_000_000]
+
+
+def test_the_capture_of_a_killed_recorder_can_be_written_into_a_bag_by_hand(tmp_path: Path,
+                                                                           capsys) -> None:
+    from fd_bringup.bag import capture as bagcap
+    from rosbags.rosbag2 import Reader
+    cap = _capture(tmp_path / 'cap', 'road')
+    t = cap.add_topic(CaptureTopic('/t', 'std_msgs/msg/String'))
+    for k in range(3):
+        cap.write(t, k, _string_cdr(str(k)))
+    cap.close()
+    assert bagcap.main([str(tmp_path / 'cap'), str(tmp_path / 'bag')]) == 0
+    assert '3 messages from 1 capture file(s)' in capsys.readouterr().out
+    with Reader(tmp_path / 'bag') as r:
+        assert [bytes(d) for _, _, d in r.messages()] == [_string_cdr(str(k)) for k in range(3)]
+    assert bagcap.main([str(tmp_path / 'none'), str(tmp_path / 'bag2')]) == 2
+    assert 'no *.fdcap files' in capsys.readouterr().err

@@ -46,7 +46,7 @@ from fd_common.corners import CORNERS
 
 __all__ = ['RECORDED_TOPICS', 'CaptureFile', 'CaptureTopic', 'RowLayout', 'row_extractor',
            'CaptureSet', 'CaptureContents', 'scan_capture', 'read_capture', 'capture_files',
-           'capture_path', 'ends_closed', 'MAGIC', 'SUFFIX']
+           'capture_path', 'capture_stem', 'ends_closed', 'MAGIC', 'SUFFIX']
 
 #: Topics a run bag holds when the recorder's ``topics`` is empty (relative names are in
 #: the root namespace, where the recorder runs in the graph).
@@ -155,11 +155,16 @@ def row_extractor(msg_type: Any) -> tuple[tuple[tuple[str, str, int], ...],
     return tuple(fields), fn
 
 
+def capture_stem(node_fqn: str) -> str:
+    """How the capture files of node ``node_fqn`` begin (``/fl/drive`` -> ``fl_drive-``)."""
+    return (node_fqn.strip('/').replace('/', '_') or 'node') + '-'
+
+
 def capture_path(capture_dir: str | os.PathLike, node_fqn: str, pid: int | None = None) -> Path:
     """The capture file of node ``node_fqn`` (``/fl/drive`` -> ``fl_drive-<pid>.fdcap``); the
     pid keeps a restarted node from overwriting the file of the one before it."""
-    stem = node_fqn.strip('/').replace('/', '_') or 'node'
-    return Path(capture_dir) / f'{stem}-{os.getpid() if pid is None else pid}{SUFFIX}'
+    pid = os.getpid() if pid is None else pid
+    return Path(capture_dir) / f'{capture_stem(node_fqn)}{pid}{SUFFIX}'
 
 
 class CaptureFile:

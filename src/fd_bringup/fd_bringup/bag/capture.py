@@ -24,6 +24,7 @@ from fd_common.capture import (
     CaptureContents,
     RowLayout,
     capture_files,
+    capture_stem,
     ends_closed,
     scan_capture,
 )
@@ -32,12 +33,7 @@ from fd_bringup.bag import bagqos
 from fd_bringup.bag.typestore import typestore
 from fd_bringup.bag.writer import SegmentedWriter
 
-__all__ = ['expected_stem', 'run_files', 'wait_closed', 'merge_captures', 'main']
-
-
-def expected_stem(node_fqn: str) -> str:
-    """The name a node's capture files start with (``/fl/drive`` -> ``fl_drive-``)."""
-    return (node_fqn.strip('/').replace('/', '_') or 'node') + '-'
+__all__ = ['run_files', 'wait_closed', 'merge_captures', 'main']
 
 
 def run_files(capture_dir: str | Path, since: float | None = None) -> list[Path]:
@@ -59,7 +55,7 @@ def run_files(capture_dir: str | Path, since: float | None = None) -> list[Path]
 def _missing(capture_dir: Path, nodes: Sequence[str], since: float | None) -> list[str]:
     files = run_files(capture_dir, since)
     names = [f.name for f in files]
-    out = [n for n in nodes if not any(x.startswith(expected_stem(n)) for x in names)]
+    out = [n for n in nodes if not any(x.startswith(capture_stem(n)) for x in names)]
     out += [f.name for f in files if not ends_closed(f)]
     return out
 

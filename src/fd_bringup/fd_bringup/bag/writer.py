@@ -237,20 +237,8 @@ class SegmentedWriter:
             w.close()
         name = f'{self.root.name}_0{self.suffix}'
         os.replace(tmp / f'.merging{self.suffix}', self.root / name)
-        info = yaml_load((tmp / 'metadata.yaml').read_text())
-        bi = info['rosbag2_bagfile_information']
-        bi['relative_file_paths'] = [name]
-        for f in bi.get('files', []):
-            f['path'] = name
-        atomic_write(self.root / 'metadata.yaml', yaml_dump(info))
+        self._merged_into(name, yaml_load((tmp / 'metadata.yaml').read_text()))
         shutil.rmtree(tmp, ignore_errors=True)
-        for d in list(self.root.iterdir()):
-            if SEG_RE.match(d.name.split('.')[0]):
-                if d.is_dir():
-                    shutil.rmtree(d, ignore_errors=True)
-                else:
-                    d.unlink(missing_ok=True)
-        self.merged = self.root / name
         return self.merged
 
     def _adopt_segment(self) -> Path:
@@ -260,22 +248,24 @@ class SegmentedWriter:
         info = yaml_load((seg / 'metadata.yaml').read_text())
         name = f'{self.root.name}_0{self.suffix}'
         os.replace(seg / f'{seg.name}{self.suffix}', self.root / name)
+        self._merged_into(name, info)
+        return self.merged
+
+    def _merged_into(self, name: str, info: dict[str, Any]) -> None:
+        """The bag is now the one file ``name`` (rosbag2 metadata ``info`` of it): the
+        top-level metadata.yaml replaced atomically, then the segments removed."""
         bi = info['rosbag2_bagfile_information']
         bi['relative_file_paths'] = [name]
         for f in bi.get('files', []):
             f['path'] = name
         atomic_write(self.root / 'metadata.yaml', yaml_dump(info))
-        for d in _segment_links(self.root):
-            if d.is_dir():
-                shutil.rmtree(d, ignore_errors=True)
-            else:
-                d.unlink(missing_ok=True)
+        for d in list(self.root.iterdir()):
+            if SEG_RE.match(d.name.split('.')[0]):
+                if d.is_dir():
+                    shutil.rmtree(d, ignore_errors=True)
+                else:
+                    d.unlink(missing_ok=True)
         self.merged = self.root / name
-        return self.merged
-
-
-def _segment_links(root: Path) -> list[Path]:
-    return [d for d in root.iterdir() if SEG_RE.match(d.name.split('.')[0])]
 
 
 def merge_infos(infos: Sequence[dict[str, Any]]) -> dict[str, Any]:

@@ -326,3 +326,17 @@ def test_the_capture_of_a_killed_recorder_can_be_written_into_a_bag_by_hand(tmp_
         assert [bytes(d) for _, _, d in r.messages()] == [_string_cdr(str(k)) for k in range(3)]
     assert bagcap.main([str(tmp_path / 'none'), str(tmp_path / 'bag2')]) == 2
     assert 'no *.fdcap files' in capsys.readouterr().err
+
+
+def test_which_runs_are_captured(tmp_path: Path) -> None:
+    from fd_bringup.graph import GraphError, capture_folder
+    bag = str(tmp_path / 'bag')
+    assert capture_folder({'output': bag}, 'lockstep') == bag + '.capture'
+    assert capture_folder({'output': bag, 'capture': 'capture'}, 'lockstep') == bag + '.capture'
+    assert capture_folder({'output': bag}, 'realtime') is None           # auto: subscribe
+    assert capture_folder({'output': bag, 'capture': 'subscribe'}, 'lockstep') is None
+    assert capture_folder({}, 'lockstep') is None                       # no named bag
+    with pytest.raises(GraphError, match='needs lockstep mode'):
+        capture_folder({'output': bag, 'capture': 'capture'}, 'realtime')
+    with pytest.raises(GraphError, match='is not one of'):
+        capture_folder({'output': bag, 'capture': 'always'}, 'lockstep')

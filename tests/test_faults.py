@@ -246,6 +246,17 @@ def test_relay_drops_and_delays_and_is_set_at_runtime(launch, probe):
     sub = probe.subs['/t/out']
     assert probe.spin_until(lambda: pub.get_subscription_count() > 0
                             and sub.get_publisher_count() > 0, 30.0)
+    # the probe matching the relay's writer does not mean the writer has matched the probe
+    # (a VOLATILE writer drops what it publishes before): first one message all the way
+    warm = 90_000
+
+    def through() -> bool:
+        pub.publish(ValveCommand(step=warm, current=0.1))
+        probe.spin_for(0.05)
+        return any(m.step == warm for _, m in box)
+    assert probe.spin_until(through, 30.0)
+    probe.spin_for(0.2)
+    del box[:]
 
     def burst(n: int, start: int) -> list[float]:
         sent = []
@@ -257,8 +268,10 @@ def test_relay_drops_and_delays_and_is_set_at_runtime(launch, probe):
         return sent
 
     burst(100, 0)
-    probe.spin_until(lambda: len(box) >= 100, 20.0)        # a loaded machine may lag
-    assert sorted(m.step for _, m in box) == list(range(100))
+    # a loaded machine may lag; a late warm-up message is not one of the burst
+    probe.spin_until(lambda: len([1 for _, m in box if m.step != warm]) >= 100, 20.0)
+    first = [m.step for _, m in box if m.step != warm]
+    assert sorted(first) == list(range(100))
     res = set_parameters(probe, '/fault_relay', {'drop_rate': 0.5, 'latency': 0.1})
     assert all(r.successful for r in res)
     n0 = len(box)

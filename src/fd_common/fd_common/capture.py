@@ -44,7 +44,8 @@ from typing import Any
 
 from fd_common.corners import CORNERS
 
-__all__ = ['RECORDED_TOPICS', 'CaptureFile', 'CaptureTopic', 'RowLayout', 'row_extractor',
+__all__ = ['RECORDED_TOPICS', 'topic_list', 'is_pattern', 'CaptureFile', 'CaptureTopic',
+           'RowLayout', 'row_extractor',
            'CaptureSet', 'CaptureContents', 'scan_capture', 'read_capture', 'capture_files',
            'capture_path', 'capture_stem', 'ends_closed', 'MAGIC', 'SUFFIX']
 
@@ -67,18 +68,33 @@ def _absolute(name: str) -> str:
     return name if name.startswith('/') else '/' + name
 
 
+def topic_list(text: str) -> list[str]:
+    """The recorded topic items of a ``topics`` value (:data:`RECORDED_TOPICS` when empty)."""
+    items = [t.strip() for t in text.split(',') if t.strip()]
+    return items or list(RECORDED_TOPICS)
+
+
+def is_pattern(item: str) -> bool:
+    """True when a ``topics`` item is an fnmatch pattern rather than a topic name."""
+    return any(ch in item for ch in '*?[')
+
+
 class CaptureSet:
-    """Which topics are captured: the recorder's ``topics`` items (empty: the default
-    :data:`RECORDED_TOPICS`), relative names taken in the root namespace, items with
-    ``* ? [`` as fnmatch patterns on the fully qualified name."""
+    """Which topics are captured: the recorder's ``topics`` items (:func:`topic_list`),
+    relative names taken in the root namespace, patterns (:func:`is_pattern`) matched
+    against the fully qualified name."""
 
     def __init__(self, text: str = '') -> None:
-        items = [t.strip() for t in text.split(',') if t.strip()] or list(RECORDED_TOPICS)
-        self.names = {_absolute(t) for t in items if not any(ch in t for ch in '*?[')}
-        self.patterns = [_absolute(t) for t in items if any(ch in t for ch in '*?[')]
+        items = [_absolute(t) for t in topic_list(text)]
+        self.names = {t for t in items if not is_pattern(t)}
+        self.patterns = [t for t in items if is_pattern(t)]
 
     def __contains__(self, topic: str) -> bool:
         return topic in self.names or any(fnmatch.fnmatchcase(topic, p) for p in self.patterns)
+
+    def covers(self, item: str) -> bool:
+        """Whether a ``topics`` item (a name or a pattern) is one the nodes capture."""
+        return _absolute(item) in (self.patterns if is_pattern(item) else self)
 
 
 @dataclass(frozen=True)

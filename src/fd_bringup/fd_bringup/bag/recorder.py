@@ -203,9 +203,7 @@ class RecorderNode(FdNode):
         captured = CaptureSet(v['capture_topics']) if self.capture_dir else None
         self.captured = 0
         for item in topic_list(v['topics']):
-            if captured is not None and (self.resolve_topic_name(item) in captured
-                                         or item in captured.patterns
-                                         or '/' + item.lstrip('/') in captured.patterns):
+            if captured is not None and captured.covers(item):
                 continue      # the nodes keep it themselves
             if is_pattern(item):
                 self.patterns.append(item)

@@ -6,13 +6,16 @@ See :mod:`fd_bringup.bag.recorder` for what the recorder does and
 
 from __future__ import annotations
 
-from fd_common.capture import RECORDED_TOPICS
+from fd_common.capture import RECORDED_TOPICS, is_pattern, topic_list
 from fd_common.params import node_schema
 from fd_common.schema import ParamSpec
 
 #: Topics recorded when ``topics`` is empty (relative names resolve in the recorder's
 #: namespace, the root namespace in the graph).
 DEFAULT_TOPICS: tuple[str, ...] = RECORDED_TOPICS
+
+__all__ = ['DEFAULT_TOPICS', 'RECORDER_SPECS', 'recorder_specs', 'node_specs', 'topic_list',
+           'is_pattern']
 
 RECORDER_SPECS: list[ParamSpec] = [
     ParamSpec('output', 'str', '', 'bag directory to create (must not exist); empty: '
@@ -67,14 +70,3 @@ def recorder_specs() -> list[ParamSpec]:
 def node_specs() -> list[ParamSpec]:
     """Every parameter of the recorder node: the common ones plus :data:`RECORDER_SPECS`."""
     return node_schema(500.0, recorder_specs())
-
-
-def topic_list(text: str) -> list[str]:
-    """The recorded topic items of a ``topics`` value (defaults when empty)."""
-    items = [t.strip() for t in text.split(',') if t.strip()]
-    return items or list(DEFAULT_TOPICS)
-
-
-def is_pattern(item: str) -> bool:
-    """True when a ``topics`` item is an fnmatch pattern rather than a topic name."""
-    return any(ch in item for ch in '*?[')

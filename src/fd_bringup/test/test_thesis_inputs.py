@@ -120,9 +120,11 @@ RR_BUMP_XFAIL = (
     'ends (P, eq. A.5, lost in the OCR) and literal a/b. No reading the thesis supports '
     'closes it: J_beta_ax = m2 E^2/12 = 8.906 gives 13.17 / -13.89 (-8 % / -11 %), reading A '
     'of a/b 5.27 / -3.96, the unilateral tyre 12.31 / -12.73, c0 = 0 12.36 / -14.24, the '
-    'bump on FR then RR 12.16 / -14.20, corners swapped 11.31 / -15.03; only J_beta_ax tuned '
-    'to about 10 kg m^2 (not a thesis value), or an axle mass of 30 kg (the one that makes '
-    'the printed J_beta_ax a rod of length E; App. D prints 50 kg), brings all four peaks '
+    'bump on FR then RR 12.16 / -14.20, corners swapped 11.31 / -15.03, rear springs inboard '
+    'of the tyres 11.5-12.0 / -14.0 to -14.3, and an independent model gives the shipped '
+    'peaks; only J_beta_ax tuned to about 10 kg m^2 (not a thesis value), an axle mass of '
+    '30 kg (the one that makes the printed J_beta_ax a rod of length E; App. D prints 50 kg) '
+    'or the front and rear spring rates swapped (against Table 3.1) brings all four peaks '
     'within 10 %')
 
 
@@ -153,6 +155,60 @@ def test_no_open_reading_brings_the_rear_right_bump_within_10_percent(reading):
     scn = batch.load('full_car_bump_rr_20', 'passive', RR_READINGS[reading], duration=3.0)
     a = np.asarray(batch.simulate(scn)['corner_acc'])
     hi, lo = _peaks(a[:, RR])
+    assert max(abs(hi / 14.36 - 1.0), abs(lo / -15.61 - 1.0)) > 0.10
+
+
+def _independent_bump_peaks(spring_lever=None, dt=2e-5):
+    """Passive RR/RL corner-acceleration peaks (max, min, max, min) of the literal bump under
+    the rear-right wheel, from a 7-DOF model written here from model-notes §2 (Appendix D
+    values, literal a/b, corners and axle ends at +-E/2) and integrated by scipy's ``lsim``
+    at ``dt``: nothing of the plant package. ``spring_lever`` [m] puts the rear springs,
+    dampers and body corners at +-spring_lever while the tyres stay at the axle ends (+-E/2),
+    a geometry the 8-point P of eq. A.5 cannot express (the rear springs inboard)."""
+    from scipy.signal import lsim
+    m, m1, m2, ja, jb, jax = 1020.0, 14.17, 50.0, 1859.0, 471.0, 5.343
+    k1, k2, k0, c, c0, a, b, e = 22000.0, 19000.0, 148000.0, 400.0, 20.0, 1.025, 3.204, 1.462
+    h = e / 2
+    s = h if spring_lever is None else float(spring_lever)
+    # q = z, z5, z6, z_ax, alpha, beta, beta_ax; body points above the springs, spring
+    # bottoms, tyre tops
+    body = np.array([[1, 0, 0, 0, a, h, 0], [1, 0, 0, 0, a, -h, 0],
+                     [1, 0, 0, 0, -b, s, 0], [1, 0, 0, 0, -b, -s, 0]], float)
+    low = np.array([[0, 1, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0, 0],
+                    [0, 0, 0, 1, 0, 0, s], [0, 0, 0, 1, 0, 0, -s]], float)
+    tyre = np.array([[0, 1, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0, 0],
+                     [0, 0, 0, 1, 0, 0, h], [0, 0, 0, 1, 0, 0, -h]], float)
+    d = body - low
+    kk = d.T @ np.diag([k1, k1, k2, k2]) @ d + k0 * tyre.T @ tyre
+    cc = c * d.T @ d + c0 * tyre.T @ tyre
+    mi = np.linalg.inv(np.diag([m, m1, m1, m2, ja, jb, jax]))
+    a_ss = np.block([[np.zeros((7, 7)), np.eye(7)], [-mi @ kk, -mi @ cc]])
+    b_ss = np.block([[np.zeros((7, 8))], [mi @ (k0 * tyre.T), mi @ (c0 * tyre.T)]])
+    t = np.arange(0.0, 3.0, dt)
+    tb, hb = 0.5 / (2 * 20 / 3.6), 0.05          # literal bump: L_b / (2 V), 5 cm
+    on = (t >= 0.1) & (t <= 0.1 + tb)
+    u = np.zeros((len(t), 8))
+    u[:, 3] = np.where(on, hb * np.sin(np.pi * (t - 0.1) / tb), 0.0)
+    u[:, 7] = np.where(on, hb * np.pi / tb * np.cos(np.pi * (t - 0.1) / tb), 0.0)
+    _, y, _ = lsim((a_ss, b_ss, body @ a_ss[7:], body @ b_ss[7:]), u, t)
+    return (*_peaks(y[:, RR]), *_peaks(y[:, RL]))
+
+
+def test_the_rear_right_gap_is_not_in_the_implementation():
+    """The shipped passive bump peaks are those of a 7-DOF model built independently of the
+    plant package (within 1 %): the gap to Table 7.2 lies in the thesis's model as printed,
+    not in the code."""
+    a = np.asarray(_run('full_car_bump_rr_20', duration=3.0)['corner_acc'])
+    shipped = (*_peaks(a[:, RR]), *_peaks(a[:, RL]))
+    assert shipped == pytest.approx(_independent_bump_peaks(), rel=0.01)
+
+
+@pytest.mark.parametrize('lever', [0.4, 0.5, 0.6, 0.65])
+def test_rear_springs_inboard_of_the_tyres_do_not_close_the_gap(lever):
+    """Neither does a rear axle whose springs (and the body corners above them) sit inboard
+    of the tyres, which the 8-point P cannot express: the rear-right peaks move further from
+    Table 7.2."""
+    hi, lo, _, _ = _independent_bump_peaks(lever, dt=5e-5)
     assert max(abs(hi / 14.36 - 1.0), abs(lo / -15.61 - 1.0)) > 0.10
 
 

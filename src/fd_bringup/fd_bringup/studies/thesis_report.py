@@ -1134,7 +1134,9 @@ def t72_passive(r: R) -> tuple[bool, str]:
                 + '. No reading the thesis text supports closes the rear-right gap: J_beta_ax '
                 'm2*E^2/12 = 8.9 kg m^2 gives 13.17/-13.89 (RR) and 10.43/-15.35 (RL), reading A '
                 'of a/b 5.3/-4.0, the geometric bump 10.6/-12.2, the unilateral tyre '
-                '12.3/-12.7, the bump on the right wheels in line 12.2/-14.2; the 30 kg axle for '
+                '12.3/-12.7, the bump on the right wheels in line 12.2/-14.2, rear springs inboard '
+                'of the tyres 11.5-12.0/-14.0 to -14.3; an independent 7-DOF model gives the '
+                'shipped peaks within 1 %; the 30 kg axle for '
                 'which the printed J_beta_ax is m2*E^2/12 (App. D prints 50 kg) gives '
                 '14.39/-16.42 and 11.51/-15.91, a hypothesis, not a reading (src/fd_bringup/'
                 'STUDIES.md, Table 7.2)')

@@ -1261,6 +1261,10 @@ _FC72 = (_PAD_HF + ': the controlled CG displacement exceeds passive above ~3 Hz
          'controlled response stays near-sinusoidal), so the model cannot give the pair '
          '"acceleration worse above 3.5 Hz" (fig 7.1) and "displacement reduced over the whole '
          'range", which needs a smaller fundamental with the acceleration raised by harmonics; '
+         'the 40 ms frictional memory (drive.tau_l): without it the CG displacement is 0.45-1.00 '
+         'of passive up to 4 Hz (1.08 at 4.5 Hz, 0.81 at 5 Hz), but then the acceleration is '
+         'not worse above 3.5 Hz either (0.95-1.00, against fig 7.1) and Table 7.1\'s RMS CG '
+         'displacement is larger than passive (1.02 against 0.97 cm); '
          'the sweep speed, 50 km/h (§7.4 gives none for the sine; T = (a+b)/V makes the input '
          'pure pitch at 1.64 and 4.93 Hz)')
 _FC73 = ('larger than passive at 1.5 Hz in every reading ((a) 1.50, (b) 1.38, thesis chain '

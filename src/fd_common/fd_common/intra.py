@@ -18,7 +18,9 @@ dispatch), which is most of a composed lockstep step. This module does for rclpy
   through DDS only, and the local subscribers get that copy - so nothing is delivered twice
   and nothing is lost for an outside observer;
 * raw (serialised) subscriptions, such as the recorder's, get ``serialize_message(msg)``,
-  the same CDR bytes DDS would carry;
+  the CDR DDS would carry, except the alignment padding: rclpy leaves there whatever its
+  buffer held (the values decode the same; ``fd_bringup.bag.capture.canonical_cdr`` zeroes
+  it);
 * delivery is FIFO and never re-entrant: a publish from inside a callback is queued and
   served after that callback has returned (by the drain loop already running, or by the
   wrapper the executor calls the callback through, :meth:`IntraProcess.guard`), so no node

@@ -77,6 +77,19 @@ def test_full_car_layout(tmp_path):
         assert isinstance(e['rr_osc'], int) and e['rr_osc'] >= 1
     assert _finite(res)
     assert (tmp_path / 'thesis-full-car' / 'fig7_5-8_roll.png').exists()
+    # the rear-axle map of the passive bump: its printed (Appendix D) point is the shipped
+    # passive run, so it has the shipped run's deviation from Table 7.2
+    from fd_bringup.studies.full_car import table_7_2_error
+    am = res['axle_map']
+    assert am['printed'] == [50.0, 5.343]
+    err = am['worst_error']
+    assert len(err) == len(am['m2']) and all(len(r) == len(am['j_beta_ax']) for r in err)
+    i, k = am['m2'].index(50.0), am['j_beta_ax'].index(5.343)
+    assert err[i][k] == pytest.approx(table_7_2_error(res['bump']['passive']), abs=1e-12)
+    assert am['within_10_percent'] == [[m, j] for a, m in enumerate(am['m2'])
+                                       for b, j in enumerate(am['j_beta_ax']) if err[a][b] <= 0.1]
+    for f in ('fig7_15_axle_map.png', 'fig7_15_axle_map.csv'):
+        assert (tmp_path / 'thesis-full-car' / f).exists()
 
 
 def test_pilot_rig_layout(tmp_path):

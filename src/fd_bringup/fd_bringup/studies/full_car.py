@@ -32,6 +32,16 @@ from fd_bringup.studies.common import (
 #: Settling time before the RMS window of the full-car sine sweeps [s] (see study_full_car).
 SINE_SETTLE_S = 10.0
 
+#: Table 7.2's passive peaks (model-notes §10): rear-right max/min, rear-left max/min [m/s^2]
+TABLE_7_2_PASSIVE = {'rr_max_acc': 14.36, 'rr_min_acc': -15.61, 'rl_max_acc': 10.87,
+                     'rl_min_acc': -15.18}
+
+#: The rear-axle map of the passive bump (``axle_map``): axle masses m2 [kg] and axle roll
+#: inertias J_beta_ax [kg*m^2] around Appendix D's printed pair (50 kg, 5.343 kg*m^2; 26.7 is
+#: m2*E^2/4 of the printed mass, the two rear wheels as point masses at the axle ends).
+AXLE_MASSES = (20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0)
+AXLE_INERTIAS = (3.0, 4.0, 5.343, 6.5, 8.0, 10.0, 12.0, 15.0, 20.0, 26.7)
+
 
 # ============================================================================ reductions
 # Module-level so that spawn workers can import them ('fd_bringup.studies.full_car:<name>').
@@ -72,6 +82,40 @@ def red_full_sine(run: Mapping[str, Any], t_start: float) -> dict[str, float]:
             'rr_tyre_force': rms(run['tyre_force'][m, RR], remove_mean=True)}
 
 
+def table_7_2_error(peaks: Mapping[str, float]) -> float:
+    """Largest relative deviation of the four passive bump peaks from Table 7.2 [-]."""
+    return max(abs(float(peaks[k]) / v - 1.0) for k, v in TABLE_7_2_PASSIVE.items())
+
+
+def _axle_map_png(path: str, masses: list[float], inertias: list[float],
+                  err: np.ndarray, printed: tuple[float, float], axle_length: float) -> str:
+    """Worst deviation from Table 7.2 over (m2, J_beta_ax), the grid points within 10 %, the
+    printed pair and the uniform-rod line J = m2 E^2/12."""
+    from fd_bringup.analysis.plots import figure  # noqa: PLC0415 (matplotlib on demand)
+    fig, axes = figure(1, 1, (6.4, 4.6))
+    ax = axes[0]
+    m, j = np.meshgrid(masses, inertias, indexing='ij')
+    pc = ax.pcolormesh(m, j, 100.0 * err, shading='nearest', cmap='viridis_r',
+                       vmin=0.0, vmax=max(30.0, float(np.nanmax(100.0 * err))))
+    fig.colorbar(pc, ax=ax, label='worst |peak / Table 7.2 - 1| [%]')
+    ok = err <= 0.10
+    if ok.any():   # grid points, not a contour: the worst of four deviations has kinks
+        ax.plot(m[ok], j[ok], 'wo', ms=5, mec='k', label='all four peaks within 10 %')
+    mm = np.linspace(min(masses), max(masses), 50)
+    ax.plot(mm, mm * axle_length ** 2 / 12.0, 'w--', lw=1.0,
+            label='uniform rod of length E: J = m2 E$^2$/12')
+    ax.plot(*printed, 'r*', ms=12, label=f'Appendix D: {printed[0]:g} kg, {printed[1]:g} kg m$^2$')
+    ax.set_xlim(min(masses), max(masses))
+    ax.set_ylim(min(inertias), max(inertias))
+    ax.set_xlabel('rear axle mass m2 [kg]')
+    ax.set_ylabel('rear axle roll inertia J_beta_ax [kg m$^2$]')
+    ax.set_title('Passive bump under the rear-right wheel against Table 7.2\n(the worst of '
+                 'the four peaks; grid points, no interpolation)', fontsize='small')
+    ax.legend(fontsize='x-small', loc='upper right')
+    fig.savefig(path, dpi=110)
+    return path
+
+
 # ============================================================================ full car
 def study_full_car(ctx: Ctx) -> dict[str, Any]:
     """Tables 7.1-7.2 and figures 7.1-7.8 (road-following and roll sine sweeps)."""
@@ -105,7 +149,19 @@ def study_full_car(ctx: Ctx) -> dict[str, Any]:
                 dur, t0 = sine_timing(f, settle, periods, win)
                 jobs.append(Job(scn, v, {'road': {'frequency': f}}, duration=dur,
                                 reduce=red_full_sine, reduce_args={'t_start': t0}))
+    # the rear-axle map of the passive bump (Table 7.2): which (m2, J_beta_ax) give the
+    # thesis's four peaks; the printed pair does not (STUDIES.md, "Table 7.2")
+    masses = [30.0, 50.0] if ctx.quick else list(AXLE_MASSES)
+    inertias = [5.343, 10.0] if ctx.quick else list(AXLE_INERTIAS)
+    n_main = len(jobs)
+    for m2 in masses:
+        for jax in inertias:
+            jobs.append(Job('full_car_bump_rr_20', 'passive',
+                            {'plant': {'full_car': {'m2': m2, 'j_beta_ax': jax}}},
+                            duration=bump_dur, reduce=red_full_bump))
     res = run_batch(ctx, jobs, 'full car')
+    amap = res[n_main:]
+    res = res[:n_main]
     keys6 = ('rms_cg_acc', 'max_cg_acc', 'min_cg_acc', 'rms_cg_disp', 'max_cg_disp',
              'min_cg_disp')
     rnd = {'input': {k: res[0]['input'][k] for k in keys6}}
@@ -167,5 +223,28 @@ def study_full_car(ctx: Ctx) -> dict[str, Any]:
                [[f'{f:g}', fmt(1e3 * curves['roll']['passive']['roll'][j], 2),
                  fmt(1e3 * curves['roll']['semi_active']['roll'][j], 2)]
                 for j, f in enumerate(freqs)])
-    ctx.text.write(t1 + '\n' + t2 + '\n' + t3 + '\n' + t4)
-    return {'random': rnd, 'bump': bump}
+    err = np.array([table_7_2_error(r) for r in amap]).reshape(len(masses), len(inertias))
+    from fd_plant.core import FullCarParams  # noqa: PLC0415 (the plant's Appendix D defaults)
+    fc = FullCarParams()
+    printed = (float(fc.m2), float(fc.j_beta_ax))
+    files.append(write_csv(
+        os.path.join(ctx.out, 'fig7_15_axle_map.csv'),
+        ['m2_kg', 'j_beta_ax_kg_m2', 'rr_max_acc', 'rr_min_acc', 'rl_max_acc', 'rl_min_acc',
+         'worst_error'],
+        [[m2, jax] + [amap[i * len(inertias) + k][q] for q in TABLE_7_2_PASSIVE]
+         + [float(err[i, k])] for i, m2 in enumerate(masses)
+         for k, jax in enumerate(inertias)]))
+    files.append(_axle_map_png(os.path.join(ctx.out, 'fig7_15_axle_map.png'), masses,
+                               inertias, err, printed, float(fc.track_rear)))
+    within = [[m2, jax] for i, m2 in enumerate(masses) for k, jax in enumerate(inertias)
+              if err[i, k] <= 0.10]
+    t5 = table('Table 7.2 passive peaks against the rear axle: worst deviation [%] '
+               '(rows m2 [kg], columns J_beta_ax [kg m2])',
+               ['m2 \\ J'] + [f'{j:g}' for j in inertias],
+               [[f'{m2:g}'] + [fmt(100.0 * err[i, k], 1) for k in range(len(inertias))]
+                for i, m2 in enumerate(masses)])
+    ctx.text.write(t1 + '\n' + t2 + '\n' + t3 + '\n' + t4 + '\n' + t5)
+    return {'random': rnd, 'bump': bump,
+            'axle_map': {'m2': masses, 'j_beta_ax': inertias,
+                         'worst_error': err.tolist(), 'within_10_percent': within,
+                         'printed': list(printed), 'targets': dict(TABLE_7_2_PASSIVE)}}

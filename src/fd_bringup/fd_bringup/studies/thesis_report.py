@@ -28,6 +28,7 @@ from fd_bringup.analysis.report import _jsonable
 from fd_bringup.studies.car_tests import OSC_CUTOFF_HZ, OSC_FRACTION
 from fd_bringup.studies.catalog import STUDIES
 from fd_bringup.studies.four_poster import local_maxima
+from fd_bringup.studies.full_car import TABLE_7_2_PASSIVE
 from fd_bringup.studies.pilot_rig import LOCK_MIN
 
 #: The studies ``thesis`` runs, in order (sub-folder = study name).
@@ -1120,8 +1121,7 @@ def t71(r: R) -> tuple[bool, str]:
 
 
 #: Table 7.2's passive peaks (model-notes §10): rear-right max/min, rear-left max/min [m/s^2]
-T72_PASSIVE = {'rr_max_acc': 14.36, 'rr_min_acc': -15.61, 'rl_max_acc': 10.87,
-               'rl_min_acc': -15.18}
+T72_PASSIVE = TABLE_7_2_PASSIVE
 
 
 def t72_passive(r: R) -> tuple[bool, str]:
@@ -1139,7 +1139,25 @@ def t72_passive(r: R) -> tuple[bool, str]:
                 'shipped peaks within 1 %; the 30 kg axle for '
                 'which the printed J_beta_ax is m2*E^2/12 (App. D prints 50 kg) gives '
                 '14.39/-16.42 and 11.51/-15.91, a hypothesis, not a reading (src/fd_bringup/'
-                'STUDIES.md, Table 7.2)')
+                'STUDIES.md, Table 7.2)' + _axle_map_note(r['thesis-full-car']))
+
+
+def _axle_map_note(fc: R) -> str:
+    """Where the rear-axle map of the passive bump (thesis-full-car ``axle_map``) puts all
+    four peaks within 10 % of Table 7.2."""
+    am = fc.get('axle_map')
+    if not am:
+        return ''
+    by_m: dict[float, list[float]] = {}
+    for m2, jax in am['within_10_percent']:
+        by_m.setdefault(float(m2), []).append(float(jax))
+    where = '; '.join(f'{m:g} kg with J_beta_ax ' + ', '.join(f'{j:g}' for j in sorted(js))
+                      for m, js in sorted(by_m.items()))
+    return (f'. Axle map (m2 {min(am["m2"]):g}-{max(am["m2"]):g} kg x J_beta_ax '
+            f'{min(am["j_beta_ax"]):g}-{max(am["j_beta_ax"]):g} kg m^2, fig7_15_axle_map.png): '
+            f'all four peaks within 10 % at ' + (where or 'no grid point')
+            + f'; the printed pair ({am["printed"][0]:g} kg, {am["printed"][1]:g} kg m^2) is '
+            'outside')
 
 
 def t72(r: R) -> tuple[bool, str]:
@@ -1751,7 +1769,8 @@ def catalogue() -> list[Finding]:
           ('thesis-full-car/full_car_tables.csv',), t71, 'road level (ch. 7), ' + _MEMO),
         F(('Figure 7.15', 'Table 7.2'), '§7.7', 'passive rear-right and rear-left corner '
           'acceleration peaks under the rear-right bump (model-notes §10: RR 14.36 / -15.61, '
-          'RL 10.87 / -15.18 m/s2)', ('thesis-full-car/full_car_tables.csv',), t72_passive,
+          'RL 10.87 / -15.18 m/s2)', ('thesis-full-car/full_car_tables.csv',
+                                       'thesis-full-car/fig7_15_axle_map.png'), t72_passive,
           'the rear-axle model: a rigid axle with J_beta_ax = 5.343 kg m^2 as printed '
           '(Appendix D; = a 30 kg rod of length E, not the 50 kg axle), the body corner at '
           'E/2 above the axle end (P of eq. A.5, lost in the OCR), literal a/b; the bump '

@@ -137,6 +137,24 @@ def test_t72_needs_the_overshoot_undershoot_and_oscillation_count():
     assert not tr.t72(_bump(12.5, -15.0, 6))[0]      # overshoot larger
 
 
+def test_t72_passive_holds_within_10_percent_and_reads_the_axle_map():
+    t = dict(fc.TABLE_7_2_PASSIVE)
+    near = {k: 1.05 * v for k, v in t.items()}
+    far = dict(near, rr_max_acc=0.85 * t['rr_max_acc'])
+    amap = {'m2': [30.0, 50.0], 'j_beta_ax': [5.343, 10.0], 'printed': [50.0, 5.343],
+            'worst_error': [[0.05, 0.2], [0.15, 0.09]],
+            'within_10_percent': [[30.0, 5.343], [50.0, 10.0]], 'targets': t}
+    ok, detail = tr.t72_passive({'thesis-full-car': {'bump': {'passive': near},
+                                                     'axle_map': amap}})
+    assert ok
+    assert '30 kg with J_beta_ax 5.343; 50 kg with J_beta_ax 10' in detail
+    assert detail.endswith('is outside')
+    assert not tr.t72_passive({'thesis-full-car': {'bump': {'passive': far}}})[0]
+    inside = dict(amap, within_10_percent=[[50.0, 5.343]])
+    assert tr._axle_map_note({'axle_map': inside}).endswith('is inside')
+    assert tr._axle_map_note({}) == ''                 # a run from before the map
+
+
 def test_red_full_bump_counts_the_half_oscillations():
     t = np.arange(0.0, 2.0, 1e-3)
     decay = np.exp(-t) * np.cos(2 * np.pi * 2 * t)   # nine half-oscillations (see

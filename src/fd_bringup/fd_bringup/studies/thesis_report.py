@@ -1153,11 +1153,13 @@ def _axle_map_note(fc: R) -> str:
         by_m.setdefault(float(m2), []).append(float(jax))
     where = '; '.join(f'{m:g} kg with J_beta_ax ' + ', '.join(f'{j:g}' for j in sorted(js))
                       for m, js in sorted(by_m.items()))
+    inside = [float(v) for v in am['printed']] in [[float(a), float(b)]
+                                                    for a, b in am['within_10_percent']]
     return (f'. Axle map (m2 {min(am["m2"]):g}-{max(am["m2"]):g} kg x J_beta_ax '
             f'{min(am["j_beta_ax"]):g}-{max(am["j_beta_ax"]):g} kg m^2, fig7_15_axle_map.png): '
             f'all four peaks within 10 % at ' + (where or 'no grid point')
             + f'; the printed pair ({am["printed"][0]:g} kg, {am["printed"][1]:g} kg m^2) is '
-            'outside')
+            + ('inside' if inside else 'outside'))
 
 
 def t72(r: R) -> tuple[bool, str]:

@@ -12,8 +12,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from fd_plant.core.params import FullCarParams
 
 from fd_bringup.analysis.metrics import from_time, rms
+from fd_bringup.analysis.plots import figure
 from fd_bringup.batch.sweep import Job
 from fd_bringup.studies.car_tests import count_oscillations
 from fd_bringup.studies.common import (
@@ -91,7 +93,6 @@ def _axle_map_png(path: str, masses: list[float], inertias: list[float],
                   err: np.ndarray, printed: tuple[float, float], axle_length: float) -> str:
     """Worst deviation from Table 7.2 over (m2, J_beta_ax), the grid points within 10 %, the
     printed pair and the uniform-rod line J = m2 E^2/12."""
-    from fd_bringup.analysis.plots import figure  # noqa: PLC0415 (matplotlib on demand)
     fig, axes = figure(1, 1, (6.4, 4.6))
     ax = axes[0]
     m, j = np.meshgrid(masses, inertias, indexing='ij')
@@ -224,7 +225,6 @@ def study_full_car(ctx: Ctx) -> dict[str, Any]:
                  fmt(1e3 * curves['roll']['semi_active']['roll'][j], 2)]
                 for j, f in enumerate(freqs)])
     err = np.array([table_7_2_error(r) for r in amap]).reshape(len(masses), len(inertias))
-    from fd_plant.core import FullCarParams  # noqa: PLC0415 (the plant's Appendix D defaults)
     fc = FullCarParams()
     printed = (float(fc.m2), float(fc.j_beta_ax))
     files.append(write_csv(

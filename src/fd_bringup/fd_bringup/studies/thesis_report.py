@@ -1120,16 +1120,12 @@ def t71(r: R) -> tuple[bool, str]:
                 f'{p["rms_cg_acc"]:.3f} m/s2')
 
 
-#: Table 7.2's passive peaks (model-notes §10): rear-right max/min, rear-left max/min [m/s^2]
-T72_PASSIVE = TABLE_7_2_PASSIVE
-
-
 def t72_passive(r: R) -> tuple[bool, str]:
     p = r['thesis-full-car']['bump']['passive']
-    err = {k: p[k] / v - 1.0 for k, v in T72_PASSIVE.items()}
+    err = {k: p[k] / v - 1.0 for k, v in TABLE_7_2_PASSIVE.items()}
     ok = all(abs(e) <= 0.10 for e in err.values())
     return ok, ('passive peaks against Table 7.2 (within 10 %): '
-                + ', '.join(f'{k[:2].upper()} {k[3:6]} {p[k]:.2f} vs {T72_PASSIVE[k]:g} '
+                + ', '.join(f'{k[:2].upper()} {k[3:6]} {p[k]:.2f} vs {TABLE_7_2_PASSIVE[k]:g} '
                             f'({e:+.0%})' for k, e in err.items())
                 + '. No reading the thesis text supports closes the rear-right gap: J_beta_ax '
                 'm2*E^2/12 = 8.9 kg m^2 gives 13.17/-13.89 (RR) and 10.43/-15.35 (RL), reading A '
